@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -28,21 +29,105 @@ class RubLaw:
     casing_stiffness: float    # k_c = k_cX
     friction: float
 
-    def gamma1(self, speed: float) -> float:
-        L, R = self.length, self.root_radius
-        gamma0 = 3.0 * self.bending_stiffness / L**3 + self.mass_per_length * speed**2 * (81.0 / 280.0 * L + 3.0 / 8.0 * R)
-        return gamma0 / self.casing_stiffness
+
+@njit(cache=True)
+def normal_force_scalar(delta: float, length: float, root_radius: float, bending_stiffness: float,
+                        mass_per_length: float, casing_stiffness: float, friction: float, speed: float) -> float:
+    """Eq. (20) for one penetration: the compiled kernel behind :func:`normal_force`."""
+    if not delta > 0.0:
+        return 0.0
+    L, mu = length, friction
+    alpha = (root_radius + L) / L
+    g1 = (3.0 * bending_stiffness / L**3
+          + mass_per_length * speed**2 * (81.0 / 280.0 * L + 3.0 / 8.0 * root_radius)) / casing_stiffness
+    d = delta / L
+    root = np.sqrt(5.0 * g1 * (g1 + 4.0 / alpha * d) + 12.0 * mu**2 * d)
+    numerator = -5.0 * (alpha * g1 - 2.0 * d) + np.sqrt(5.0) * alpha * root
+    denominator = 20.0 * g1 - 10.0 / alpha * d + 6.0 * alpha * mu**2
+    return L * g1 * casing_stiffness * numerator / denominator
 
 
 def normal_force(delta: np.ndarray | float, law: RubLaw, speed: float) -> np.ndarray:
     """Magnitude of the normal rub force, Eq. (20); zero for δ <= 0, ≈ k_c δ as δ → 0⁺."""
     delta = np.asarray(delta, dtype=float)
-    L, k, mu = law.length, law.casing_stiffness, law.friction
-    alpha = (law.root_radius + L) / L
-    g1 = law.gamma1(speed)
-    d = np.clip(delta, 0.0, None) / L
-    root = np.sqrt(5.0 * g1 * (g1 + 4.0 / alpha * d) + 12.0 * mu**2 * d)
-    numerator = -5.0 * (alpha * g1 - 2.0 * d) + np.sqrt(5.0) * alpha * root
-    denominator = 20.0 * g1 - 10.0 / alpha * d + 6.0 * alpha * mu**2
-    force = L * g1 * k * numerator / denominator
-    return np.where(delta > 0.0, force, 0.0)
+    force = [normal_force_scalar(d, law.length, law.root_radius, law.bending_stiffness, law.mass_per_length,
+                                 law.casing_stiffness, law.friction, speed) for d in delta.ravel()]
+    return np.array(force).reshape(delta.shape)
+
+
+# columns of RubGeometry.blade_real
+GAP, ANGLE, COS_STAGGER, LENGTH, ROOT_RADIUS, BENDING_STIFFNESS, MASS_PER_LENGTH, CASING_STIFFNESS, FRICTION = range(9)
+# rows of the contact diagnostics
+PENETRATION, NORMAL, TANGENTIAL = range(3)
+
+
+@dataclass(frozen=True)
+class RubGeometry:
+    """Where the rub forces act in the global vector, as plain arrays for the compiled kernel.
+
+    ``dofs``: the disk's X, Y, θZ (-1 where restrained) and the casing's X, Y;
+    ``blade_start``: each blade's first longitudinal coordinate (its bending ones follow);
+    ``rubbing``: 1 where the blade may touch the casing; ``eccentricity``: e_c = (g0 + δ0, 0).
+    """
+
+    dofs: np.ndarray           # int64 (5,)
+    blade_start: np.ndarray    # int64 (n_blades,)
+    blade_modes: np.ndarray    # int64 (n_blades,)
+    rubbing: np.ndarray        # int64 (n_blades,)
+    blade_real: np.ndarray     # float64 (n_blades, 9), columns GAP … FRICTION
+    tip: np.ndarray            # float64 (n_blades, n_max): φ(L)
+    k_axial_force: np.ndarray  # float64 (n_blades, n_max, n_max)
+    eccentricity: np.ndarray   # float64 (2,)
+    disk_radius: float
+
+    def arrays(self) -> tuple:
+        return (self.dofs, self.blade_start, self.blade_modes, self.rubbing, self.blade_real, self.tip,
+                self.k_axial_force, self.eccentricity, self.disk_radius)
+
+
+@njit(cache=True)
+def rub_forces(theta: float, speed: float, q: np.ndarray, geometry: tuple, force: np.ndarray,
+               diagnostics: np.ndarray) -> bool:
+    """The rub forces on the global vector at disk angle θ, into ``force``; True if any blade touches.
+
+    ``diagnostics`` receives each blade's penetration, F_n and F_t (rows PENETRATION, NORMAL, TANGENTIAL).
+    """
+    dofs, blade_start, blade_modes, rubbing, real, tip, k_axial_force, ecc, disk_radius = geometry
+    force[:] = 0.0
+    diagnostics[:, :] = 0.0
+    twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
+    rel_x = q[dofs[0]] - q[dofs[3]] + ecc[0]
+    rel_y = q[dofs[1]] - q[dofs[4]] + ecc[1]
+    touching = False
+    for b in range(blade_start.size):
+        start, n = blade_start[b], blade_modes[b]
+        u_tip = 0.0
+        for j in range(n):
+            u_tip += tip[b, j] * q[start + j]
+        angle = theta + real[b, ANGLE] + twist
+        c, s = np.cos(angle), np.sin(angle)
+        delta = rel_x * c + rel_y * s + u_tip - real[b, GAP]
+        diagnostics[PENETRATION, b] = delta
+        if rubbing[b] == 0 or not delta > 0.0:
+            continue
+        touching = True
+        fn = normal_force_scalar(delta, real[b, LENGTH], real[b, ROOT_RADIUS], real[b, BENDING_STIFFNESS],
+                                 real[b, MASS_PER_LENGTH], real[b, CASING_STIFFNESS], real[b, FRICTION], speed)
+        ft = real[b, FRICTION] * fn
+        diagnostics[NORMAL, b], diagnostics[TANGENTIAL, b] = fn, ft
+        fx, fy = -fn * c + ft * s, -fn * s - ft * c   # on the tip: -F_n e_r - F_t e_t
+        force[dofs[0]] += fx
+        force[dofs[1]] += fy
+        if dofs[2] >= 0:
+            force[dofs[2]] -= (disk_radius + real[b, LENGTH]) * ft
+        force[dofs[3]] -= fx
+        force[dofs[4]] -= fy
+        vs = start + n
+        for j in range(n):
+            force[start + j] -= fn * tip[b, j]
+            # friction bends the blade; the normal force compresses it: geometric softening
+            axial = 0.0
+            for k in range(n):
+                axial += k_axial_force[b, j, k] * q[vs + k]
+            force[vs + j] += -ft * real[b, COS_STAGGER] * tip[b, j] + fn * axial
+    return touching

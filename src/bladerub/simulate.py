@@ -24,7 +24,7 @@ from .kinematics import CONST, TZ, X, Y, harmonic_basis, shift_harmonics
 from .modes import RPM, natural_modes
 from .newmark import NewmarkState, initial_state, integrate
 from .presets import read_text
-from .rub import RubLaw, normal_force
+from .rub import GAP, PENETRATION, RubGeometry, rub_forces
 
 
 @dataclass(frozen=True)
@@ -160,25 +160,39 @@ class RubbingRotor:
         disk = system.bladed_disk
         self.disk_dofs = position[node_dofs(disk.node)] if disk is not None else None
         self.blade_slices = []
-        self.rub_laws = []
-        self.gaps = []
         offset = 6 * system.shaft.n_nodes
-        casing = system.casing
-        for bm, blade in zip(m.blade_models, system.blades.blades if system.blades else ()):
-            start = position[offset]
-            self.blade_slices.append((start, bm))
-            mat = blade.material
-            self.rub_laws.append(RubLaw(blade.length, disk.radius,
-                                        mat.youngs_modulus * blade.width * blade.thickness**3 / 12.0,
-                                        mat.density * blade.width * blade.thickness, casing.kx,
-                                        casing.friction_coefficient))
-            self.gaps.append(casing.radius - (disk.radius + blade.length))
+        for bm in m.blade_models:
+            self.blade_slices.append((int(position[offset]), bm))
             offset += bm.n_dof
-        self.g0 = min(self.gaps) if self.gaps else 0.0
-        self.eccentricity = np.array([self.g0 + case.delta0, 0.0])
-        self.blade_angles = np.array([np.deg2rad(b.angle_deg) for b in system.blades.blades]) if system.blades else np.zeros(0)
-        self.rubbing = np.array([b - 1 for b in case.rubbing_blades], dtype=int)
+        self.geometry = self._rub_geometry(case)
         self.last_contact = np.zeros((3, len(self.blade_slices)))  # penetration, F_n, F_t
+
+    def _rub_geometry(self, case: Case) -> RubGeometry:
+        system, casing = self.system, self.system.casing
+        blades = system.blades.blades if system.blades else ()
+        n_b = len(blades)
+        n_max = max((bm.n_modes for _, bm in self.blade_slices), default=1)
+        real = np.zeros((n_b, 9))
+        tip = np.zeros((n_b, n_max))
+        k_axial_force = np.zeros((n_b, n_max, n_max))
+        disk_radius = system.bladed_disk.radius if n_b else 0.0
+        for b, ((start, bm), blade) in enumerate(zip(self.blade_slices, blades)):
+            mat = blade.material
+            real[b] = (casing.radius - (disk_radius + blade.length), np.deg2rad(blade.angle_deg), np.cos(bm.stagger),
+                       blade.length, disk_radius, mat.youngs_modulus * blade.width * blade.thickness**3 / 12.0,
+                       mat.density * blade.width * blade.thickness, casing.kx, casing.friction_coefficient)
+            tip[b, :bm.n_modes] = bm.tip
+            k_axial_force[b, :bm.n_modes, :bm.n_modes] = bm.k_axial_force
+        g0 = real[:, GAP].min() if n_b else 0.0
+        dd = self.disk_dofs if n_b else np.full(6, -1)
+        rubbing = np.zeros(n_b, dtype=np.int64)
+        rubbing[[b - 1 for b in case.rubbing_blades]] = 1
+        return RubGeometry(
+            dofs=np.array([dd[X], dd[Y], dd[TZ], *self.casing_dofs], dtype=np.int64),
+            blade_start=np.array([s for s, _ in self.blade_slices], dtype=np.int64),
+            blade_modes=np.array([bm.n_modes for _, bm in self.blade_slices], dtype=np.int64),
+            rubbing=rubbing, blade_real=real, tip=tip, k_axial_force=k_axial_force,
+            eccentricity=np.array([g0 + case.delta0, 0.0]), disk_radius=float(disk_radius))
 
     def theta(self, t: float) -> float:
         return self.speed * t
@@ -207,48 +221,13 @@ class RubbingRotor:
 
     def penetration(self, t: float, q: np.ndarray) -> np.ndarray:
         """δ_i of every blade (whether or not it may rub)."""
-        if not self.blade_slices:
-            return np.zeros(0)
-        dd = self.disk_dofs
-        twist = q[dd[TZ]] if dd[TZ] >= 0 else 0.0
-        angles = self.theta(t) + self.blade_angles + twist
-        rel = np.array([q[dd[X]], q[dd[Y]]]) - q[self.casing_dofs] + self.eccentricity
-        u_tip = np.array([self.tip_values(q, b)[0] for b in range(len(self.blade_slices))])
-        return rel[0] * np.cos(angles) + rel[1] * np.sin(angles) + u_tip - np.array(self.gaps)
+        self.contact_force(t, q, q)
+        return self.last_contact[PENETRATION].copy()
 
     def contact_force(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         f = np.zeros(self.n_dof)
-        self.last_contact[:] = 0.0
-        if self.rubbing.size == 0:
-            return f
-        delta = self.penetration(t, q)
-        self.last_contact[0] = delta
-        dd = self.disk_dofs
-        twist = q[dd[TZ]] if dd[TZ] >= 0 else 0.0
-        disk_radius = self.system.bladed_disk.radius
-        for b in self.rubbing:
-            if delta[b] <= 0.0:
-                continue
-            law = self.rub_laws[b]
-            fn = float(normal_force(delta[b], law, self.speed))
-            ft = law.friction * fn
-            self.last_contact[1, b], self.last_contact[2, b] = fn, ft
-            angle = self.theta(t) + self.blade_angles[b] + twist
-            c, s = np.cos(angle), np.sin(angle)
-            fx, fy = -fn * c + ft * s, -fn * s - ft * c   # on the tip: -F_n e_r - F_t e_t
-            f[dd[X]] += fx
-            f[dd[Y]] += fy
-            if dd[TZ] >= 0:
-                f[dd[TZ]] -= (disk_radius + law.length) * ft
-            f[self.casing_dofs] -= (fx, fy)
-            start, bm = self.blade_slices[b]
-            n = bm.n_modes
-            cb = np.cos(bm.stagger)
-            f[start:start + n] -= fn * bm.tip
-            vs = slice(start + n, start + 2 * n)
-            f[vs] -= ft * cb * bm.tip
-            # the normal force compresses the blade: geometric softening of its bending
-            f[vs] += fn * (bm.k_axial_force @ q[vs])
+        if self.blade_slices:
+            rub_forces(self.theta(t), self.speed, q, self.geometry.arrays(), f, self.last_contact)
         return f
 
     def static_state(self) -> tuple[np.ndarray, np.ndarray]:
