@@ -22,9 +22,10 @@ from .config import System, load_system
 from .errors import ConfigError
 from .kinematics import CONST, TZ, X, Y, harmonic_basis, shift_harmonics
 from .modes import RPM, natural_modes
-from .newmark import NewmarkState, initial_state, integrate
+from .fastnewmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
+from .newmark import ContactIterationError, NewmarkState, initial_state, integrate
 from .presets import read_text
-from .rub import GAP, PENETRATION, RubGeometry, rub_forces
+from .rub import GAP, NORMAL, PENETRATION, TANGENTIAL, RubGeometry, rub_forces
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,7 @@ class RunOptions:
     output_every: int = 5     # record every n-th step (5 kHz at the default dt)
     gamma: float = 0.5
     beta: float = 0.25
+    integrator: str = "compiled"  # or "reference": dense matrices and a dense solve every step
 
 
 @dataclass(frozen=True)
@@ -214,11 +216,6 @@ class RubbingRotor:
         rhs = basis @ (self.force_h - self.damping_h @ v - self.stiffness_h @ q)
         return lhs, rhs
 
-    def tip_values(self, q: np.ndarray, b: int) -> tuple[float, float]:
-        start, bm = self.blade_slices[b]
-        n = bm.n_modes
-        return float(bm.tip @ q[start:start + n]), float(bm.tip @ q[start + n:start + 2 * n])
-
     def penetration(self, t: float, q: np.ndarray) -> np.ndarray:
         """δ_i of every blade (whether or not it may rub)."""
         self.contact_force(t, q, q)
@@ -235,92 +232,170 @@ class RubbingRotor:
         return np.linalg.solve(self.stiffness_h[CONST], self.force_h[CONST]), np.zeros(self.n_dof)
 
 
+INTEGRATORS = ("compiled", "reference")
+
+
+def recorded_channels(rotor: RubbingRotor, node: int) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Names and rows of the outputs that are linear in q (then in the acceleration)."""
+    n = rotor.n_dof
+    dofs = rotor._position[node_dofs(node)]
+    names, rows = [], []
+
+    def add(name, row):
+        names.append(name)
+        rows.append(row)
+
+    for name, d in (("rotor_x", dofs[X]), ("rotor_y", dofs[Y]), ("rotor_theta_z", dofs[TZ]),
+                    ("casing_x", rotor.casing_dofs[0]), ("casing_y", rotor.casing_dofs[1])):
+        row = np.zeros(n)
+        if d >= 0:
+            row[d] = 1.0
+        add(name, row)
+    for kind, part in (("blade_elongation", 0), ("blade_bending", 1)):
+        for start, bm in rotor.blade_slices:
+            row = np.zeros(n)
+            first = start + part * bm.n_modes
+            row[first:first + bm.n_modes] = bm.tip
+            add(kind, row)
+    on_acc = np.zeros((1, n))
+    on_acc[0, rotor.casing_dofs[0]] = 1.0
+    return names + ["casing_x_acc"], np.array(rows), on_acc
+
+
+class Diverged(FloatingPointError):
+    """The integration produced non-finite values; ``recorded`` rows were kept."""
+
+    def __init__(self, message: str, recorded: int):
+        super().__init__(message)
+        self.recorded = recorded
+
+
 def simulate(case: Case, run: RunOptions | None = None, progress: bool = False) -> xr.Dataset:
     """Integrate one case past its transient and return the recorded signals."""
     run = run or case.run
+    if run.integrator not in INTEGRATORS:
+        raise ConfigError("integrator", run.integrator, f"one of {', '.join(INTEGRATORS)}")
     system = load_system(case.system)
     rotor = RubbingRotor(system, case)
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
-    record_time = n_rev / f_r
     n_transient = int(round(run.transient / run.dt))
-    n_record = int(round(record_time / run.dt / run.output_every)) * run.output_every
-    n_out = n_record // run.output_every
+    n_out = int(round(n_rev / f_r / run.dt / run.output_every))
+    n_steps = n_transient + n_out * run.output_every
+    names, on_q, on_acc = recorded_channels(rotor, case.output_node)
+    n_b = len(rotor.blade_slices)
+    rows = np.zeros((n_out, on_q.shape[0] + on_acc.shape[0] + 3 * n_b))
+    times = run.dt * (n_transient + run.output_every * np.arange(1, n_out + 1))
 
     q0, v0 = rotor.static_state()
     state = initial_state(rotor, 0.0, q0, v0)
-    node = rotor._position[node_dofs(case.output_node)]
-    n_b = len(rotor.blade_slices)
-    out = {k: np.zeros(n_out) for k in ("time", "rotor_x", "rotor_y", "rotor_theta_z", "casing_x", "casing_y",
-                                        "casing_x_acc")}
-    blade_out = {k: np.zeros((n_b, n_out)) for k in ("blade_bending", "blade_elongation", "penetration",
-                                                     "normal_force", "tangential_force")}
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n_transient + n_record, unit="step", unit_scale=True, desc=case.name, mininterval=0.5)
-
-    def record(s: NewmarkState) -> None:
-        if bar is not None and s.step % 1000 == 0:
-            bar.update(1000)
-        k = s.step - n_transient
-        if k <= 0 or k % run.output_every:
-            return
-        i = k // run.output_every - 1
-        if i >= n_out:
-            return
-        out["time"][i] = s.t
-        out["rotor_x"][i] = s.q[node[X]]
-        out["rotor_y"][i] = s.q[node[Y]]
-        out["rotor_theta_z"][i] = s.q[node[TZ]] if node[TZ] >= 0 else 0.0
-        out["casing_x"][i], out["casing_y"][i] = s.q[rotor.casing_dofs]
-        out["casing_x_acc"][i] = s.a[rotor.casing_dofs[0]]
-        rotor.contact_force(s.t, s.q, s.v)
-        delta = rotor.penetration(s.t, s.q)
-        for b in range(n_b):
-            u_tip, v_tip = rotor.tip_values(s.q, b)
-            blade_out["blade_bending"][b, i] = v_tip
-            blade_out["blade_elongation"][b, i] = u_tip
-            blade_out["penetration"][b, i] = delta[b]
-        blade_out["normal_force"][:, i] = rotor.last_contact[1]
-        blade_out["tangential_force"][:, i] = rotor.last_contact[2]
-
+        bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=case.name, mininterval=0.5)
     try:
-        integrate(rotor, state, run.dt, n_transient + n_record, on_step=record, gamma=run.gamma, beta=run.beta)
+        integrate_recorded(rotor, run, state, n_steps, Recording(n_transient, run.output_every, on_q, on_acc), rows,
+                           on_chunk=(lambda s, done: bar.update(done)) if bar is not None else None)
     finally:
         if bar is not None:
             bar.close()
+    return _result_dataset(case, run, system, rotor, names, rows, times, n_rev)
+
+
+def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState, n_steps: int,
+                       recording: Recording, rows: np.ndarray, on_chunk=None, chunk: int = 20000) -> NewmarkState:
+    """Integrate up to step ``n_steps`` from ``state``, recording into ``rows``; returns the last state.
+
+    ``on_chunk(state, steps_done)`` is called after each chunk of steps. ``run.integrator`` picks
+    the compiled loop or the plain reference (dense matrices, dense solve every step); both
+    record the same rows.
+    """
+    if run.integrator == "reference":
+        return _integrate_reference(rotor, run, state, n_steps, recording, rows, on_chunk, chunk)
+    stepper = CompiledNewmark(rotor.mass_h, rotor.damping_h, rotor.stiffness_h, rotor.force_h,
+                              rotor.disk_dofs if rotor.disk_dofs is not None else np.zeros(0, dtype=np.int64),
+                              [np.arange(s, s + bm.n_dof) for s, bm in rotor.blade_slices],
+                              rotor.geometry.arrays(), len(rotor.blade_slices), rotor.speed, run.dt,
+                              run.gamma, run.beta)
+    q, v, a = state.q.copy(), state.v.copy(), state.a.copy()
+    clock, step = np.array([state.t]), np.array([state.step], dtype=np.int64)
+    while step[0] < n_steps:
+        before = int(step[0])
+        status = stepper.advance(q, v, a, clock, step, min(chunk, n_steps - before), recording, rows)
+        if status == CONTACT_NOT_CONVERGED:
+            raise ContactIterationError(f"the contact force did not converge at t = {clock[0]:.6g} s")
+        if status == DIVERGED:
+            done = max(0, (int(step[0]) - recording.first_step) // recording.every)
+            raise Diverged(f"the solution diverged at t = {clock[0]:.6g} s (step {int(step[0])})", done)
+        state = NewmarkState(int(step[0]), float(clock[0]), q.copy(), v.copy(), a.copy())
+        if on_chunk is not None:
+            on_chunk(state, int(step[0]) - before)
+    return state
+
+
+def _integrate_reference(rotor, run, state, n_steps, recording, rows, on_chunk, chunk):
+    on_q, on_acc = recording.on_q, recording.on_acc
+    n_lin = on_q.shape[0] + on_acc.shape[0]
+
+    def record(s: NewmarkState) -> None:
+        k = s.step - recording.first_step
+        if k > 0 and k % recording.every == 0 and k // recording.every <= rows.shape[0]:
+            row = rows[k // recording.every - 1]
+            row[:on_q.shape[0]] = on_q @ s.q
+            row[on_q.shape[0]:n_lin] = on_acc @ s.a
+            rotor.contact_force(s.t, s.q, s.v)
+            row[n_lin:] = rotor.last_contact.ravel()
+
+    while state.step < n_steps:
+        before = state.step
+        state = integrate(rotor, state, run.dt, min(chunk, n_steps - before), on_step=record, gamma=run.gamma,
+                          beta=run.beta)
+        if on_chunk is not None:
+            on_chunk(state, state.step - before)
+    return state
+
+
+def _result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Dataset:
+    n_b = len(rotor.blade_slices)
+    n_lin = len(names)
+    column = {}
+    for i, name in enumerate(names):
+        column.setdefault(name, []).append(rows[:, i])
+    diag = rows[:, n_lin:].reshape(-1, 3, n_b)
+    signal = {name: np.array(cols) for name, cols in column.items()}
     text, _ = read_text(case.system)
     modes = natural_modes(rotor.model, case.speed_rpm, count=24)
     casing = system.casing
+    blade_signal = {name: signal[name] if name in signal else np.zeros((0, len(times)))
+                    for name in ("blade_bending", "blade_elongation")}
     ds = xr.Dataset(
         {
-            "rotor_x": ("time", out["rotor_x"], {"units": "m", "long_name": f"rotor X at node {case.output_node}"}),
-            "rotor_y": ("time", out["rotor_y"], {"units": "m", "long_name": f"rotor Y at node {case.output_node}"}),
-            "rotor_theta_z": ("time", out["rotor_theta_z"],
+            "rotor_x": ("time", signal["rotor_x"][0], {"units": "m", "long_name": f"rotor X at node {case.output_node}"}),
+            "rotor_y": ("time", signal["rotor_y"][0], {"units": "m", "long_name": f"rotor Y at node {case.output_node}"}),
+            "rotor_theta_z": ("time", signal["rotor_theta_z"][0],
                               {"units": "rad", "long_name": f"rotor twist θZ at node {case.output_node}"}),
-            "casing_x": ("time", out["casing_x"], {"units": "m"}),
-            "casing_y": ("time", out["casing_y"], {"units": "m"}),
-            "casing_x_acc": ("time", out["casing_x_acc"], {"units": "m/s^2", "long_name": "casing X acceleration"}),
-            "blade_bending": (("blade", "time"), blade_out["blade_bending"],
+            "casing_x": ("time", signal["casing_x"][0], {"units": "m"}),
+            "casing_y": ("time", signal["casing_y"][0], {"units": "m"}),
+            "casing_x_acc": ("time", signal["casing_x_acc"][0], {"units": "m/s^2", "long_name": "casing X acceleration"}),
+            "blade_bending": (("blade", "time"), blade_signal["blade_bending"],
                               {"units": "m", "long_name": "blade tip bending v(L)"}),
-            "blade_elongation": (("blade", "time"), blade_out["blade_elongation"],
+            "blade_elongation": (("blade", "time"), blade_signal["blade_elongation"],
                                  {"units": "m", "long_name": "blade tip longitudinal u(L)"}),
-            "penetration": (("blade", "time"), blade_out["penetration"], {"units": "m"}),
-            "normal_force": (("blade", "time"), blade_out["normal_force"], {"units": "N"}),
-            "tangential_force": (("blade", "time"), blade_out["tangential_force"], {"units": "N"}),
+            "penetration": (("blade", "time"), diag[:, PENETRATION].T, {"units": "m"}),
+            "normal_force": (("blade", "time"), diag[:, NORMAL].T, {"units": "N"}),
+            "tangential_force": (("blade", "time"), diag[:, TANGENTIAL].T, {"units": "N"}),
             "natural_frequency_hz": ("mode", modes.frequency_hz.values,
                                      {"units": "Hz", "long_name": "rotor-blade natural frequencies at this speed"}),
             "natural_family": ("mode", modes.family.values),
             "casing_frequency_hz": ("casing_direction", np.sqrt([casing.kx / casing.mass, casing.ky / casing.mass])
                                     / (2 * np.pi), {"units": "Hz"}),
         },
-        coords={"time": ("time", out["time"], {"units": "s"}), "blade": np.arange(1, n_b + 1),
+        coords={"time": ("time", times, {"units": "s"}), "blade": np.arange(1, n_b + 1),
                 "mode": modes.mode.values, "casing_direction": ["X", "Y"]},
         attrs={
-            "case": case.name, "speed_rpm": case.speed_rpm, "f_r_hz": f_r, "delta0_um": case.delta0_um,
-            "rubbing_blades": json.dumps(list(case.rubbing_blades)), "output_node": case.output_node,
-            "n_blades": n_b, "revolutions": n_rev,
+            "case": case.name, "speed_rpm": case.speed_rpm, "f_r_hz": case.speed_rpm / 60.0,
+            "delta0_um": case.delta0_um, "rubbing_blades": json.dumps(list(case.rubbing_blades)),
+            "output_node": case.output_node, "n_blades": n_b, "revolutions": n_rev,
             "run_options": json.dumps(asdict(run)), "system_toml": text, "bladerub_version": __version__,
         },
     )

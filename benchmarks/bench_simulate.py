@@ -1,0 +1,110 @@
+"""Time integration speed: the compiled integrator against the dense reference, in one run.
+
+    python benchmarks/bench_simulate.py [--steps 200000] [--reference-steps 10000] [--dt 1e-5]
+                                        [--memory-duration 10] [--json]
+
+Case 4 (four blades rubbing) on the test-rig preset at its full model size. Both integrators
+start from the same static state and record every 5th step; ``max_rel_diff`` compares them over
+the reference's steps, channel by channel (largest difference over the channel's largest value).
+``peak_rss_mb`` is the peak memory of a separate process running ``simulate`` on case 4 for
+``--memory-duration`` seconds of physical time with the compiled integrator.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from bladerub.config import load_system  # noqa: E402
+from bladerub.fastnewmark import Recording  # noqa: E402
+from bladerub.newmark import initial_state  # noqa: E402
+from bladerub.simulate import (BUILTIN_CASES, RubbingRotor, RunOptions, integrate_recorded,  # noqa: E402
+                               recorded_channels)
+
+RECORD_EVERY = 5
+
+
+def timed_run(rotor: RubbingRotor, integrator: str, dt: float, n_steps: int) -> tuple[float, np.ndarray]:
+    run = RunOptions(dt=dt, integrator=integrator)
+    _, on_q, on_acc = recorded_channels(rotor, BUILTIN_CASES["case4"].output_node)
+    rows = np.zeros((n_steps // RECORD_EVERY, on_q.shape[0] + on_acc.shape[0] + 3 * len(rotor.blade_slices)))
+    state = initial_state(rotor, 0.0, *rotor.static_state())
+    start = time.perf_counter()
+    integrate_recorded(rotor, run, state, n_steps, Recording(0, RECORD_EVERY, on_q, on_acc), rows)
+    return time.perf_counter() - start, rows
+
+
+def max_relative_difference(rows: np.ndarray, reference: np.ndarray) -> float:
+    scale = np.abs(reference).max(axis=0)
+    diff = np.abs(rows - reference).max(axis=0)
+    return float(np.max(np.where(scale > 0, diff / np.where(scale > 0, scale, 1.0), diff)))
+
+
+def memory_of_long_run(duration: float, dt: float) -> float:
+    code = (
+        "import resource, sys\n"
+        "from bladerub.simulate import BUILTIN_CASES, RunOptions, simulate\n"
+        f"simulate(BUILTIN_CASES['case4'], RunOptions(duration={duration}, transient=0.0, dt={dt}))\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return int(out.stdout.split()[-1]) / 1024.0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--steps", type=int, default=200_000, help="steps of the compiled integrator")
+    p.add_argument("--reference-steps", type=int, default=10_000, help="steps of the reference integrator")
+    p.add_argument("--dt", type=float, default=1e-5)
+    p.add_argument("--memory-duration", type=float, default=10.0,
+                   help="physical seconds of the memory run (0 to skip)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    args = p.parse_args(argv)
+    if args.reference_steps > args.steps:
+        p.error("--reference-steps must not exceed --steps")
+
+    case = BUILTIN_CASES["case4"]
+    rotor = RubbingRotor(load_system(case.system), case)
+    timed_run(rotor, "compiled", args.dt, 1000)            # compile (or load the cache) first
+    fast_s, fast_rows = timed_run(rotor, "compiled", args.dt, args.steps)
+    ref_s, ref_rows = timed_run(rotor, "reference", args.dt, args.reference_steps)
+    result = {
+        "case": case.name,
+        "n_dof": rotor.n_dof,
+        "dt_s": args.dt,
+        "steps": args.steps,
+        "reference_steps": args.reference_steps,
+        "steps_per_s": args.steps / fast_s,
+        "reference_steps_per_s": args.reference_steps / ref_s,
+        "sim_s_per_wall_s": args.steps * args.dt / fast_s,
+        "speedup": (args.steps / fast_s) / (args.reference_steps / ref_s),
+        "max_rel_diff": max_relative_difference(fast_rows[:len(ref_rows)], ref_rows),
+        "benchmark_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "memory_duration_s": args.memory_duration,
+        "peak_rss_mb": memory_of_long_run(args.memory_duration, args.dt) if args.memory_duration > 0 else None,
+    }
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"case 4 on the test rig: {rotor.n_dof} DOF, dt = {args.dt:g} s")
+    print(f"  compiled : {result['steps_per_s']:10,.0f} steps/s over {args.steps:,} steps "
+          f"({result['sim_s_per_wall_s']:.2f} s simulated per wall second)")
+    print(f"  reference: {result['reference_steps_per_s']:10,.0f} steps/s over {args.reference_steps:,} steps")
+    print(f"  speed-up : {result['speedup']:.1f}x")
+    print(f"  largest relative difference over {args.reference_steps:,} steps: {result['max_rel_diff']:.2e}")
+    if result["peak_rss_mb"] is not None:
+        print(f"  peak memory of a {args.memory_duration:g} s run: {result['peak_rss_mb']:.0f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

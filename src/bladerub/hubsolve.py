@@ -1,0 +1,257 @@
+"""Fast solution of A(θ) x = r for angle-periodic matrices whose variation meets at a few DOFs.
+
+A(θ) = Σ_h b_h(θ) A_h on the basis b = (1, cos θ, sin θ, cos 2θ, sin 2θ). The solver needs this
+structure, and checks it:
+
+- a small set of *hub* DOFs (a disk node's six) where the θ-dependent terms of the core meet;
+- *leaves* (blades), each with a constant block of its own, coupled to the rest only through
+  the hub, and to the hub by θ-dependent blocks;
+- a constant *core* (shaft, casing, and the hub itself up to its θ-dependent part).
+
+Eliminating the leaves gives a core matrix that differs from a constant one only in its hub
+block: S(θ) = base + E Δ(θ) Eᵀ, with Δ a 6 × 6 harmonic polynomial. So everything large is
+factorised once, and each angle costs a 6 × 6 factorisation (Woodbury's identity). The leaf
+condensation B(θ) A_LL⁻¹ C(θ) is a product of two harmonic series; its terms B_h A_LL⁻¹ C_k are
+precomputed.
+
+The numbers a solve works with are plain arrays in a tuple (:meth:`HubLeafSolver.arrays`) so that
+compiled step loops can call :func:`factor_at` and :func:`solve` directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+# Reassociation lets the compiler vectorise the dot products; no flag that assumes finite values,
+# so that a diverging run still shows its NaN.
+FAST = {"reassoc", "contract", "nsz"}
+
+
+class StructureError(ValueError):
+    """The matrices do not have the hub-and-leaves structure this solver needs."""
+
+
+@dataclass(frozen=True)
+class HubLeafSolver:
+    core: np.ndarray        # int64 (n_c,): global indices of the core DOFs
+    leaf: np.ndarray        # int64 (n_l,): global indices of all leaf DOFs, leaf by leaf
+    hub: np.ndarray         # int64 (n_h,): positions of the hub DOFs inside the core vector
+    leaf_start: np.ndarray  # int64 (n_leaves + 1,): where each leaf starts inside the leaf vector
+    leaf_inverse: np.ndarray  # (n_leaves, m, m): each leaf block's inverse, zero-padded to the largest
+    harmonics: np.ndarray   # int64: the harmonics h whose coupling blocks B_h, C_h are not zero
+    coupling_hl: np.ndarray  # (n_harm, n_h, n_l): B_h = A_h[hub, leaf]
+    leaf_coupling: np.ndarray  # (n_harm, n_l, n_h): W_h = A_LL⁻¹ C_h, C_h = A_h[leaf, hub]
+    hub_terms: np.ndarray   # (5, n_h, n_h): the θ-dependent hub block, with P_00 added to h = 0
+    condensed: np.ndarray   # (n_harm, n_harm, n_h, n_h): P_hk = B_h A_LL⁻¹ C_k
+    base_inverse: np.ndarray  # (n_c, n_c): the constant condensed core matrix, inverted
+    hub_columns: np.ndarray   # (n_c, n_h): base⁻¹ E
+    hub_block: np.ndarray     # (n_h, n_h): Eᵀ base⁻¹ E
+
+    def arrays(self) -> tuple:
+        return (self.core, self.leaf, self.hub, self.leaf_start, self.leaf_inverse, self.harmonics,
+                self.coupling_hl, self.leaf_coupling, self.hub_terms, self.condensed, self.base_inverse,
+                self.hub_columns, self.hub_block)
+
+
+def hub_leaf_solver(matrix_h: np.ndarray, hub: np.ndarray, leaves: list[np.ndarray]) -> HubLeafSolver:
+    """Precompute the solver for A(θ) = Σ b_h(θ) matrix_h[h]; raises StructureError if it does not apply."""
+    n = matrix_h.shape[1]
+    hub = np.asarray(hub, dtype=np.int64)
+    leaves = [np.asarray(leaf, dtype=np.int64) for leaf in leaves]
+    leaf = np.concatenate(leaves) if leaves else np.zeros(0, dtype=np.int64)
+    in_leaf = np.zeros(n, dtype=bool)
+    in_leaf[leaf] = True
+    if in_leaf[hub].any() or len(set(leaf.tolist())) != leaf.size:
+        raise StructureError("the hub and the leaves must be disjoint and the leaves must not overlap")
+    core = np.flatnonzero(~in_leaf)
+
+    allowed = np.zeros((n, n), dtype=bool)
+    allowed[np.ix_(hub, hub)] = True
+    allowed[np.ix_(hub, leaf)] = True
+    allowed[np.ix_(leaf, hub)] = True
+    if np.any(matrix_h[1:][:, ~allowed] != 0.0):
+        raise StructureError("θ-dependent terms outside the hub and its couplings to the leaves")
+    constant = matrix_h[0]
+    owner = np.full(n, -1)
+    for i, l in enumerate(leaves):
+        owner[l] = i
+    rows, cols = np.nonzero(constant)
+    leaf_rows = owner[rows] >= 0
+    bad = leaf_rows & (owner[cols] != owner[rows]) & ~np.isin(cols, hub)
+    bad |= ~leaf_rows & (owner[cols] >= 0) & ~np.isin(rows, hub)
+    if bad.any():
+        raise StructureError("a leaf is coupled to something other than itself and the hub")
+
+    leaf_start = np.concatenate([[0], np.cumsum([l.size for l in leaves])]).astype(np.int64)
+    inverses = [np.linalg.inv(constant[np.ix_(l, l)]) for l in leaves]
+    m = max((x.shape[0] for x in inverses), default=0)
+    leaf_inverse = np.zeros((len(inverses), m, m))
+    for i, x in enumerate(inverses):
+        leaf_inverse[i, :x.shape[0], :x.shape[0]] = x
+
+    def apply_leaf_inverse(x):
+        out = np.empty_like(x)
+        for i, inv in enumerate(inverses):
+            out[leaf_start[i]:leaf_start[i + 1]] = inv @ x[leaf_start[i]:leaf_start[i + 1]]
+        return out
+
+    b_all = matrix_h[:, hub][:, :, leaf]
+    c_all = matrix_h[:, leaf][:, :, hub]
+    harmonics = np.array([h for h in range(matrix_h.shape[0])
+                          if h == 0 or np.any(b_all[h] != 0.0) or np.any(c_all[h] != 0.0)], dtype=np.int64)
+    coupling_hl = np.ascontiguousarray(b_all[harmonics])
+    leaf_coupling = np.ascontiguousarray(np.stack([apply_leaf_inverse(c_all[h]) for h in harmonics]))
+    condensed = np.einsum("hil,klj->hkij", coupling_hl, leaf_coupling)
+
+    hub_core = np.searchsorted(core, hub)
+    base = constant[np.ix_(core, core)].copy()
+    base[np.ix_(hub_core, hub_core)] -= condensed[0, 0]
+    hub_terms = matrix_h[:, hub][:, :, hub].copy()
+    hub_terms[0] = condensed[0, 0]       # the constant hub part already sits in the base
+    base_inverse = np.linalg.inv(base)
+    hub_columns = np.ascontiguousarray(base_inverse[:, hub_core])
+    return HubLeafSolver(core=core, leaf=leaf, hub=hub_core.astype(np.int64), leaf_start=leaf_start,
+                         leaf_inverse=leaf_inverse, harmonics=harmonics, coupling_hl=coupling_hl,
+                         leaf_coupling=leaf_coupling, hub_terms=np.ascontiguousarray(hub_terms),
+                         condensed=np.ascontiguousarray(condensed), base_inverse=np.ascontiguousarray(base_inverse),
+                         hub_columns=hub_columns, hub_block=np.ascontiguousarray(base_inverse[np.ix_(hub_core, hub_core)]))
+
+
+@njit(cache=True)
+def harmonic_basis_into(theta: float, out: np.ndarray) -> None:
+    out[0] = 1.0
+    out[1], out[2] = np.cos(theta), np.sin(theta)
+    out[3], out[4] = np.cos(2.0 * theta), np.sin(2.0 * theta)
+
+
+def workspace(solver: HubLeafSolver) -> tuple:
+    """Scratch arrays for factor_at and solve."""
+    n_h, n_l, n_c = solver.hub.size, solver.leaf.size, solver.core.size
+    return (np.zeros((n_h, n_l)), np.zeros((n_l, n_h)), np.zeros((n_h, n_h)), np.zeros((n_h, n_h)),
+            np.zeros(n_h, dtype=np.int64), np.zeros(n_c), np.zeros(n_l), np.zeros(n_c), np.zeros(n_h), np.zeros(n_l),
+            np.zeros(n_h))
+
+
+@njit(cache=True, fastmath=FAST)
+def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
+    """Form the angle's hub-leaf couplings and factorise the 6 × 6 Woodbury matrix I + Δ Eᵀbase⁻¹E."""
+    (core, leaf, hub, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling, hub_terms, condensed,
+     base_inverse, hub_columns, hub_block) = arrays
+    b_theta, w_theta, delta, lu, pivot = work[0], work[1], work[2], work[3], work[4]
+    n_h, n_l = b_theta.shape
+    n_harm = harmonics.size
+    b_theta[:, :] = 0.0
+    w_theta[:, :] = 0.0
+    for a in range(n_harm):
+        bh = basis[harmonics[a]]
+        for i in range(n_h):
+            for l in range(n_l):
+                b_theta[i, l] += bh * coupling_hl[a, i, l]
+        for l in range(n_l):
+            for j in range(n_h):
+                w_theta[l, j] += bh * leaf_coupling[a, l, j]
+    for i in range(n_h):
+        for j in range(n_h):
+            d = 0.0
+            for h in range(5):
+                d += basis[h] * hub_terms[h, i, j]
+            for a in range(n_harm):
+                ba = basis[harmonics[a]]
+                for c in range(n_harm):
+                    d -= ba * basis[harmonics[c]] * condensed[a, c, i, j]
+            delta[i, j] = d
+    for i in range(n_h):
+        for j in range(n_h):
+            s = 1.0 if i == j else 0.0
+            for k in range(n_h):
+                s += delta[i, k] * hub_block[k, j]
+            lu[i, j] = s
+    # LU with partial pivoting, in place
+    for k in range(n_h):
+        p = k
+        for i in range(k + 1, n_h):
+            if abs(lu[i, k]) > abs(lu[p, k]):
+                p = i
+        pivot[k] = p
+        if p != k:
+            for j in range(n_h):
+                lu[k, j], lu[p, j] = lu[p, j], lu[k, j]
+        for i in range(k + 1, n_h):
+            lu[i, k] /= lu[k, k]
+            for j in range(k + 1, n_h):
+                lu[i, j] -= lu[i, k] * lu[k, j]
+
+
+@njit(cache=True, fastmath=FAST)
+def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
+    """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
+    (core, leaf, hub, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling, hub_terms, condensed,
+     base_inverse, hub_columns, hub_block) = arrays
+    b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
+    r_leaf = work[9]
+    n_h, n_l = b_theta.shape
+    n_c = core.size
+    # (loops index from 0 over slices: no wrap-around checks, so the compiler vectorises them)
+    for l in range(n_l):
+        r_leaf[l] = rhs[leaf[l]]
+    for i in range(n_c):
+        r_core[i] = rhs[core[i]]
+    # leaves alone: y = A_LL⁻¹ r_L, block by block
+    for b in range(leaf_start.size - 1):
+        first, m = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
+        block, r_b, y_b = leaf_inverse[b], r_leaf[first:first + m], y[first:first + m]
+        for r in range(m):
+            row = block[r]
+            acc = 0.0
+            for c in range(m):
+                acc += row[c] * r_b[c]
+            y_b[r] = acc
+    for i in range(n_h):
+        row = b_theta[i]
+        acc = 0.0
+        for l in range(n_l):
+            acc += row[l] * y[l]
+        r_core[hub[i]] -= acc
+    # the condensed core: base⁻¹, then Woodbury's correction on the hub
+    for i in range(n_c):
+        row = base_inverse[i]
+        acc = 0.0
+        for j in range(n_c):
+            acc += row[j] * r_core[j]
+        x_core[i] = acc
+    for i in range(n_h):
+        acc = 0.0
+        for j in range(n_h):
+            acc += delta[i, j] * x_core[hub[j]]
+        s[i] = acc
+    for k in range(n_h):
+        p = pivot[k]
+        if p != k:
+            s[k], s[p] = s[p], s[k]
+    for i in range(n_h):
+        for j in range(i):
+            s[i] -= lu[i, j] * s[j]
+    for i in range(n_h - 1, -1, -1):
+        for j in range(i + 1, n_h):
+            s[i] -= lu[i, j] * s[j]
+        s[i] /= lu[i, i]
+    for i in range(n_c):
+        row = hub_columns[i]
+        acc = 0.0
+        for j in range(n_h):
+            acc += row[j] * s[j]
+        x_core[i] -= acc
+        x[core[i]] = x_core[i]
+    x_hub = work[10]
+    for j in range(n_h):
+        x_hub[j] = x_core[hub[j]]
+    for l in range(n_l):
+        row = w_theta[l]
+        acc = 0.0
+        for j in range(n_h):
+            acc += row[j] * x_hub[j]
+        x[leaf[l]] = y[l] - acc

@@ -1,0 +1,103 @@
+"""The compiled integrator against the dense reference, and its parts against dense algebra."""
+
+import numpy as np
+import pytest
+
+from bladerub.config import load_system
+from bladerub.fastnewmark import SparseHarmonicResidual, residual_into
+from bladerub.hubsolve import StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
+from bladerub.kinematics import harmonic_basis
+from bladerub.simulate import BUILTIN_CASES, RubbingRotor, RunOptions, simulate
+
+SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x", "casing_y", "casing_x_acc", "blade_bending",
+           "blade_elongation", "penetration", "normal_force", "tangential_force")
+
+
+def short_run(name: str, integrator: str):
+    # 0.04 s recorded after 0.02 s: the blades rub several times in cases 2 and 4
+    return simulate(BUILTIN_CASES[name], RunOptions(duration=0.04, transient=0.02, dt=2e-5, output_every=2,
+                                                    integrator=integrator))
+
+
+@pytest.mark.parametrize("name", ["case1", "case2", "case4"])
+def test_compiled_integrator_equals_the_dense_reference(name):
+    fast, reference = short_run(name, "compiled"), short_run(name, "reference")
+    for signal in SIGNALS:
+        ref = reference[signal].values
+        scale = np.abs(ref).max()
+        assert np.abs(fast[signal].values - ref).max() <= 1e-9 * scale, signal
+    if name != "case1":
+        assert reference.normal_force.values.max() > 0     # the comparison covers contact
+
+
+def random_hub_leaf_matrix(rng, n_core=9, hub=(2, 3, 4), leaf_sizes=(4, 5)):
+    """A harmonic matrix series with the hub-leaf structure, diagonally dominant so it is regular."""
+    n = n_core + sum(leaf_sizes)
+    a = np.zeros((5, n, n))
+    a[0, :n_core, :n_core] = rng.standard_normal((n_core, n_core))
+    leaves, start = [], n_core
+    for m in leaf_sizes:
+        leaf = np.arange(start, start + m)
+        leaves.append(leaf)
+        a[0][np.ix_(leaf, leaf)] = rng.standard_normal((m, m))
+        for h in range(5):
+            a[h][np.ix_(hub, leaf)] = 0.3 * rng.standard_normal((len(hub), m))
+            a[h][np.ix_(leaf, hub)] = 0.3 * rng.standard_normal((m, len(hub)))
+        start += m
+    for h in range(1, 5):
+        a[h][np.ix_(hub, hub)] = 0.3 * rng.standard_normal((len(hub), len(hub)))
+    a[0] += 3 * n * np.eye(n)
+    return a, np.array(hub), leaves
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_hub_leaf_solve_equals_a_dense_solve(seed):
+    rng = np.random.default_rng(seed)
+    a, hub, leaves = random_hub_leaf_matrix(rng)
+    solver = hub_leaf_solver(a, hub, leaves)
+    work, basis, x = workspace(solver), np.zeros(5), np.zeros(a.shape[1])
+    for theta in rng.uniform(0, 2 * np.pi, 4):
+        harmonic_basis_into(theta, basis)
+        np.testing.assert_allclose(basis, harmonic_basis(theta), atol=1e-15)
+        factor_at(basis, solver.arrays(), work)
+        rhs = rng.standard_normal(a.shape[1])
+        solve(rhs, x, solver.arrays(), work)
+        np.testing.assert_allclose(x, np.linalg.solve(np.tensordot(basis, a, 1), rhs), rtol=1e-11, atol=1e-13)
+
+
+def test_hub_leaf_solver_refuses_matrices_without_the_structure():
+    rng = np.random.default_rng(7)
+    a, hub, leaves = random_hub_leaf_matrix(rng)
+    varying_off_hub = a.copy()
+    varying_off_hub[1, 0, 1] = 1.0                      # θ-dependent term between two non-hub core DOFs
+    with pytest.raises(StructureError, match="θ-dependent"):
+        hub_leaf_solver(varying_off_hub, hub, leaves)
+    leaf_to_core = a.copy()
+    leaf_to_core[0, leaves[0][0], 0] = 1.0              # a leaf touching the core away from the hub
+    with pytest.raises(StructureError, match="leaf"):
+        hub_leaf_solver(leaf_to_core, hub, leaves)
+    leaf_to_leaf = a.copy()
+    leaf_to_leaf[0, leaves[0][0], leaves[1][0]] = 1.0
+    with pytest.raises(StructureError, match="leaf"):
+        hub_leaf_solver(leaf_to_leaf, hub, leaves)
+
+
+def test_sparse_residual_equals_dense_products():
+    rotor = RubbingRotor(load_system("test-rig"), BUILTIN_CASES["case4"])
+    residual = SparseHarmonicResidual.from_harmonics(rotor.damping_h, rotor.stiffness_h, rotor.force_h)
+    rng = np.random.default_rng(1)
+    q, v, out = rng.standard_normal(rotor.n_dof), rng.standard_normal(rotor.n_dof), np.zeros(rotor.n_dof)
+    for theta in (0.0, 1.1, 4.0):
+        b = harmonic_basis(theta)
+        residual_into(b, q, v, residual.arrays(), out)
+        dense = (b @ rotor.force_h - np.tensordot(b, rotor.damping_h, 1) @ v
+                 - np.tensordot(b, rotor.stiffness_h, 1) @ q)
+        np.testing.assert_allclose(out, dense, rtol=1e-12, atol=1e-12 * np.abs(dense).max())
+
+
+def test_rotor_matrices_have_the_hub_leaf_structure():
+    rotor = RubbingRotor(load_system("test-rig"), BUILTIN_CASES["case4"])
+    leaves = [np.arange(s, s + bm.n_dof) for s, bm in rotor.blade_slices]
+    solver = hub_leaf_solver(rotor.mass_h + 1e-6 * rotor.damping_h + 1e-11 * rotor.stiffness_h,
+                             rotor.disk_dofs, leaves)
+    assert solver.hub.size == 6 and solver.leaf.size == sum(l.size for l in leaves)
