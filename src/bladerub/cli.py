@@ -162,7 +162,8 @@ def cmd_simulate(args) -> int:
         case = replace_case(case, output_node=args.node)
     case = with_run_options(case, duration=_positive_option("--duration", args.duration),
                             transient=_positive_option("--transient", args.transient),
-                            dt=_positive_option("--dt", args.dt), gamma=args.gamma, beta=args.beta)
+                            dt=_positive_option("--dt", args.dt), gamma=args.gamma, beta=args.beta,
+                            integrator=args.integrator)
     if not (case.run.gamma >= 0.5 and case.run.beta >= 0.25 * (0.5 + case.run.gamma) ** 2):
         raise ConfigError("--gamma/--beta", (case.run.gamma, case.run.beta),
                           "an unconditionally stable pair: γ >= 1/2 and β >= (γ + 1/2)²/4")
@@ -266,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--beta", type=float, default=None, help="Newmark β (default 1/4)")
     r.add_argument("--delta0-um", type=float, default=None, help="initial penetration (µm), overrides the case")
     r.add_argument("--node", type=int, default=None, help="shaft node whose X, Y, θZ are recorded (default 9)")
+    r.add_argument("--integrator", choices=("compiled", "reference"), default=None,
+                   help="compiled (default) or the dense reference, which is about 40 times slower")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_simulate)
 
