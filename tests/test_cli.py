@@ -197,10 +197,11 @@ def test_simulate_writes_result_features_and_figure(tmp_path, capsys):
     assert "blade 1: peak" in capsys.readouterr().out
 
 
-def test_simulate_rejects_unstable_newmark_parameters(tmp_path, capsys):
+@pytest.mark.parametrize("gamma, beta", [("0.4", "0.25"), ("0.5", "-0.1"), ("1.5", "0.25"), ("0.5", "0.7")])
+def test_simulate_rejects_newmark_parameters_out_of_range(tmp_path, capsys, gamma, beta):
     from bladerub.cli import main
 
-    assert main(["simulate", "case1", "--out", str(tmp_path), "--gamma", "0.5", "--beta", "0.1"]) == 2
+    assert main(["simulate", "case1", "--out", str(tmp_path), "--gamma", gamma, "--beta", beta]) == 2
     assert "--gamma/--beta" in capsys.readouterr().err
 
 

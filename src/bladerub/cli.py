@@ -11,6 +11,7 @@ import numpy as np
 
 from . import __version__
 from .errors import BladerubError, ConfigError
+from .newmark import IntegrationError
 
 
 def parse_range(text: str, name: str) -> np.ndarray:
@@ -138,13 +139,15 @@ def cmd_mode_shapes(args) -> int:
     return 0
 
 
-def _positive_option(name: str, value):
-    if value is not None and (not np.isfinite(value) or value <= 0):
-        raise ConfigError(name, value, "a positive number of seconds")
+def _seconds_option(name: str, value, allow_zero: bool = False):
+    if value is not None and (not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero)):
+        raise ConfigError(name, value, "a number of seconds >= 0" if allow_zero else "a positive number of seconds")
     return value
 
 
 def cmd_simulate(args) -> int:
+    from dataclasses import replace
+
     from .plotting import plot_response
     from .signals import fault_features, format_features
     from .simulate import load_case, simulate, with_run_options
@@ -153,29 +156,33 @@ def cmd_simulate(args) -> int:
     if args.delta0_um is not None:
         if not np.isfinite(args.delta0_um) or abs(args.delta0_um) > 2000:
             raise ConfigError("--delta0-um", args.delta0_um, "a penetration in micrometres, |δ0| up to 2000")
-        from dataclasses import replace
-
         case = replace(case, delta0_um=args.delta0_um, name=f"{case.name}-d{args.delta0_um:g}um")
     if args.node is not None:
-        from dataclasses import replace as replace_case
-
-        case = replace_case(case, output_node=args.node)
-    case = with_run_options(case, duration=_positive_option("--duration", args.duration),
-                            transient=_positive_option("--transient", args.transient),
-                            dt=_positive_option("--dt", args.dt), gamma=args.gamma, beta=args.beta,
-                            integrator=args.integrator)
-    if not (case.run.gamma >= 0.5 and case.run.beta >= 0.25 * (0.5 + case.run.gamma) ** 2):
-        raise ConfigError("--gamma/--beta", (case.run.gamma, case.run.beta),
-                          "an unconditionally stable pair: γ >= 1/2 and β >= (γ + 1/2)²/4")
-    if case.run.transient < 0:
-        raise ConfigError("--transient", args.transient, "a time >= 0 s")
+        case = replace(case, output_node=args.node)
+    if args.checkpoint_every is not None and args.checkpoint_every < 1:
+        raise ConfigError("--checkpoint-every", args.checkpoint_every, "a positive number of steps")
+    case = with_run_options(case, duration=_seconds_option("--duration", args.duration),
+                            transient=_seconds_option("--transient", args.transient, allow_zero=True),
+                            dt=_seconds_option("--dt", args.dt), gamma=args.gamma, beta=args.beta,
+                            integrator=args.integrator, checkpoint_every=args.checkpoint_every)
+    gamma, beta = case.run.gamma, case.run.beta
+    if not (0.5 <= gamma <= 1.0 and 0.0 <= beta <= 0.5):
+        raise ConfigError("--gamma/--beta", (gamma, beta), "Newmark parameters with 1/2 <= γ <= 1 and 0 <= β <= 1/2")
+    if beta < 0.25 * (0.5 + gamma) ** 2:
+        print(f"bladerub: warning: γ = {gamma:g}, β = {beta:g} is only conditionally stable; "
+              "β >= (γ + 1/2)²/4 is stable for any dt", file=sys.stderr)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    ds = simulate(case, progress=not args.quiet)
+    try:
+        ds = simulate(case, progress=not args.quiet, folder=out, resume=args.resume)
+    except KeyboardInterrupt:
+        print(f"\nbladerub: interrupted; the run is checkpointed in {out}: add --resume to continue it",
+              file=sys.stderr)
+        return 130
+    except IntegrationError as exc:
+        print(f"bladerub: error: {exc}\n  likely cause: {exc.cause}\n  the {exc.dataset.sizes['time']} rows "
+              f"recorded until then are in {exc.saved_to}", file=sys.stderr)
+        return 3
     result = out / "result.nc"
-    partial = out / "result.nc.part"
-    ds.to_netcdf(partial, engine="h5netcdf")
-    partial.replace(result)
     features = fault_features(ds)
     (out / "features.json").write_text(json.dumps(features, indent=2))
     fig = plot_response(ds, features)
@@ -269,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--node", type=int, default=None, help="shaft node whose X, Y, θZ are recorded (default 9)")
     r.add_argument("--integrator", choices=("compiled", "reference"), default=None,
                    help="compiled (default) or the dense reference, which is about 40 times slower")
+    r.add_argument("--checkpoint-every", type=int, default=None,
+                   help="steps between checkpoints of the integrator's state (default 250000)")
+    r.add_argument("--resume", action="store_true", help="continue the killed run checkpointed in --out")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_simulate)
 

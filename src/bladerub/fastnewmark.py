@@ -123,9 +123,12 @@ def _record(row, q, a, on_q, on_acc, diagnostics):
 
 
 @njit(cache=True, fastmath=FAST)
-def advance(q, v, a, clock, step, n_steps, dt, gamma, beta, speed, tol, max_iter, residual, solver, work,
+def advance(q, v, a, clock, step, n_steps, dt, gamma, beta, speed, tol, max_iter, limit, residual, solver, work,
             geometry, n_blades, first_step, every, on_q, on_acc, out):
-    """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status."""
+    """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
+
+    DIVERGED as soon as q or v is not finite or some |q_i| exceeds ``limit``.
+    """
     n = q.size
     basis = np.zeros(5)
     q_pred, v_pred = np.zeros(n), np.zeros(n)
@@ -175,14 +178,15 @@ def advance(q, v, a, clock, step, n_steps, dt, gamma, beta, speed, tol, max_iter
         else:
             for i in range(n):
                 a[i] = x_base[i]
-        total = 0.0
+        total, size = 0.0, 0.0
         for i in range(n):
             q[i] = q_pred[i] + c_q * a[i]
             v[i] = v_pred[i] + c_v * a[i]
             total += q[i] + v[i]
+            size = max(size, abs(q[i]))
         clock[0] = t
         step[0] += 1
-        if not np.isfinite(total):
+        if not (np.isfinite(total) and size <= limit):
             return DIVERGED
         k = step[0] - first_step
         if k > 0 and k % every == 0 and k // every - 1 < out.shape[0]:
@@ -201,15 +205,16 @@ class CompiledNewmark:
 
     def __init__(self, mass_h, damping_h, stiffness_h, force_h, hub, leaves, geometry: tuple, n_blades: int,
                  speed: float, dt: float, gamma: float = 0.5, beta: float = 0.25, tol: float = 1e-10,
-                 max_iter: int = 50):
+                 max_iter: int = 50, limit: float = np.inf):
         effective = mass_h + gamma * dt * damping_h + beta * dt**2 * stiffness_h
         self.solver = hub_leaf_solver(effective, hub, leaves)
         self.residual = SparseHarmonicResidual.from_harmonics(damping_h, stiffness_h, force_h)
         self.work = workspace(self.solver)
         self.geometry, self.n_blades = geometry, n_blades
         self.speed, self.dt, self.gamma, self.beta, self.tol, self.max_iter = speed, dt, gamma, beta, tol, max_iter
+        self.limit = limit
 
     def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray) -> int:
         return advance(q, v, a, clock, step, n_steps, self.dt, self.gamma, self.beta, self.speed, self.tol,
-                       self.max_iter, self.residual.arrays(), self.solver.arrays(), self.work, self.geometry,
+                       self.max_iter, self.limit, self.residual.arrays(), self.solver.arrays(), self.work, self.geometry,
                        self.n_blades, recording.first_step, recording.every, recording.on_q, recording.on_acc, out)

@@ -9,6 +9,16 @@ import scipy.linalg
 OVERDAMPED_RATIO = 0.99
 
 
+def state_matrix(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    """The first-order form d/dt (q, q̇) = A (q, q̇) of M q̈ + D q̇ + K q = 0."""
+    n = mass.shape[0]
+    a = np.zeros((2 * n, 2 * n))
+    a[:n, n:] = np.eye(n)
+    a[n:, :n] = -np.linalg.solve(mass, stiffness)
+    a[n:, n:] = -np.linalg.solve(mass, damping)
+    return a
+
+
 def quadratic_eigenproblem(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray):
     """Eigenvalues with positive imaginary part, by ascending |λ|, and their displacement vectors.
 
@@ -17,13 +27,7 @@ def quadratic_eigenproblem(mass: np.ndarray, damping: np.ndarray, stiffness: np.
     overdamped pair picks up a vanishing imaginary part and would pose as a mode near 0 Hz.
     """
     n = mass.shape[0]
-    minv_k = np.linalg.solve(mass, stiffness)
-    minv_d = np.linalg.solve(mass, damping)
-    a = np.zeros((2 * n, 2 * n))
-    a[:n, n:] = np.eye(n)
-    a[n:, :n] = -minv_k
-    a[n:, n:] = -minv_d
-    lam, vec = scipy.linalg.eig(a)
+    lam, vec = scipy.linalg.eig(state_matrix(mass, damping, stiffness))
     keep = (lam.imag > 0.0) & (-lam.real < OVERDAMPED_RATIO * np.abs(lam))
     lam, vec = lam[keep], vec[:n, keep]
     order = np.argsort(np.abs(lam))

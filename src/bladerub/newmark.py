@@ -47,8 +47,20 @@ class NewmarkState:
     a: np.ndarray
 
 
-class ContactIterationError(RuntimeError):
-    pass
+class IntegrationError(RuntimeError):
+    """A run that cannot go on, at time ``t`` and step ``step``."""
+
+    def __init__(self, message: str, step: int, t: float):
+        super().__init__(message)
+        self.step, self.t = step, t
+
+
+class ContactIterationError(IntegrationError):
+    """The contact force did not converge within a step."""
+
+
+class Diverged(IntegrationError):
+    """The solution became non-finite or left the bound on |q|."""
 
 
 def initial_state(system: TimeVaryingSystem, t0: float, q0: np.ndarray, v0: np.ndarray) -> NewmarkState:
@@ -75,18 +87,22 @@ def newmark_step(system: TimeVaryingSystem, state: NewmarkState, dt: float, gamm
         if change <= tol * max(1.0, np.abs(g).max()):
             break
     else:
-        raise ContactIterationError(f"the contact force did not converge in {max_iter} iterations at t = {t:.6g} s")
+        raise ContactIterationError(f"the contact force did not converge in {max_iter} iterations at t = {t:.6g} s "
+                                    f"(step {state.step + 1})", state.step + 1, t)
     a = scipy.linalg.lu_solve(lu, base + g, check_finite=False)
     return NewmarkState(state.step + 1, t, q_pred + beta * dt**2 * a, v_pred + gamma * dt * a, a)
 
 
 def integrate(system: TimeVaryingSystem, state: NewmarkState, dt: float, n_steps: int,
               on_step: Callable[[NewmarkState], None] | None = None, gamma: float = 0.5, beta: float = 0.25,
-              ) -> NewmarkState:
+              limit: float = np.inf) -> NewmarkState:
+    """n_steps steps; raises Diverged as soon as q is not finite or some |q_i| exceeds ``limit``."""
     for _ in range(n_steps):
         state = newmark_step(system, state, dt, gamma, beta)
-        if not np.isfinite(state.q).all():
-            raise FloatingPointError(f"the solution diverged at t = {state.t:.6g} s (step {state.step})")
+        size = np.abs(state.q).max()
+        if not size <= limit:
+            raise Diverged(f"the solution diverged at t = {state.t:.6g} s (step {state.step}): "
+                           f"max |q| = {size:.3g}", state.step, state.t)
         if on_step is not None:
             on_step(state)
     return state

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg
 import xarray as xr
 
 from . import __version__
@@ -21,11 +22,13 @@ from .casing import casing_matrices
 from .config import System, load_system
 from .errors import ConfigError
 from .kinematics import CONST, TZ, X, Y, harmonic_basis, shift_harmonics
-from .modes import RPM, natural_modes
 from .fastnewmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
-from .newmark import ContactIterationError, NewmarkState, initial_state, integrate
+from .modal import state_matrix
+from .modes import RPM, natural_modes
+from .newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from .presets import read_text
 from .rub import GAP, NORMAL, PENETRATION, TANGENTIAL, RubGeometry, rub_forces
+from .runstore import RunStore, inputs_hash
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,8 @@ class RunOptions:
     gamma: float = 0.5
     beta: float = 0.25
     integrator: str = "compiled"  # or "reference": dense matrices and a dense solve every step
+    checkpoint_every: int = 250_000  # steps between checkpoints of a run that has a folder
+    divergence_limit: float = 1.0    # a run whose |q_i| exceeds this (m, rad) has diverged
 
 
 @dataclass(frozen=True)
@@ -262,16 +267,25 @@ def recorded_channels(rotor: RubbingRotor, node: int) -> tuple[list[str], np.nda
     return names + ["casing_x_acc"], np.array(rows), on_acc
 
 
-class Diverged(FloatingPointError):
-    """The integration produced non-finite values; ``recorded`` rows were kept."""
+def run_inputs(case: Case, run: RunOptions) -> dict:
+    """Everything that determines a run's numbers (not how often it checkpoints)."""
+    options = asdict(run)
+    options.pop("checkpoint_every")
+    case_fields = {k: v for k, v in asdict(case).items() if k != "run"}
+    return {"case": case_fields, "run": options, "system_toml": read_text(case.system)[0],
+            "bladerub_version": __version__}
 
-    def __init__(self, message: str, recorded: int):
-        super().__init__(message)
-        self.recorded = recorded
 
+def simulate(case: Case, run: RunOptions | None = None, progress: bool = False, folder: str | Path | None = None,
+             resume: bool = False) -> xr.Dataset:
+    """Integrate one case past its transient and return the recorded signals.
 
-def simulate(case: Case, run: RunOptions | None = None, progress: bool = False) -> xr.Dataset:
-    """Integrate one case past its transient and return the recorded signals."""
+    With a ``folder``, the rows are written there as they are recorded, the state is checkpointed
+    every ``run.checkpoint_every`` steps and the result lands in ``folder/result.nc``; ``resume``
+    continues from the folder's checkpoint. A run that fails (diverges, or its contact does not
+    converge) raises :class:`IntegrationError` with ``.dataset``, the rows recorded until then,
+    and ``.cause``, the likely reason; with a folder that partial result is saved too.
+    """
     run = run or case.run
     if run.integrator not in INTEGRATORS:
         raise ConfigError("integrator", run.integrator, f"one of {', '.join(INTEGRATORS)}")
@@ -286,20 +300,84 @@ def simulate(case: Case, run: RunOptions | None = None, progress: bool = False) 
     n_b = len(rotor.blade_slices)
     rows = np.zeros((n_out, on_q.shape[0] + on_acc.shape[0] + 3 * n_b))
     times = run.dt * (n_transient + run.output_every * np.arange(1, n_out + 1))
+    recording = Recording(n_transient, run.output_every, on_q, on_acc)
+    inputs = run_inputs(case, run)
+    digest = inputs_hash(inputs)
 
-    q0, v0 = rotor.static_state()
-    state = initial_state(rotor, 0.0, q0, v0)
+    def rows_done(step: int) -> int:
+        return int(np.clip((step - n_transient) // run.output_every, 0, n_out))
+
+    store = RunStore(folder, digest, rows.shape[1]) if folder is not None else None
+    if resume:
+        if store is None:
+            raise ConfigError("resume", True, "a run folder to resume from")
+        state = store.resume(rows)
+    else:
+        if store is not None:
+            store.start()
+        state = initial_state(rotor, 0.0, *rotor.static_state())
+    last = {"state": state, "checkpoint_step": state.step}
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=case.name, mininterval=0.5)
+        bar = tqdm(total=n_steps, initial=state.step, unit="step", unit_scale=True, desc=case.name, mininterval=0.5)
+
+    def on_chunk(s: NewmarkState, done: int) -> None:
+        last["state"] = s
+        if bar is not None:
+            bar.update(done)
+        if store is not None and s.step - last["checkpoint_step"] >= run.checkpoint_every and s.step < n_steps:
+            store.checkpoint(s, rows, rows_done(s.step))
+            last["checkpoint_step"] = s.step
+
+    def dataset(n_rows: int, status: str) -> xr.Dataset:
+        ds = _result_dataset(case, run, system, rotor, names, rows[:n_rows], times[:n_rows], n_rev)
+        ds.attrs.update(status=status, inputs=json.dumps(inputs), inputs_sha256=digest)
+        return ds
+
     try:
-        integrate_recorded(rotor, run, state, n_steps, Recording(n_transient, run.output_every, on_q, on_acc), rows,
-                           on_chunk=(lambda s, done: bar.update(done)) if bar is not None else None)
+        integrate_recorded(rotor, run, state, n_steps, recording, rows, on_chunk=on_chunk,
+                           chunk=min(20000, run.checkpoint_every))
+    except KeyboardInterrupt:
+        if store is not None and last["state"].step > last["checkpoint_step"]:
+            store.checkpoint(last["state"], rows, rows_done(last["state"].step))
+        raise
+    except IntegrationError as exc:
+        exc.cause = divergence_cause(rotor, run, exc)
+        exc.dataset = dataset(rows_done(exc.step - 1), f"failed: {exc}")
+        if store is not None:
+            exc.saved_to = store.finish(exc.dataset)
+        raise
     finally:
         if bar is not None:
             bar.close()
-    return _result_dataset(case, run, system, rotor, names, rows, times, n_rev)
+    ds = dataset(n_out, "complete")
+    if store is not None:
+        store.finish(ds)
+    return ds
+
+
+def divergence_cause(rotor: RubbingRotor, run: RunOptions, error: IntegrationError) -> str:
+    """The likeliest reason a run failed, in words, from the system and the run options."""
+    mass, damping, stiffness = (x[CONST] for x in (rotor.mass_h, rotor.damping_h, rotor.stiffness_h))
+    if run.beta < 0.25 * (0.5 + run.gamma) ** 2:
+        omega_max = float(np.sqrt(np.abs(scipy.linalg.eigvalsh(stiffness, mass)).max()))
+        limit = 1.0 / np.sqrt(max(0.5 * run.gamma - run.beta, 1e-300)) / omega_max
+        if run.dt > limit:
+            return (f"Newmark γ = {run.gamma:g}, β = {run.beta:g} is only conditionally stable, and dt = {run.dt:g} s "
+                    f"exceeds its limit {limit:.3g} s for the model's highest natural frequency "
+                    f"{omega_max / 2 / np.pi:.4g} Hz; use β >= (γ + 1/2)²/4 (e.g. γ = 1/2, β = 1/4) or a smaller dt")
+    # the θ-mean system; its growing roots, oscillating or not
+    lam = scipy.linalg.eigvals(state_matrix(mass, damping, stiffness))
+    if np.any(lam.real > 1e-9 * np.abs(lam).max()):
+        worst = lam[np.argmax(lam.real)]
+        return (f"the linearised system is unstable at {rotor.case.speed_rpm:g} rev/min: a mode at "
+                f"{abs(worst.imag) / 2 / np.pi:.4g} Hz grows at {worst.real:.3g} 1/s")
+    if isinstance(error, ContactIterationError):
+        return (f"the rub contact is too stiff for dt = {run.dt:g} s (its iteration does not contract); "
+                f"try a smaller dt, e.g. {run.dt / 4:g} s")
+    return (f"a time step too large for the rub contact (dt = {run.dt:g} s), or a penetration far beyond the "
+            f"blade's (δ0 = {rotor.case.delta0_um:g} µm); try a smaller dt, e.g. {run.dt / 4:g} s")
 
 
 def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState, n_steps: int,
@@ -316,17 +394,18 @@ def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState
                               rotor.disk_dofs if rotor.disk_dofs is not None else np.zeros(0, dtype=np.int64),
                               [np.arange(s, s + bm.n_dof) for s, bm in rotor.blade_slices],
                               rotor.geometry.arrays(), len(rotor.blade_slices), rotor.speed, run.dt,
-                              run.gamma, run.beta)
+                              run.gamma, run.beta, limit=run.divergence_limit)
     q, v, a = state.q.copy(), state.v.copy(), state.a.copy()
     clock, step = np.array([state.t]), np.array([state.step], dtype=np.int64)
     while step[0] < n_steps:
         before = int(step[0])
         status = stepper.advance(q, v, a, clock, step, min(chunk, n_steps - before), recording, rows)
         if status == CONTACT_NOT_CONVERGED:
-            raise ContactIterationError(f"the contact force did not converge at t = {clock[0]:.6g} s")
+            raise ContactIterationError(f"the contact force did not converge at t = {clock[0]:.6g} s "
+                                        f"(step {int(step[0]) + 1})", int(step[0]) + 1, float(clock[0] + run.dt))
         if status == DIVERGED:
-            done = max(0, (int(step[0]) - recording.first_step) // recording.every)
-            raise Diverged(f"the solution diverged at t = {clock[0]:.6g} s (step {int(step[0])})", done)
+            raise Diverged(f"the solution diverged at t = {clock[0]:.6g} s (step {int(step[0])}): "
+                           f"max |q| = {np.abs(q).max():.3g}", int(step[0]), float(clock[0]))
         state = NewmarkState(int(step[0]), float(clock[0]), q.copy(), v.copy(), a.copy())
         if on_chunk is not None:
             on_chunk(state, int(step[0]) - before)
@@ -349,7 +428,7 @@ def _integrate_reference(rotor, run, state, n_steps, recording, rows, on_chunk, 
     while state.step < n_steps:
         before = state.step
         state = integrate(rotor, state, run.dt, min(chunk, n_steps - before), on_step=record, gamma=run.gamma,
-                          beta=run.beta)
+                          beta=run.beta, limit=run.divergence_limit)
         if on_chunk is not None:
             on_chunk(state, state.step - before)
     return state
