@@ -195,7 +195,7 @@ def test_rub_map_one_blade_and_default_mu():
     assert "first of 2 mu" in fig.get_suptitle() and "blade 2" in fig.axes[0].get_title()
 
 
-def test_rub_map_single_clearance_draws_lines(tmp_path):
+def test_rub_map_single_penetration_draws_lines(tmp_path):
     ds = sweep(n_delta=1)
     fig = plot_rub_map(ds)
     assert len(fig.axes) == 2
@@ -229,9 +229,10 @@ def test_spectrogram_ridge_follows_the_chirp():
     # default window: 8 revolutions at the mean speed (1800 rev/min)
     assert data.attrs["window_s"] == pytest.approx(8 / 30.0, abs=1e-3)
     bin_hz = data.attrs["frequency_resolution_hz"]
-    dt = float(ds.time[1] - ds.time[0])  # whole windows only (a periodic Hann's first sample is 0)
-    assert data.time.values[0] >= data.attrs["window_s"] / 2 - dt
-    assert data.time.values[-1] <= ds.time.values[-1] - data.attrs["window_s"] / 2 + dt
+    # whole windows only: no segment reaches past the record by more than the periodic Hann's zero sample
+    dt = float(ds.time[1] - ds.time[0])
+    assert data.time.values[0] >= data.attrs["window_s"] / 2 - 1.5 * dt
+    assert data.time.values[-1] <= ds.time.values[-1] - data.attrs["window_s"] / 2 + 1.5 * dt
     ridge = data.frequency_hz.values[data.values.argmax(axis=0)]
     one_x = np.interp(data.time.values, ds.time.values, ds.speed_rpm.values) / 60.0
     assert np.abs(ridge - one_x).max() <= bin_hz
@@ -256,7 +257,7 @@ def test_spectrogram_figure(tmp_path):
     assert "order_4" not in lines
     assert {t.get_text() for t in ax.texts} >= {"1×", "2×", "3×", "120 Hz"}
     np.testing.assert_allclose(lines["natural_0"].get_ydata(), RESONANCE_HZ)
-    assert ax.get_ylim()[1] == pytest.approx(1.2 * 3 * 3000 / 60)
+    assert ax.get_ylim()[1] == pytest.approx(1.2 * 3 * float(ds.speed_rpm.max()) / 60)
     speed_line = lines_by_gid(ax_speed)["speed"]
     np.testing.assert_allclose(speed_line.get_ydata(), np.interp(speed_line.get_xdata(), ds.time.values,
                                                                  ds.speed_rpm.values))

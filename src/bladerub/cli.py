@@ -1,4 +1,4 @@
-"""Command line: ``bladerub modes|campbell|mode-shapes|show|check``."""
+"""Command line: ``bladerub modes|campbell|mode-shapes|show|check|simulate|features|sweep|runup``."""
 
 from __future__ import annotations
 
@@ -145,12 +145,60 @@ def _seconds_option(name: str, value, allow_zero: bool = False):
     return value
 
 
+def _with_cli_run_options(case, args):
+    """The case with --duration, --transient, --dt (and where given --gamma, --beta, ...) applied and checked."""
+    from .simulate import with_run_options
+
+    every = getattr(args, "checkpoint_every", None)
+    if every is not None and every < 1:
+        raise ConfigError("--checkpoint-every", every, "a positive number of steps")
+    case = with_run_options(case, duration=_seconds_option("--duration", args.duration),
+                            transient=_seconds_option("--transient", args.transient, allow_zero=True),
+                            dt=_seconds_option("--dt", args.dt), gamma=getattr(args, "gamma", None),
+                            beta=getattr(args, "beta", None), integrator=getattr(args, "integrator", None),
+                            checkpoint_every=every)
+    gamma, beta = case.run.gamma, case.run.beta
+    if not (0.5 <= gamma <= 1.0 and 0.0 <= beta <= 0.5):
+        raise ConfigError("--gamma/--beta", (gamma, beta), "Newmark parameters with 1/2 <= γ <= 1 and 0 <= β <= 1/2")
+    if beta < 0.25 * (0.5 + gamma) ** 2:
+        print(f"bladerub: warning: γ = {gamma:g}, β = {beta:g} is only conditionally stable; "
+              "β >= (γ + 1/2)²/4 is stable for any dt", file=sys.stderr)
+    return case
+
+
+def cmd_sweep(args) -> int:
+    from .simulate import load_case
+    from .study_plots import plot_rub_map, plot_waterfall
+    from .sweep import SweepGrid, run_sweep
+
+    base = _with_cli_run_options(load_case(args.case), args)
+    speeds = parse_range(args.speeds_rpm, "--speeds-rpm")
+    deltas = parse_range(args.delta0_um, "--delta0-um") if args.delta0_um else np.array([base.delta0_um])
+    mus = tuple(float(m) for m in parse_range(args.mu, "--mu")) if args.mu else (None,)
+    grid = SweepGrid(tuple(float(s) for s in speeds), tuple(float(d) for d in deltas), mus)
+    if args.workers < 0:
+        raise ConfigError("--workers", args.workers, "a number of worker processes >= 0 (0: no Dask)")
+    out = Path(args.out)
+    ds = run_sweep(base, grid, base.run, out, workers=args.workers, scheduler=args.scheduler,
+                   progress=not args.quiet)
+    signal = "rotor_x"
+    plot_waterfall(ds, signal=signal).savefig(out / "waterfall.png", dpi=110)
+    plot_rub_map(ds).savefig(out / "rub-map.png", dpi=110)
+    worst = ds.peak_normal_force.max("blade")
+    at = worst.argmax(...)
+    print(f"{ds.attrs['points']} points; the worst rub: {float(worst.max()):.2f} N peak normal force at "
+          f"{float(ds.speed_rpm[at['speed_rpm']]):g} rev/min, δ0 = {float(ds.delta0_um[at['delta0_um']]):g} µm, "
+          f"μ = {float(ds.mu[at['mu']]):g}")
+    print(f"written: {out / 'sweep.nc'}, {out / 'points'}/, {out / 'waterfall.png'}, {out / 'rub-map.png'}")
+    return 0
+
+
 def cmd_simulate(args) -> int:
     from dataclasses import replace
 
     from .plotting import plot_response
     from .signals import fault_features, format_features
-    from .simulate import load_case, simulate, with_run_options
+    from .simulate import load_case, simulate
 
     case = load_case(args.case)
     if args.delta0_um is not None:
@@ -159,18 +207,7 @@ def cmd_simulate(args) -> int:
         case = replace(case, delta0_um=args.delta0_um, name=f"{case.name}-d{args.delta0_um:g}um")
     if args.node is not None:
         case = replace(case, output_node=args.node)
-    if args.checkpoint_every is not None and args.checkpoint_every < 1:
-        raise ConfigError("--checkpoint-every", args.checkpoint_every, "a positive number of steps")
-    case = with_run_options(case, duration=_seconds_option("--duration", args.duration),
-                            transient=_seconds_option("--transient", args.transient, allow_zero=True),
-                            dt=_seconds_option("--dt", args.dt), gamma=args.gamma, beta=args.beta,
-                            integrator=args.integrator, checkpoint_every=args.checkpoint_every)
-    gamma, beta = case.run.gamma, case.run.beta
-    if not (0.5 <= gamma <= 1.0 and 0.0 <= beta <= 0.5):
-        raise ConfigError("--gamma/--beta", (gamma, beta), "Newmark parameters with 1/2 <= γ <= 1 and 0 <= β <= 1/2")
-    if beta < 0.25 * (0.5 + gamma) ** 2:
-        print(f"bladerub: warning: γ = {gamma:g}, β = {beta:g} is only conditionally stable; "
-              "β >= (γ + 1/2)²/4 is stable for any dt", file=sys.stderr)
+    case = _with_cli_run_options(case, args)
     out = Path(args.out)
     try:
         ds = simulate(case, progress=not args.quiet, folder=out, resume=args.resume)
@@ -281,6 +318,20 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue the killed run checkpointed in --out")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_simulate)
+
+    sw = sub.add_parser("sweep", help="a grid of rub simulations over speed, δ0 and μ, in parallel on Dask")
+    sw.add_argument("case", help="case1 … case5 or a case TOML file: the system, blades and run options")
+    sw.add_argument("--speeds-rpm", required=True, help="START:STOP:STEP (stop included) or A,B,C in rev/min")
+    sw.add_argument("--delta0-um", default=None, help="initial penetrations in µm (default: the case's)")
+    sw.add_argument("--mu", default=None, help="friction coefficients (default: the system's)")
+    sw.add_argument("--out", required=True, help="output folder: points/, sweep.nc, waterfall.png, rub-map.png")
+    sw.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: run here, no Dask)")
+    sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--duration", type=float, default=None, help="recorded time per point (s)")
+    sw.add_argument("--transient", type=float, default=None, help="time discarded first per point (s)")
+    sw.add_argument("--dt", type=float, default=None, help="time step (s)")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=cmd_sweep)
 
     fe = sub.add_parser("features", help="print the fault-feature table of a result")
     fe.add_argument("result")

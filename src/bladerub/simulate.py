@@ -54,6 +54,7 @@ class Case:
     delta0_um: float
     rubbing_blades: tuple[int, ...]      # 1-based; () for no rubbing
     output_node: int = 9
+    friction_coefficient: float | None = None   # overrides the system's casing.friction_coefficient
     run: RunOptions = field(default_factory=RunOptions)
 
     @property
@@ -82,7 +83,7 @@ def load_case(source: str) -> Case:
         d = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(path), None, f"valid TOML ({exc})") from None
-    known = {"name", "system", "speed_rpm", "delta0_um", "rubbing_blades", "output_node"}
+    known = {"name", "system", "speed_rpm", "delta0_um", "rubbing_blades", "output_node", "friction_coefficient"}
     for key in d:
         if key not in known:
             raise ConfigError(key, d[key], f"no such key; known keys here: {', '.join(sorted(known))}")
@@ -100,9 +101,12 @@ def load_case(source: str) -> Case:
         blades = list(range(1, 1 + (load_system(d.get("system", "test-rig")).blades.count)))
     if not isinstance(blades, list) or not all(isinstance(b, int) and not isinstance(b, bool) and b >= 1 for b in blades):
         raise ConfigError("rubbing_blades", blades, 'a list of blade numbers (from 1), or "all"')
+    mu = d.get("friction_coefficient")
+    if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0 <= mu <= 2):
+        raise ConfigError("friction_coefficient", mu, "a friction coefficient between 0 and 2")
     return Case(name=str(d.get("name", path.stem)), system=str(d.get("system", "test-rig")),
                 speed_rpm=float(speed), delta0_um=float(delta), rubbing_blades=tuple(blades),
-                output_node=d.get("output_node", 9))
+                output_node=d.get("output_node", 9), friction_coefficient=None if mu is None else float(mu))
 
 
 class RubbingRotor:
@@ -187,7 +191,8 @@ class RubbingRotor:
             mat = blade.material
             real[b] = (casing.radius - (disk_radius + blade.length), np.deg2rad(blade.angle_deg), np.cos(bm.stagger),
                        blade.length, disk_radius, mat.youngs_modulus * blade.width * blade.thickness**3 / 12.0,
-                       mat.density * blade.width * blade.thickness, casing.kx, casing.friction_coefficient)
+                       mat.density * blade.width * blade.thickness, casing.kx,
+                       casing.friction_coefficient if case.friction_coefficient is None else case.friction_coefficient)
             tip[b, :bm.n_modes] = bm.tip
             k_axial_force[b, :bm.n_modes, :bm.n_modes] = bm.k_axial_force
         g0 = real[:, GAP].min() if n_b else 0.0
@@ -474,6 +479,8 @@ def _result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.D
         attrs={
             "case": case.name, "speed_rpm": case.speed_rpm, "f_r_hz": case.speed_rpm / 60.0,
             "delta0_um": case.delta0_um, "rubbing_blades": json.dumps(list(case.rubbing_blades)),
+            "friction_coefficient": (casing.friction_coefficient if case.friction_coefficient is None
+                                     else case.friction_coefficient),
             "output_node": case.output_node, "n_blades": n_b, "revolutions": n_rev,
             "run_options": json.dumps(asdict(run)), "system_toml": text, "bladerub_version": __version__,
         },

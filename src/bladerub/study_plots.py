@@ -15,7 +15,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
+from matplotlib import patheffects  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 
 # a log colour scale spans this ratio below the largest amplitude shown (80 dB)
 LOG_RANGE = 1e-4
@@ -129,14 +131,30 @@ def _norm(values: np.ndarray, log: bool):
 
 
 def _label_line_end(ax, x, y, text, xlim, ylim, colour):
-    """Write text at the last point of a line that lies inside the axes' limits."""
+    """Write text just inside the axes, left of and below the last point of a line within the limits."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     inside = np.flatnonzero((x >= xlim[0]) & (x <= xlim[1]) & (y >= ylim[0]) & (y <= ylim[1]))
     if inside.size:
         i = inside[-1]
         ax.annotate(text, (x[i], y[i]), color=colour, fontsize=8, fontweight="bold",
-                    xytext=(2, -2), textcoords="offset points", ha="left", va="top",
-                    annotation_clip=False)
+                    xytext=(-3, -3), textcoords="offset points", ha="right", va="top",
+                    path_effects=[patheffects.withStroke(linewidth=2, foreground="black")])
+
+
+def _with_units(name: str, units: str) -> str:
+    """An axis label; a dimensionless quantity ("1", "-", "") shows its range 0-1 instead."""
+    if units in ("", "1", "-", "–"):
+        return f"{name} (0–1)"
+    return f"{name} ({units})"
+
+
+def _legend_below(fig, handles) -> None:
+    """A legend under the axes, so that it covers no data and no title."""
+    if handles:
+        # the order lines are white on the colour map: stand-ins that read on the white page
+        handles = [Line2D([], [], ls=h.get_linestyle(), color="0.3", label=h.get_label())
+                   if h.get_color() == "white" else h for h in handles]
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -151,7 +169,7 @@ def plot_waterfall(ds: xr.Dataset, signal: str = "rotor_x", delta0_um: float | N
     x = frequency (Hz), y = speed (rev/min), colour = amplitude (log scale unless log=False).
     Engine-order lines f = k·speed/60 are drawn dashed and labelled "k×" (each line's gid is
     "order_k"); the rotor's natural frequencies, where the Dataset holds `natural_frequency_hz`,
-    are drawn per mode as white dots joined by thin lines (gid "natural_mode_<mode>").
+    are drawn per mode as orange dots joined by thin lines (gid "natural_mode_<mode>").
     delta0_um and mu pick the point (default: the first; the title says so when there are several).
     max_hz defaults to 1.2 times the highest order line at the top speed, within the grid.
     """
@@ -199,16 +217,16 @@ def plot_waterfall(ds: xr.Dataset, signal: str = "rotor_x", delta0_um: float | N
         modes = nat["mode"].values if "mode" in nat.dims else [None]
         for m in modes:
             line = nat.sel(mode=m) if m is not None else nat
-            (h,) = ax.plot(np.broadcast_to(line.values, speeds.shape), speeds, "-o", color="white", lw=0.6,
-                           ms=3, mec="k", mew=0.4, alpha=0.9, gid=f"natural_mode_{m}")
+            (h,) = ax.plot(np.broadcast_to(line.values, speeds.shape), speeds, "-o", color="tab:orange", lw=0.8,
+                           ms=3, mec="k", mew=0.4, gid=f"natural_mode_{m}")
         handles.append(h)
         h.set_label("natural frequencies (Campbell)")
     if orders:
         s_line = np.linspace(min(0.0, float(speeds.min())), float(speeds.max()) + abs(pad), 200)
         for k in orders:
             f_line = k * s_line / 60.0
-            (h,) = ax.plot(f_line, s_line, "--", color="tab:red", lw=1.0, gid=f"order_{k:g}")
-            _label_line_end(ax, f_line, s_line, _order_label(k), xlim, ylim, "tab:red")
+            (h,) = ax.plot(f_line, s_line, "--", color="white", lw=0.9, gid=f"order_{k:g}")
+            _label_line_end(ax, f_line, s_line, _order_label(k), xlim, ylim, "white")
         h.set_label("engine orders f = k·n/60")
         handles.append(h)
     ax.set_xlim(*xlim)
@@ -224,9 +242,7 @@ def plot_waterfall(ds: xr.Dataset, signal: str = "rotor_x", delta0_um: float | N
     if notes:
         title += f"\n({notes}; pass delta0_um= / mu= to choose)"
     ax.set_title(title, fontsize=10)
-    if handles:
-        ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=len(handles),
-                  fontsize=8, frameon=False, borderaxespad=0.2)
+    _legend_below(fig, handles)
     return fig
 
 
@@ -252,7 +268,7 @@ def plot_rub_map(ds: xr.Dataset, mu: float | None = None, blade: int | None = No
     has_delta = "delta0_um" in sub["peak_normal_force"].dims
     quantities = []
     for var, name, default_units in (("peak_normal_force", "peak normal force", "N"),
-                                     ("contact_fraction", "contact fraction", "share of time")):
+                                     ("contact_fraction", "contact fraction", "1")):
         da = sub[var]
         per_blade = da
         da = da.sel(blade=blade) if blade is not None else da.max("blade", skipna=True)
@@ -270,12 +286,14 @@ def plot_rub_map(ds: xr.Dataset, mu: float | None = None, blade: int | None = No
         deltas = sub.delta0_um.values.astype(float)
         for ax, (da, _, name, units), cmap in zip(axes, quantities, ("magma", "viridis")):
             values = da.values.T  # rows: δ0, columns: speed
-            norm = Normalize(0.0, 1.0) if name == "contact fraction" else _norm(values, log=False)
+            top = np.nanmax(values) if np.isfinite(values).any() else 0.0
+            # from zero to the largest value: contact fractions of a few per cent stay readable
+            norm = Normalize(0.0, top if top > 0 else 1.0)
             mesh = ax.pcolormesh(speeds, deltas, values, shading="nearest", cmap=cmap, norm=norm)
             cbar = fig.colorbar(mesh, ax=ax, pad=0.01)
-            cbar.set_label(f"{name} ({units})")
+            cbar.set_label(_with_units(name, units))
             ax.set_xlabel(speed_label)
-            ax.set_ylabel(f"initial clearance δ0 ({_units(ds.delta0_um, 'µm')})")
+            ax.set_ylabel(f"initial penetration δ0 ({_units(ds.delta0_um, 'µm')})")
             ax.set_title(f"{name}, {which}", fontsize=10)
     else:
         for ax, (da, per_blade, name, units) in zip(axes, quantities):
@@ -286,11 +304,11 @@ def plot_rub_map(ds: xr.Dataset, mu: float | None = None, blade: int | None = No
             ax.plot(speeds, np.ravel(da.values), "k-o", ms=3, lw=1.6, gid="rub_line",
                     label=which)
             ax.set_xlabel(speed_label)
-            ax.set_ylabel(f"{name} ({units})")
+            ax.set_ylabel(_with_units(name, units))
             ax.set_title(f"{name}, {which}", fontsize=10)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7, ncol=2, loc="best")
         axes[1].set_ylim(-0.02, 1.02)
+        _legend_below(fig, axes[0].get_lines()[-1:] + axes[0].get_lines()[:-1])  # the bold line first
     title = "Rub map"
     if not (has_delta and sub.sizes["delta0_um"] > 1) and "delta0_um" in sub.coords:
         title += f" at δ0 = {float(np.ravel(sub.delta0_um.values)[0]):g} µm"
@@ -428,12 +446,13 @@ def plot_spectrogram(ds: xr.Dataset, signal: str = "rotor_x", orders=(1, 2, 3, 4
     cbar = fig.colorbar(mesh, cax=cax)
     cbar.set_label(f"{signal} amplitude ({shown_units})" if shown_units else f"{signal} amplitude")
     xlim = (float(t_all[0]), float(t_all[-1]))
+    shown = (float(data.time.values[0]), float(data.time.values[-1]))  # where the image has columns
     ylim = (0.0, max_hz)
     idx = _decimate(len(t_all))
     handles = []
     for k in orders:
         (h,) = ax.plot(t_all[idx], k * speed[idx] / 60.0, "--", color="white", lw=0.9, gid=f"order_{k:g}")
-        _label_line_end(ax, t_all[idx], k * speed[idx] / 60.0, _order_label(k), xlim, ylim, "white")
+        _label_line_end(ax, t_all[idx], k * speed[idx] / 60.0, _order_label(k), shown, ylim, "white")
     if orders:
         h.set_label("engine orders f = k·n(t)/60")
         handles.append(h)
@@ -441,8 +460,9 @@ def plot_spectrogram(ds: xr.Dataset, signal: str = "rotor_x", orders=(1, 2, 3, 4
         for i, fn in enumerate(np.atleast_1d(np.asarray(natural_frequency_hz, float))):
             h = ax.axhline(fn, color="tab:orange", ls=":", lw=1.2, gid=f"natural_{i}")
             if 0 <= fn <= max_hz:
-                ax.annotate(f"{fn:.4g} Hz", (xlim[0], fn), xytext=(3, 2), textcoords="offset points",
-                            color="tab:orange", fontsize=8)
+                ax.annotate(f"{fn:.4g} Hz", (shown[0], fn), xytext=(3, 2), textcoords="offset points",
+                            color="tab:orange", fontsize=8, fontweight="bold",
+                            path_effects=[patheffects.withStroke(linewidth=2, foreground="black")])
         h.set_label("natural frequencies")
         handles.append(h)
     ax.set_xlim(*xlim)
@@ -454,9 +474,7 @@ def plot_spectrogram(ds: xr.Dataset, signal: str = "rotor_x", orders=(1, 2, 3, 4
     if ds.attrs.get("case"):
         title = f"{ds.attrs['case']}: {title}"
     ax.set_title(title, fontsize=10)
-    if handles:
-        ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=len(handles),
-                  fontsize=8, frameon=False, borderaxespad=0.2)
+    _legend_below(fig, handles)
     ax_speed.plot(t_all[idx], speed[idx], "k-", lw=1.0, gid="speed")
     ax_speed.set_xlabel("time (s)")
     units = _units(ds["speed_rpm"], "rev/min") if "speed_rpm" in ds.data_vars else "rev/min"

@@ -1,0 +1,202 @@
+"""Parameter studies: a grid of constant-speed rub simulations, run in parallel on Dask.
+
+Each grid point is one :func:`bladerub.simulate.simulate` run, saved as ``points/NAME.nc`` the
+moment it completes (written beside, then renamed, so a killed sweep leaves only whole files).
+Running the same sweep again skips the points already saved. :func:`combine` reads the point
+files into one Dataset with the swept parameters as coordinates: spectra on a common frequency
+grid (for waterfalls), harmonic amplitudes in orders, and the rub severity per blade.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .errors import ConfigError
+from .modes import campbell
+from .config import load_system
+from .runstore import inputs_hash, replace_atomically
+from .signals import amplitude_spectrum, harmonic_amplitudes, signal
+from .simulate import Case, RunOptions, run_inputs, simulate
+
+SWEEP_SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x_acc")
+
+
+@dataclass(frozen=True)
+class SweepGrid:
+    speeds_rpm: tuple[float, ...]
+    delta0_um: tuple[float, ...]
+    friction: tuple[float | None, ...] = (None,)   # None: the system's own μ
+
+    def __post_init__(self):
+        for name, values in (("speeds_rpm", self.speeds_rpm), ("delta0_um", self.delta0_um)):
+            if not values:
+                raise ConfigError(name, list(values), "at least one value")
+            if len(set(values)) != len(values):
+                raise ConfigError(name, list(values), "distinct values")
+        if any(not s > 0 for s in self.speeds_rpm):
+            raise ConfigError("speeds_rpm", list(self.speeds_rpm), "speeds above 0 rev/min")
+        if any(abs(d) > 2000 for d in self.delta0_um):
+            raise ConfigError("delta0_um", list(self.delta0_um), "penetrations in µm, |δ0| up to 2000")
+        if any(m is not None and not 0 <= m <= 2 for m in self.friction):
+            raise ConfigError("mu", list(self.friction), "friction coefficients between 0 and 2")
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return len(self.speeds_rpm), len(self.delta0_um), len(self.friction)
+
+
+def point_cases(base: Case, grid: SweepGrid, run: RunOptions) -> list[tuple[tuple[int, int, int], Case]]:
+    """The grid's cases, each with its index (speed, δ0, μ)."""
+    out = []
+    for i, speed in enumerate(grid.speeds_rpm):
+        for j, delta in enumerate(grid.delta0_um):
+            for k, mu in enumerate(grid.friction):
+                case = replace(base, speed_rpm=float(speed), delta0_um=float(delta), friction_coefficient=mu, run=run,
+                               name=f"{base.name}-{speed:g}rpm-{delta:g}um" + ("" if mu is None else f"-mu{mu:g}"))
+                out.append(((i, j, k), case))
+    return out
+
+
+def point_path(folder: Path, case: Case) -> Path:
+    """A point's file, named by its inputs' hash so that a changed input is never mistaken for done."""
+    return Path(folder) / "points" / f"{case.name}-{inputs_hash(run_inputs(case, case.run))[:12]}.nc"
+
+
+def run_point(case: Case, path: str) -> str:
+    """Simulate one point and save it; the unit of work a Dask worker gets."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    path = Path(path)
+    if not path.is_file():
+        ds = simulate(case)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        replace_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+    return str(path)
+
+
+def run_sweep(base: Case, grid: SweepGrid, run: RunOptions, folder: str | Path, workers: int = 2,
+              scheduler: str | None = None, progress: bool = True, max_hz: float | None = None) -> xr.Dataset:
+    """Run the grid (skipping saved points) and return the combined Dataset, also saved as sweep.nc.
+
+    ``workers=0`` runs the points one after another in this process; otherwise a local Dask
+    cluster of ``workers`` single-threaded processes, or the cluster at ``scheduler``.
+    """
+    folder = Path(folder)
+    points = point_cases(base, grid, run)
+    todo = [(case, str(point_path(folder, case))) for _, case in points if not point_path(folder, case).is_file()]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(points), initial=len(points) - len(todo), unit="point", desc="sweep")
+    try:
+        if todo and workers == 0 and scheduler is None:
+            for case, path in todo:
+                run_point(case, path)
+                if bar is not None:
+                    bar.update(1)
+        elif todo:
+            _run_on_dask(todo, workers, scheduler, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    ds = combine(folder, base, grid, run, max_hz=max_hz)
+    replace_atomically(folder / "sweep.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+    return ds
+
+
+def _run_on_dask(todo, workers: int, scheduler: str | None, bar) -> None:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")    # inherited by the local workers
+    if scheduler is not None:
+        client, cluster = Client(scheduler), None
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+    try:
+        futures = client.map(run_point, [c for c, _ in todo], [p for _, p in todo], pure=False)
+        for future in as_completed(futures):
+            future.result()                               # a failed point raises here, with its error
+            if bar is not None:
+                bar.update(1)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _variable(signal_name: str) -> str:
+    return "blade_bending" if signal_name.startswith("blade") else signal_name
+
+
+def _binned_max(freq: np.ndarray, amp: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The largest amplitude in each bin of ``edges``: a line spectrum keeps its peaks on any grid."""
+    out = np.zeros(len(edges) - 1)
+    idx = np.searchsorted(edges, freq, side="right") - 1
+    ok = (idx >= 0) & (idx < len(out))
+    np.maximum.at(out, idx[ok], amp[ok])
+    return out
+
+
+def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_orders: int = 30,
+            max_hz: float | None = None, bin_hz: float = 1.0) -> xr.Dataset:
+    """The saved points as one Dataset over (speed_rpm, delta0_um, mu)."""
+    points = point_cases(base, grid, run)
+    missing = [case.name for _, case in points if not point_path(folder, case).is_file()]
+    if missing:
+        raise ConfigError("sweep", str(folder), f"all points saved; missing: {', '.join(missing[:5])}")
+    first = xr.load_dataset(point_path(folder, points[0][1]), engine="h5netcdf")
+    n_blades = int(first.attrs["n_blades"])
+    signals = list(SWEEP_SIGNALS) + [f"blade{b}_bending" for b in range(1, n_blades + 1)]
+    nyquist = 0.5 / float(first.time.values[1] - first.time.values[0])
+    max_hz = min(max_hz or 1000.0, nyquist)
+    edges = np.arange(0.0, max_hz + bin_hz, bin_hz)
+    shape = grid.shape
+    spectrum = np.zeros(shape + (len(signals), len(edges) - 1))
+    orders = np.zeros(shape + (len(signals), n_orders))
+    peak_force = np.zeros(shape + (n_blades,))
+    contact = np.zeros(shape + (n_blades,))
+    peak_penetration = np.zeros(shape + (n_blades,))
+    for index, case in points:
+        ds = xr.load_dataset(point_path(folder, case), engine="h5netcdf")
+        dt = float(ds.time.values[1] - ds.time.values[0])
+        for s, name in enumerate(signals):
+            x = signal(ds, name)
+            freq, amp = amplitude_spectrum(x, dt)
+            spectrum[index + (s,)] = _binned_max(freq, amp, edges)
+            orders[index + (s,)] = harmonic_amplitudes(x, dt, int(ds.attrs["revolutions"]), n_orders)
+        fn = ds.normal_force.values
+        peak_force[index] = fn.max(axis=1)
+        contact[index] = (fn > 0).mean(axis=1)
+        peak_penetration[index] = ds.penetration.values.max(axis=1)
+    system = load_system(base.system)
+    cd = campbell(system, np.asarray(grid.speeds_rpm, float), count=24)
+    system_mu = system.casing.friction_coefficient
+    mu = [system_mu if m is None else m for m in grid.friction]
+    dims = ("speed_rpm", "delta0_um", "mu")
+    return xr.Dataset(
+        {
+            "spectrum": (dims + ("signal", "frequency_hz"), spectrum,
+                         {"long_name": "amplitude spectrum, largest line in each bin"}),
+            "order_amplitude": (dims + ("signal", "order"), orders, {"long_name": "harmonic amplitudes of f_r"}),
+            "peak_normal_force": (dims + ("blade",), peak_force, {"units": "N"}),
+            "contact_fraction": (dims + ("blade",), contact, {"units": "1"}),
+            "peak_penetration": (dims + ("blade",), peak_penetration, {"units": "m"}),
+            "natural_frequency_hz": (("speed_rpm", "mode"), cd.frequency_hz.values, {"units": "Hz"}),
+        },
+        coords={"speed_rpm": ("speed_rpm", np.asarray(grid.speeds_rpm, float), {"units": "rev/min"}),
+                "delta0_um": ("delta0_um", np.asarray(grid.delta0_um, float), {"units": "µm"}),
+                "mu": ("mu", np.asarray(mu, float), {"long_name": "friction coefficient"}),
+                "signal": signals, "signal_units": ("signal", [first[_variable(n)].attrs.get("units", "") for n in signals]),
+                "frequency_hz": ("frequency_hz", 0.5 * (edges[:-1] + edges[1:]), {"units": "Hz"}),
+                "order": np.arange(1, n_orders + 1), "blade": np.arange(1, n_blades + 1),
+                "mode": cd.mode.values},
+        attrs={"base_case": base.name, "system": base.system, "rubbing_blades": json.dumps(list(base.rubbing_blades)),
+               "run_options": json.dumps(asdict(run)), "bladerub_version": first.attrs["bladerub_version"],
+               "points": len(points)},
+    )

@@ -1,0 +1,79 @@
+"""Sweeps: Dask gives each point's own numbers; a killed sweep restarts to the uninterrupted result."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from bladerub.errors import ConfigError
+from bladerub.simulate import BUILTIN_CASES, RunOptions, simulate
+from bladerub.sweep import SweepGrid, point_cases, point_path, run_sweep
+
+RUN = RunOptions(duration=0.12, transient=0.04)
+GRID = SweepGrid(speeds_rpm=(900.0, 986.4), delta0_um=(30.0, 60.0), friction=(None, 0.1))
+SIGNALS = ("rotor_x", "casing_x_acc", "blade_bending", "normal_force")
+
+
+def test_two_worker_dask_sweep_equals_each_point_run_alone(tmp_path):
+    ds = run_sweep(BUILTIN_CASES["case4"], GRID, RUN, tmp_path / "dask", workers=2, progress=False)
+    assert dict(ds.sizes)["speed_rpm"] == 2 and ds.sizes["delta0_um"] == 2 and ds.sizes["mu"] == 2
+    np.testing.assert_array_equal(ds.mu.values, [0.2, 0.1])     # None: the system's own μ
+    for index, case in point_cases(BUILTIN_CASES["case4"], GRID, RUN):
+        saved = xr.load_dataset(point_path(tmp_path / "dask", case), engine="h5netcdf")
+        alone = simulate(case)
+        for name in SIGNALS:
+            assert np.array_equal(saved[name].values, alone[name].values), (case.name, name)
+        assert ds.peak_normal_force.values[index].tolist() == alone.normal_force.values.max(axis=1).tolist()
+    # friction matters, and penetration: the grid is not one point repeated
+    assert ds.peak_normal_force.sel(delta0_um=60.0).max() > ds.peak_normal_force.sel(delta0_um=30.0).max()
+    assert not np.array_equal(ds.order_amplitude.isel(mu=0).values, ds.order_amplitude.isel(mu=1).values)
+    serial = run_sweep(BUILTIN_CASES["case4"], GRID, RUN, tmp_path / "serial", workers=0, progress=False)
+    for name in ds.data_vars:
+        assert np.array_equal(ds[name].values, serial[name].values, equal_nan=True), name
+
+
+def test_killed_sweep_restarts_to_the_uninterrupted_result(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "bladerub.cli", "sweep", "case2", "--speeds-rpm", "800:1400:100",
+           "--delta0-um", "50", "--duration", "0.6", "--transient", "0.1", "--workers", "2", "--quiet",
+           "--out", str(out)]
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "points").glob("*.nc")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)             # the sweep and its Dask workers
+    proc.wait()
+    done = {p.name: p.stat().st_mtime_ns for p in (out / "points").glob("*.nc")}
+    assert 0 < len(done) < 7 and not (out / "sweep.nc").exists()
+    assert not [p for p in (out / "points").iterdir() if p.suffix != ".nc" and not p.name.endswith(".part")]
+
+    finished = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert finished.returncode == 0, finished.stderr
+    for name, mtime in done.items():                # the points saved before the kill were not run again
+        assert (out / "points" / name).stat().st_mtime_ns == mtime
+    got = xr.load_dataset(out / "sweep.nc", engine="h5netcdf")
+    grid = SweepGrid(tuple(float(s) for s in range(800, 1401, 100)), (50.0,))
+    want = run_sweep(BUILTIN_CASES["case2"], grid, RunOptions(duration=0.6, transient=0.1), tmp_path / "whole",
+                     workers=0, progress=False)
+    for name in want.data_vars:
+        assert np.array_equal(got[name].values, want[name].values, equal_nan=True), name
+    assert (out / "waterfall.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(speeds_rpm=(), delta0_um=(50.0,)), "speeds_rpm"),
+    (dict(speeds_rpm=(-100.0,), delta0_um=(50.0,)), "speeds_rpm"),
+    (dict(speeds_rpm=(900.0, 900.0), delta0_um=(50.0,)), "speeds_rpm"),
+    (dict(speeds_rpm=(900.0,), delta0_um=(5e4,)), "delta0_um"),
+    (dict(speeds_rpm=(900.0,), delta0_um=(50.0,), friction=(3.0,)), "mu"),
+])
+def test_bad_grids_name_the_field(kwargs, field):
+    with pytest.raises(ConfigError, match=field):
+        SweepGrid(**kwargs)
