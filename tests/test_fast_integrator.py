@@ -89,7 +89,7 @@ def test_sparse_residual_equals_dense_products():
     q, v, out = rng.standard_normal(rotor.n_dof), rng.standard_normal(rotor.n_dof), np.zeros(rotor.n_dof)
     for theta in (0.0, 1.1, 4.0):
         b = harmonic_basis(theta)
-        residual_into(b, q, v, residual.arrays(), out)
+        residual_into(b, np.array([1.0, 0.0, 0.0, 0.0]), q, v, residual.arrays(), out)
         dense = (b @ rotor.force_h - np.tensordot(b, rotor.damping_h, 1) @ v
                  - np.tensordot(b, rotor.stiffness_h, 1) @ q)
         np.testing.assert_allclose(out, dense, rtol=1e-12, atol=1e-12 * np.abs(dense).max())

@@ -193,17 +193,56 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def _report_failure(exc: IntegrationError, saved: Path) -> int:
+    print(f"bladerub: error: {exc}\n  likely cause: {exc.cause}\n  the {exc.dataset.sizes['time']} rows "
+          f"recorded until then are in {saved}", file=sys.stderr)
+    return 3
+
+
+def cmd_runup(args) -> int:
+    from .runstore import replace_atomically
+    from .runup import SpeedRamp, run_up
+    from .simulate import load_case
+    from .study_plots import plot_order_tracks, plot_spectrogram
+
+    case = _with_cli_run_options(load_case(args.case), args)
+    ramp = SpeedRamp(args.from_rpm, args.to_rpm, ramp_s=args.ramp_s, settle_s=args.settle_s)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        ds = run_up(case, ramp, case.run, progress=not args.quiet)
+    except IntegrationError as exc:
+        saved = out / "runup.nc"
+        replace_atomically(saved, lambda tmp: exc.dataset.to_netcdf(tmp, engine="h5netcdf"))
+        return _report_failure(exc, saved)
+    replace_atomically(out / "runup.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+    crossings = json.loads(ds.attrs["critical_speeds"])
+    natural = sorted({round(c["frequency_hz"], 1) for c in crossings})
+    plot_spectrogram(ds, signal=args.signal, orders=(1, 2, 3, 4),
+                     natural_frequency_hz=natural).savefig(out / "spectrogram.png", dpi=110)
+    plot_order_tracks(ds, orders=(1, 2, 3, 4), signal=args.signal).savefig(out / "order-tracks.png", dpi=110)
+    track = ds.order_amplitude.sel(signal=args.signal, order=1)
+    peak = int(np.argmax(track.values))
+    print(f"{case.name}: {args.from_rpm:g} → {args.to_rpm:g} rev/min in {args.ramp_s:g} s")
+    for c in crossings:
+        print(f"  engine order {c['order']} meets mode {c['mode']} ({c['family']}, {c['frequency_hz']:.1f} Hz) "
+              f"at {c['speed_rpm']:.0f} rev/min")
+    print(f"  {args.signal} 1×: largest {float(track[peak]):.4g} {ds[args.signal].attrs.get('units', '')} "
+          f"at {float(track.speed_bin_rpm[peak]):.0f} rev/min")
+    print(f"written: {out / 'runup.nc'}, {out / 'spectrogram.png'}, {out / 'order-tracks.png'}")
+    return 0
+
+
 def cmd_simulate(args) -> int:
     from dataclasses import replace
 
     from .plotting import plot_response
     from .signals import fault_features, format_features
-    from .simulate import load_case, simulate
+    from .simulate import checked_delta0_um, load_case, simulate
 
     case = load_case(args.case)
     if args.delta0_um is not None:
-        if not np.isfinite(args.delta0_um) or abs(args.delta0_um) > 2000:
-            raise ConfigError("--delta0-um", args.delta0_um, "a penetration in micrometres, |δ0| up to 2000")
+        checked_delta0_um("--delta0-um", args.delta0_um)
         case = replace(case, delta0_um=args.delta0_um, name=f"{case.name}-d{args.delta0_um:g}um")
     if args.node is not None:
         case = replace(case, output_node=args.node)
@@ -216,9 +255,7 @@ def cmd_simulate(args) -> int:
               file=sys.stderr)
         return 130
     except IntegrationError as exc:
-        print(f"bladerub: error: {exc}\n  likely cause: {exc.cause}\n  the {exc.dataset.sizes['time']} rows "
-              f"recorded until then are in {exc.saved_to}", file=sys.stderr)
-        return 3
+        return _report_failure(exc, exc.saved_to)
     result = out / "result.nc"
     features = fault_features(ds)
     (out / "features.json").write_text(json.dumps(features, indent=2))
@@ -332,6 +369,18 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--dt", type=float, default=None, help="time step (s)")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
+
+    ru = sub.add_parser("runup", help="a run-up or run-down through the critical speeds, with order tracking")
+    ru.add_argument("case", help="case1 … case5 or a case TOML file (its speed is ignored)")
+    ru.add_argument("--from-rpm", type=float, required=True, help="start speed (rev/min)")
+    ru.add_argument("--to-rpm", type=float, required=True, help="end speed (rev/min); below the start: a run-down")
+    ru.add_argument("--ramp-s", type=float, required=True, help="ramp time (s)")
+    ru.add_argument("--settle-s", type=float, default=0.3, help="time at the start speed before the ramp (s)")
+    ru.add_argument("--signal", default="rotor_x", choices=("rotor_x", "rotor_y", "casing_x_acc"))
+    ru.add_argument("--out", required=True, help="output folder: runup.nc, spectrogram.png, order-tracks.png")
+    ru.add_argument("--dt", type=float, default=None, help="time step (s)")
+    ru.add_argument("--quiet", action="store_true", help="no progress bar")
+    ru.set_defaults(func=cmd_runup, duration=None, transient=None)
 
     fe = sub.add_parser("features", help="print the fault-feature table of a result")
     fe.add_argument("result")

@@ -7,7 +7,9 @@ value and what is expected, so that the CLI can print one line and exit with cod
 
 from __future__ import annotations
 
+import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,9 +22,13 @@ from .errors import ConfigError
 def _number(path: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(path, value, "a number")
-    if not math.isfinite(value):
+    try:
+        v = float(value)  # an integer beyond the float range (~1.8e308) raises OverflowError here
+    except OverflowError:
+        raise ConfigError(path, value, "a finite number (at most about 1.8e308 in size)") from None
+    if not math.isfinite(v):
         raise ConfigError(path, value, "a finite number")
-    return float(value)
+    return v
 
 
 def _positive(path: str, value: Any, unit: str) -> float:
@@ -53,12 +59,55 @@ def _table(path: str, value: Any) -> dict:
     return value
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _key_path(path: str, key: str) -> str:
+    """The field name of a key in a table, spelled as in TOML: quoted unless bare.
+
+    A user's key can hold anything, a newline included; quoting keeps the error message one line.
+    """
+    name = key if _BARE_KEY.fullmatch(key) else json.dumps(key)
+    return f"{path}.{name}" if path else name
+
+
 def _no_unknown_keys(path: str, table: dict, known: set[str]) -> None:
     for key in table:
         if key not in known:
             expected = ", ".join(sorted(known))
-            raise ConfigError(f"{path}.{key}" if path else key, table[key],
-                              f"no such key; known keys here: {expected}")
+            raise ConfigError(_key_path(path, key), table[key], f"no such key; known keys here: {expected}")
+
+
+# an integer of more bits is beyond the float range (and, past 4300 digits, cannot even be printed)
+_MAX_INT_BITS = 1024
+
+
+def _no_huge_integers(data: Any) -> None:
+    """Reject integers no field can hold before any check puts one in an error message.
+
+    TOML reads hexadecimal, octal and binary literals of any length, and Python refuses to turn an
+    integer of more than 4300 decimal digits into text, so such a value would break ConfigError's
+    own message. Iterative, and safe on shared or cyclic containers (System.from_dict takes dicts).
+    """
+    stack, seen = [("", data)], set()
+    while stack:
+        path, value = stack.pop()
+        if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > _MAX_INT_BITS:
+            digits = int(value.bit_length() * math.log10(2))
+            raise ConfigError(path or "(top level)", None,
+                              f"a number of sensible size, not an integer of about {digits} digits")
+        if isinstance(value, (dict, list)):
+            if id(value) in seen:
+                continue
+            seen.add(id(value))
+            if isinstance(value, dict):
+                stack.extend((_key_path(path, str(k)), v) for k, v in value.items())
+            else:
+                stack.extend((f"{path}[{i}]", v) for i, v in enumerate(value))
+
+
+# far more than any bladed disk carries; the bound keeps a typo (count = 4000000) from hanging the loader
+MAX_BLADES = 1000
 
 
 # ----------------------------------------------------------------------------- parts
@@ -236,6 +285,8 @@ class BladeSet:
         _no_unknown_keys(path, d, {"count", "disk", "n_modes", "length", "width", "thickness", "material",
                                    "stagger_angle_deg", "overrides", "shear_coefficient"})
         count = _integer(f"{path}.count", d.get("count", 0), 0)
+        if count > MAX_BLADES:  # each blade is built here: an unbounded count hangs the loader
+            raise ConfigError(f"{path}.count", count, f"at most {MAX_BLADES} blades")
         disk = _integer(f"{path}.disk", d.get("disk", 1), 1)
         if disk > max(n_disks, 1):
             raise ConfigError(f"{path}.disk", disk, f"the number of a disk, 1 to {n_disks}")
@@ -353,7 +404,8 @@ class System:
     # ------------------------------------------------------------------ loading
     @classmethod
     def from_dict(cls, d: Any) -> "System":
-        d = _table("", d)
+        d = _table("system", d)
+        _no_huge_integers(d)
         _no_unknown_keys("", d, {"name", "description", "materials", "shaft", "bearings", "torsional_restraint",
                                  "disks", "blades", "casing", "damping"})
         name = d.get("name", "custom")
@@ -363,7 +415,7 @@ class System:
         if not isinstance(description, str):
             raise ConfigError("description", description, "a string")
         mats = _table("materials", d.get("materials", {}))
-        materials = {k: Material.from_dict(f"materials.{k}", v) for k, v in mats.items()}
+        materials = {k: Material.from_dict(_key_path("materials", k), v) for k, v in mats.items()}
         if "shaft" not in d:
             raise ConfigError("shaft", None, "a [shaft] table")
         shaft = Shaft.from_dict("shaft", d["shaft"], materials)
@@ -428,9 +480,17 @@ def load_system(source: str | Path) -> System:
     """A preset name (see :func:`bladerub.presets.names`) or the path of a TOML file."""
     from . import presets
 
-    text, origin = presets.read_text(source)
+    try:
+        text, origin = presets.read_text(source)
+    except OSError as exc:  # e.g. a name longer than the file system allows, a file that cannot be read
+        raise ConfigError("system", str(source),
+                          f"a preset name or the path of a readable TOML file ({exc.strerror or exc})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(origin, None, f"valid TOML ({exc})") from None
+    except RecursionError:  # tomllib recurses once per level of nested arrays and inline tables
+        raise ConfigError(origin, None, "valid TOML with arrays and inline tables nested less deeply") from None
+    except ValueError as exc:  # int() refuses a decimal literal of more than 4300 digits
+        raise ConfigError(origin, None, f"valid TOML with numbers of sensible size ({exc.args[0].split(';')[0]})") from None
     return System.from_dict(data)

@@ -30,13 +30,15 @@ OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 
 @dataclass(frozen=True)
 class SparseHarmonicResidual:
-    """f(θ) − D(θ) v − K(θ) q with D, K, f harmonic in θ, stored as dense row segments.
+    """f − D v − K q with D, K, f sums of terms c_p · (Fourier series in θ), as dense row segments.
 
-    Each segment is a run of one row's columns (gaps of up to ``MAX_GAP`` zeros filled in), so
-    that the products run over contiguous memory, which the compiler vectorises; D and K share
-    the pattern.
+    Each term p carries an index into the coefficient vector c = (1, Ω, Ω², Ω̇) that the step
+    loop supplies. Each segment is a run of one row's columns (gaps of up to ``MAX_GAP`` zeros
+    filled in), so that the products run over contiguous memory, which the compiler vectorises;
+    D and K share the pattern.
     """
 
+    term: np.ndarray      # int64 (n_segments,): index into the coefficient vector
     harmonic: np.ndarray  # int64 (n_segments,)
     row: np.ndarray       # int64
     col: np.ndarray       # int64: first column
@@ -44,43 +46,61 @@ class SparseHarmonicResidual:
     offset: np.ndarray    # int64: where the segment's values start
     damping: np.ndarray   # float64 (Σ length,)
     stiffness: np.ndarray  # float64 (Σ length,)
-    force: np.ndarray     # (5, n)
+    force: np.ndarray     # (4, 5, n): each coefficient's force series
+    forced: np.ndarray    # int64: the coefficients whose force series is not zero
 
     MAX_GAP = 32
 
     @classmethod
     def from_harmonics(cls, damping_h: np.ndarray, stiffness_h: np.ndarray, force_h: np.ndarray):
+        return cls.from_terms([(0, damping_h, stiffness_h, force_h)])
+
+    @classmethod
+    def from_terms(cls, terms):
+        """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each."""
+        n = next(x.shape[-1] for _, *arrays in terms for x in arrays if x is not None)
+        force = np.zeros((4, 5, n))
         segments, damping, stiffness = [], [], []
         offset = 0
-        for h in range(damping_h.shape[0]):
-            for i in range(damping_h.shape[1]):
-                cols = np.flatnonzero((damping_h[h, i] != 0.0) | (stiffness_h[h, i] != 0.0))
-                if cols.size == 0:
-                    continue
-                breaks = np.flatnonzero(np.diff(cols) > cls.MAX_GAP + 1)
-                for first, last in zip(np.r_[cols[0], cols[breaks + 1]], np.r_[cols[breaks], cols[-1]]):
-                    length = last - first + 1
-                    segments.append((h, i, first, length, offset))
-                    damping.append(damping_h[h, i, first:last + 1])
-                    stiffness.append(stiffness_h[h, i, first:last + 1])
-                    offset += length
-        seg = np.array(segments, dtype=np.int64).reshape(-1, 5)
-        return cls(*(np.ascontiguousarray(seg[:, k]) for k in range(5)), np.concatenate(damping),
-                   np.concatenate(stiffness), np.ascontiguousarray(force_h))
+        for p, d_h, k_h, f_h in terms:
+            d_h = np.zeros((5, n, n)) if d_h is None else d_h
+            k_h = np.zeros((5, n, n)) if k_h is None else k_h
+            if f_h is not None:
+                force[p] += f_h
+            for h in range(5):
+                for i in range(n):
+                    cols = np.flatnonzero((d_h[h, i] != 0.0) | (k_h[h, i] != 0.0))
+                    if cols.size == 0:
+                        continue
+                    breaks = np.flatnonzero(np.diff(cols) > cls.MAX_GAP + 1)
+                    for first, last in zip(np.r_[cols[0], cols[breaks + 1]], np.r_[cols[breaks], cols[-1]]):
+                        length = last - first + 1
+                        segments.append((p, h, i, first, length, offset))
+                        damping.append(d_h[h, i, first:last + 1])
+                        stiffness.append(k_h[h, i, first:last + 1])
+                        offset += length
+        seg = np.array(segments, dtype=np.int64).reshape(-1, 6)
+        forced = np.array([p for p in range(4) if np.any(force[p] != 0.0)], dtype=np.int64)
+        return cls(*(np.ascontiguousarray(seg[:, k]) for k in range(6)),
+                   np.concatenate(damping) if damping else np.zeros(0),
+                   np.concatenate(stiffness) if stiffness else np.zeros(0), force, forced)
 
     def arrays(self) -> tuple:
-        return (self.harmonic, self.row, self.col, self.length, self.offset, self.damping, self.stiffness,
-                self.force)
+        return (self.term, self.harmonic, self.row, self.col, self.length, self.offset, self.damping, self.stiffness,
+                self.force, self.forced)
 
 
 @njit(cache=True, fastmath=FAST)
-def residual_into(basis, q, v, arrays, out):
-    harmonic, row, col, length, offset, damping, stiffness, force = arrays
-    for i in range(out.size):
-        acc = 0.0
+def residual_into(basis, coeff, q, v, arrays, out):
+    """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q)."""
+    term, harmonic, row, col, length, offset, damping, stiffness, force, forced = arrays
+    out[:] = 0.0
+    for p in forced:
         for h in range(5):
-            acc += basis[h] * force[h, i]
-        out[i] = acc
+            c = coeff[p] * basis[h]
+            f = force[p, h]
+            for i in range(out.size):
+                out[i] += c * f[i]
     for s in range(harmonic.size):
         # slices, so that the loop index starts at 0: no wrap-around checks, and it vectorises
         o, c, m = offset[s], col[s], length[s]
@@ -88,7 +108,18 @@ def residual_into(basis, q, v, arrays, out):
         acc = 0.0
         for j in range(m):
             acc += d[j] * vs[j] + k[j] * qs[j]
-        out[row[s]] -= basis[harmonic[s]] * acc
+        out[row[s]] -= coeff[term[s]] * basis[harmonic[s]] * acc
+
+
+@njit(cache=True)
+def ramp_state(profile, t):
+    """θ, Ω, Ω̇ at t of a speed held at Ω₀ until t_s, then ramped at α for t_r: profile = (Ω₀, α, t_s, t_r)."""
+    omega0, alpha, settle, ramp = profile[0], profile[1], profile[2], profile[3]
+    tau = min(max(t - settle, 0.0), ramp)
+    after = max(t - settle - ramp, 0.0)
+    theta = omega0 * t + 0.5 * alpha * tau * tau + alpha * ramp * after
+    acceleration = alpha if settle < t <= settle + ramp else 0.0
+    return theta, omega0 + alpha * tau, acceleration
 
 
 @dataclass(frozen=True)
@@ -123,54 +154,41 @@ def _record(row, q, a, on_q, on_acc, diagnostics):
 
 
 @njit(cache=True, fastmath=FAST)
-def advance(q, v, a, clock, step, n_steps, dt, gamma, beta, speed, tol, max_iter, limit, residual, solver, work,
+def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, correction, solver, work,
             geometry, n_blades, first_step, every, on_q, on_acc, out):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
 
-    DIVERGED as soon as q or v is not finite or some |q_i| exceeds ``limit``.
+    params = (dt, γ, β, tol, max_iter, limit); the speed follows ``profile`` (see ramp_state). The
+    solver holds the effective matrix at the frozen speed and acceleration ``frozen`` = (Ω*, Ω̇*);
+    where the speed varies, ``correction`` gives −(A(t) − A*) x and the step iterates the
+    acceleration to the exact A(t) together with the contact force. DIVERGED as soon as q or v
+    is not finite or some |q_i| exceeds ``limit``.
     """
+    dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
     n = q.size
-    basis = np.zeros(5)
+    basis, coeff, corr = np.zeros(5), np.zeros(4), np.zeros(4)
     q_pred, v_pred = np.zeros(n), np.zeros(n)
-    rhs, x_base, x_g = np.zeros(n), np.zeros(n), np.zeros(n)
+    rhs, x_base, x_g, e = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     g, g_new = np.zeros(n), np.zeros(n)
     diagnostics = np.zeros((3, n_blades))
     c_q = beta * dt * dt
     c_v = gamma * dt
+    varying = correction[1].size > 0
     for _ in range(n_steps):
         t = clock[0] + dt
-        theta = speed * t
+        theta, omega, omega_dot = ramp_state(profile, t)
         for i in range(n):
             q_pred[i] = q[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
             v_pred[i] = v[i] + dt * (1.0 - gamma) * a[i]
         harmonic_basis_into(theta, basis)
-        residual_into(basis, q_pred, v_pred, residual, rhs)
+        coeff[0], coeff[1], coeff[2], coeff[3] = 1.0, omega, omega * omega, omega_dot
+        corr[1] = c_v * (omega - frozen[0])
+        corr[2] = c_q * (omega * omega - frozen[0] * frozen[0])
+        corr[3] = c_q * (omega_dot - frozen[1])
+        residual_into(basis, coeff, q_pred, v_pred, residual, rhs)
         factor_at(basis, solver, work)
         solve(rhs, x_base, solver, work)
-        touching = rub_forces(theta, speed, q_pred, geometry, g, diagnostics) if n_blades > 0 else False
-        converged = False
-        for _it in range(max_iter):
-            if touching:
-                solve(g, x_g, solver, work)
-                for i in range(n):
-                    a[i] = x_base[i] + x_g[i]
-            else:
-                for i in range(n):
-                    a[i] = x_base[i]
-            for i in range(n):
-                q[i] = q_pred[i] + c_q * a[i]
-                v[i] = v_pred[i] + c_v * a[i]
-            touching = rub_forces(theta, speed, q, geometry, g_new, diagnostics) if n_blades > 0 else False
-            change, size = 0.0, 0.0
-            for i in range(n):
-                change = max(change, abs(g_new[i] - g[i]))
-                size = max(size, abs(g_new[i]))
-                g[i] = g_new[i]
-            if change <= tol * max(1.0, size):
-                converged = True
-                break
-        if not converged:
-            return CONTACT_NOT_CONVERGED
+        touching = rub_forces(theta, omega, q_pred, geometry, g, diagnostics) if n_blades > 0 else False
         if touching:
             solve(g, x_g, solver, work)
             for i in range(n):
@@ -178,6 +196,43 @@ def advance(q, v, a, clock, step, n_steps, dt, gamma, beta, speed, tol, max_iter
         else:
             for i in range(n):
                 a[i] = x_base[i]
+        converged = False
+        for _it in range(max_iter):
+            for i in range(n):
+                q[i] = q_pred[i] + c_q * a[i]
+                v[i] = v_pred[i] + c_v * a[i]
+            touching = rub_forces(theta, omega, q, geometry, g_new, diagnostics) if n_blades > 0 else False
+            change, size = 0.0, 0.0
+            for i in range(n):
+                change = max(change, abs(g_new[i] - g[i]))
+                size = max(size, abs(g_new[i]))
+                g[i] = g_new[i]
+            settled = change <= tol * max(1.0, size)
+            if varying:
+                # a = A*⁻¹ (rhs + g − (A(t) − A*) a): contact and speed mismatch in one fixed point
+                residual_into(basis, corr, a, a, correction, e)
+                for i in range(n):
+                    e[i] += g[i]
+                solve(e, x_g, solver, work)
+                step_change, top = 0.0, 0.0
+                for i in range(n):
+                    new = x_base[i] + x_g[i]
+                    step_change = max(step_change, abs(new - a[i]))
+                    top = max(top, abs(new))
+                    a[i] = new
+                settled = settled and step_change <= tol * top
+            elif touching:
+                solve(g, x_g, solver, work)
+                for i in range(n):
+                    a[i] = x_base[i] + x_g[i]
+            else:
+                for i in range(n):
+                    a[i] = x_base[i]
+            if settled:
+                converged = True
+                break
+        if not converged:
+            return CONTACT_NOT_CONVERGED
         total, size = 0.0, 0.0
         for i in range(n):
             q[i] = q_pred[i] + c_q * a[i]
@@ -191,30 +246,49 @@ def advance(q, v, a, clock, step, n_steps, dt, gamma, beta, speed, tol, max_iter
         k = step[0] - first_step
         if k > 0 and k % every == 0 and k // every - 1 < out.shape[0]:
             if n_blades > 0:
-                rub_forces(theta, speed, q, geometry, g_new, diagnostics)
+                rub_forces(theta, omega, q, geometry, g_new, diagnostics)
             _record(out[k // every - 1], q, a, on_q, on_acc, diagnostics)
     return OK
 
 
 class CompiledNewmark:
-    """Newmark steps of M(θ) q̈ + D(θ) q̇ + K(θ) q = f(θ) + rub forces, θ = Ω t, compiled.
+    """Newmark steps of M(θ) q̈ + D q̇ + K q = f + rub forces, compiled, D, K, f polynomial in Ω, Ω̇.
 
-    Built from the harmonic arrays of a system (5, n, n) and its rub geometry; the solver raises
-    :class:`bladerub.hubsolve.StructureError` if the matrices lack the hub-leaf structure.
+    ``terms``: (index into (1, Ω, Ω², Ω̇), D, K, f) each, D and K of shape (5, n, n) on the
+    harmonic basis in θ (None for absent); ``profile``: (Ω₀, α, t_s, t_r) of :func:`ramp_state`.
+    The solver is factorised at a frozen speed (:meth:`freeze`); with a varying speed each step
+    iterates to the exact matrices. Raises :class:`bladerub.hubsolve.StructureError` if the
+    matrices lack the hub-leaf structure.
     """
 
-    def __init__(self, mass_h, damping_h, stiffness_h, force_h, hub, leaves, geometry: tuple, n_blades: int,
-                 speed: float, dt: float, gamma: float = 0.5, beta: float = 0.25, tol: float = 1e-10,
-                 max_iter: int = 50, limit: float = np.inf):
-        effective = mass_h + gamma * dt * damping_h + beta * dt**2 * stiffness_h
-        self.solver = hub_leaf_solver(effective, hub, leaves)
-        self.residual = SparseHarmonicResidual.from_harmonics(damping_h, stiffness_h, force_h)
-        self.work = workspace(self.solver)
+    def __init__(self, mass_h, terms, profile, hub, leaves, geometry: tuple, n_blades: int, dt: float,
+                 gamma: float = 0.5, beta: float = 0.25, tol: float = 1e-10, max_iter: int = 50,
+                 limit: float = np.inf):
+        self.mass_h, self.terms, self.hub, self.leaves = mass_h, terms, hub, leaves
+        self.profile = np.asarray(profile, dtype=float)
+        self.residual = SparseHarmonicResidual.from_terms(terms)
+        # where the speed varies, the speed-dependent terms are what the frozen matrix gets wrong
+        varying = [(p, d, k, None) for p, d, k, _ in terms if p > 0] if self.profile[1] != 0.0 else []
+        self.correction = SparseHarmonicResidual.from_terms(varying or [(0, None, None, np.zeros((5, mass_h.shape[1])))])
         self.geometry, self.n_blades = geometry, n_blades
-        self.speed, self.dt, self.gamma, self.beta, self.tol, self.max_iter = speed, dt, gamma, beta, tol, max_iter
-        self.limit = limit
+        self.params = np.array([dt, gamma, beta, tol, max_iter, limit], dtype=float)
+        self.dt, self.gamma, self.beta = dt, gamma, beta
+        self.freeze(self.profile[0], 0.0)
+
+    def freeze(self, speed: float, acceleration: float) -> None:
+        """Factorise the effective matrix at this speed and acceleration."""
+        coeff = (1.0, speed, speed**2, acceleration)
+        effective = self.mass_h.copy()
+        for p, d, k, _ in self.terms:
+            if d is not None:
+                effective += coeff[p] * self.gamma * self.dt * d
+            if k is not None:
+                effective += coeff[p] * self.beta * self.dt**2 * k
+        self.solver = hub_leaf_solver(effective, self.hub, self.leaves)
+        self.work = workspace(self.solver)
+        self.frozen = np.array([speed, acceleration])
 
     def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray) -> int:
-        return advance(q, v, a, clock, step, n_steps, self.dt, self.gamma, self.beta, self.speed, self.tol,
-                       self.max_iter, self.limit, self.residual.arrays(), self.solver.arrays(), self.work, self.geometry,
-                       self.n_blades, recording.first_step, recording.every, recording.on_q, recording.on_acc, out)
+        return advance(q, v, a, clock, step, n_steps, self.params, self.profile, self.frozen, self.residual.arrays(),
+                       self.correction.arrays(), self.solver.arrays(), self.work, self.geometry, self.n_blades,
+                       recording.first_step, recording.every, recording.on_q, recording.on_acc, out)

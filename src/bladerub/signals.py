@@ -113,3 +113,31 @@ def format_features(features: dict, max_peaks: int = 12) -> str:
         lines.append(f"  blade {b['blade']}: peak {b['peak_normal_force_n']:8.2f} N, mean {b['mean_normal_force_n']:7.3f} N, "
                      f"in contact {100 * b['contact_fraction']:5.2f} %, peak penetration {b['peak_penetration_um']:7.2f} µm")
     return "\n".join(lines)
+
+
+def order_track(x: np.ndarray, t: np.ndarray, theta: np.ndarray, speed_rpm: np.ndarray, n_orders: int,
+                revolutions_per_block: int = 4, samples_per_revolution: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitudes of orders 1..n_orders against speed, by resampling at equal shaft angles.
+
+    The signal is interpolated (cubic spline) at ``samples_per_revolution`` equal steps of the
+    rotor angle θ(t); each block of ``revolutions_per_block`` whole revolutions then holds every
+    order on an FFT bin (rectangular window). Returns (mean speed of each block in rev/min,
+    amplitudes of shape (blocks, n_orders)).
+    """
+    from scipy.interpolate import CubicSpline
+
+    if samples_per_revolution < 2 * n_orders + 2:
+        raise ValueError(f"samples_per_revolution = {samples_per_revolution} cannot resolve {n_orders} orders")
+    step = 2 * np.pi / samples_per_revolution
+    angles = theta[0] + step * np.arange(int((theta[-1] - theta[0]) / step) + 1)
+    times = np.interp(angles, theta, t)
+    resampled = CubicSpline(t, x)(times)
+    block = revolutions_per_block * samples_per_revolution
+    n_blocks = len(resampled) // block
+    bins = revolutions_per_block * np.arange(1, n_orders + 1)
+    speeds, amplitudes = np.zeros(n_blocks), np.zeros((n_blocks, n_orders))
+    for b in range(n_blocks):
+        seg = resampled[b * block:(b + 1) * block]
+        amplitudes[b] = np.abs(np.fft.rfft(seg)[bins]) * 2.0 / block
+        speeds[b] = np.interp(times[b * block:(b + 1) * block].mean(), t, speed_rpm)
+    return speeds, amplitudes

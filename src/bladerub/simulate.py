@@ -27,7 +27,8 @@ from .modal import state_matrix
 from .modes import RPM, natural_modes
 from .newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from .presets import read_text
-from .rub import GAP, NORMAL, PENETRATION, TANGENTIAL, RubGeometry, rub_forces
+from .rub import (BENDING_STIFFNESS, GAP, LENGTH, NORMAL, PENETRATION, TANGENTIAL, RubGeometry,
+                  rub_forces)
 from .runstore import RunStore, inputs_hash
 
 
@@ -72,6 +73,16 @@ BUILTIN_CASES = {
 }
 
 
+def checked_delta0_um(field_name: str, value) -> float:
+    """An initial penetration in µm, refusing values that look like metres (5e-5) or are out of range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise ConfigError(field_name, value, "an initial penetration in µm")
+    if abs(value) > 2000 or 0 < abs(value) < 1e-3:
+        raise ConfigError(field_name, value, "a penetration in micrometres, 0.001 to 2000 µm in size "
+                                             "(was it given in metres or millimetres?)")
+    return float(value)
+
+
 def load_case(source: str) -> Case:
     """A built-in case (case1 … case5) or a TOML file with system, speed_rpm, delta0_um, rubbing_blades."""
     if source in BUILTIN_CASES:
@@ -90,12 +101,7 @@ def load_case(source: str) -> Case:
     speed = d.get("speed_rpm")
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0:
         raise ConfigError("speed_rpm", speed, "a positive speed in rev/min")
-    delta = d.get("delta0_um", 0.0)
-    if isinstance(delta, bool) or not isinstance(delta, (int, float)) or not np.isfinite(delta):
-        raise ConfigError("delta0_um", delta, "an initial penetration in µm")
-    if abs(delta) > 2000 or 0 < abs(delta) < 1e-3:
-        raise ConfigError("delta0_um", delta, "a penetration in micrometres, 0.001 to 2000 µm in size "
-                                              "(was it given in metres or millimetres?)")
+    delta = checked_delta0_um("delta0_um", d.get("delta0_um", 0.0))
     blades = d.get("rubbing_blades", [])
     if blades == "all":
         blades = list(range(1, 1 + (load_system(d.get("system", "test-rig")).blades.count)))
@@ -138,34 +144,7 @@ class RubbingRotor:
         position[m.free] = np.arange(nr)
         self._position = position
 
-        zeta, eta = m.rayleigh
-        mc, dc, kc = casing_matrices(system.casing, m.rayleigh)
-        n = self.n_dof
-        # the equations as Fourier series in the disk angle θ: X(θ) = Σ_h b_h(θ) X_h
-        self.mass_h = np.zeros((5, n, n))
-        self.damping_h = np.zeros((5, n, n))
-        self.stiffness_h = np.zeros((5, n, n))
-        self.force_h = np.zeros((5, n))
-        red = np.ix_(m.free, m.free)
-        self.mass_h[CONST, :nr, :nr] = m.mass_const[red]
-        self.stiffness_h[CONST, :nr, :nr] = m.stiffness_const[red]
-        self.damping_h[CONST, :nr, :nr] = (m.damping_const[red] + self.speed * m.gyroscopic_per_speed[red]
-                                           + eta * m.stiffness(0.0))
-        cs = np.ix_(self.casing_dofs, self.casing_dofs)
-        self.mass_h[CONST][cs], self.damping_h[CONST][cs], self.stiffness_h[CONST][cs] = mc, dc, kc
-        for body, idx in m.bodies:
-            pos = position[idx]
-            keep = np.flatnonzero(pos >= 0)
-            grid = np.ix_(pos[keep], pos[keep])
-            mh, dh, kh, fh = (shift_harmonics(x, body.angle) for x in body.equation_harmonics(self.speed, 0.0))
-            sub = np.ix_(keep, keep)
-            for h in range(5):
-                self.mass_h[h][grid] += mh[h][sub]
-                self.damping_h[h][grid] += dh[h][sub]
-                self.stiffness_h[h][grid] += kh[h][sub]
-                self.force_h[h][pos[keep]] += fh[h][keep]
-        # Rayleigh's mass-proportional part follows the blade angle with the mass
-        self.damping_h[:, :nr, :nr] += zeta * self.mass_h[:, :nr, :nr]
+        self.mass_h, self.damping_h, self.stiffness_h, self.force_h = self.equation_harmonics(self.speed, 0.0)
         self._lhs_key, self._lhs_h = None, None
 
         disk = system.bladed_disk
@@ -177,6 +156,33 @@ class RubbingRotor:
             offset += bm.n_dof
         self.geometry = self._rub_geometry(case)
         self.last_contact = np.zeros((3, len(self.blade_slices)))  # penetration, F_n, F_t
+
+    def equation_harmonics(self, speed: float, acceleration: float):
+        """M, D, K (n × n) and f as Fourier series in the disk angle θ, X(θ) = Σ_h b_h(θ) X_h, at Ω and Ω̇."""
+        m, nr, n = self.model, self.n_rotor, self.n_dof
+        zeta, eta = m.rayleigh
+        mc, dc, kc = casing_matrices(self.system.casing, m.rayleigh)
+        mass_h, damping_h, stiffness_h, force_h = np.zeros((5, n, n)), np.zeros((5, n, n)), np.zeros((5, n, n)), np.zeros((5, n))
+        red = np.ix_(m.free, m.free)
+        mass_h[CONST, :nr, :nr] = m.mass_const[red]
+        stiffness_h[CONST, :nr, :nr] = m.stiffness_const[red]
+        damping_h[CONST, :nr, :nr] = m.damping_const[red] + speed * m.gyroscopic_per_speed[red] + eta * m.stiffness(0.0)
+        cs = np.ix_(self.casing_dofs, self.casing_dofs)
+        mass_h[CONST][cs], damping_h[CONST][cs], stiffness_h[CONST][cs] = mc, dc, kc
+        for body, idx in m.bodies:
+            pos = self._position[idx]
+            keep = np.flatnonzero(pos >= 0)
+            grid = np.ix_(pos[keep], pos[keep])
+            mh, dh, kh, fh = (shift_harmonics(x, body.angle) for x in body.equation_harmonics(speed, acceleration))
+            sub = np.ix_(keep, keep)
+            for h in range(5):
+                mass_h[h][grid] += mh[h][sub]
+                damping_h[h][grid] += dh[h][sub]
+                stiffness_h[h][grid] += kh[h][sub]
+                force_h[h][pos[keep]] += fh[h][keep]
+        # Rayleigh's mass-proportional part follows the blade angle with the mass
+        damping_h[:, :nr, :nr] += zeta * mass_h[:, :nr, :nr]
+        return mass_h, damping_h, stiffness_h, force_h
 
     def _rub_geometry(self, case: Case) -> RubGeometry:
         system, casing = self.system, self.system.casing
@@ -206,8 +212,20 @@ class RubbingRotor:
             rubbing=rubbing, blade_real=real, tip=tip, k_axial_force=k_axial_force,
             eccentricity=np.array([g0 + case.delta0, 0.0]), disk_radius=float(disk_radius))
 
+    constant_speed = True   # a varying speed makes the compiled integrator refactorise as it goes
+
     def theta(self, t: float) -> float:
         return self.speed * t
+
+    def speed_at(self, t: float) -> float:
+        return self.speed
+
+    def angular_acceleration(self, t: float) -> float:
+        return 0.0
+
+    def speed_terms(self) -> tuple[list, tuple]:
+        """The equations as terms of (1, Ω, Ω², Ω̇) and the speed profile, for the compiled integrator."""
+        return [(0, self.damping_h, self.stiffness_h, self.force_h)], (self.speed, 0.0, 0.0, 0.0)
 
     def matrices(self, t: float):
         basis = harmonic_basis(self.theta(t))
@@ -234,7 +252,7 @@ class RubbingRotor:
     def contact_force(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         f = np.zeros(self.n_dof)
         if self.blade_slices:
-            rub_forces(self.theta(t), self.speed, q, self.geometry.arrays(), f, self.last_contact)
+            rub_forces(self.theta(t), self.speed_at(t), q, self.geometry.arrays(), f, self.last_contact)
         return f
 
     def static_state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -243,6 +261,8 @@ class RubbingRotor:
 
 
 INTEGRATORS = ("compiled", "reference")
+# with a varying speed the compiled solver is factorised anew at each chunk's middle speed
+REFREEZE_STEPS = 500
 
 
 def recorded_channels(rotor: RubbingRotor, node: int) -> tuple[list[str], np.ndarray, np.ndarray]:
@@ -348,8 +368,8 @@ def simulate(case: Case, run: RunOptions | None = None, progress: bool = False, 
             store.checkpoint(last["state"], rows, rows_done(last["state"].step))
         raise
     except IntegrationError as exc:
-        exc.cause = divergence_cause(rotor, run, exc)
         exc.dataset = dataset(rows_done(exc.step - 1), f"failed: {exc}")
+        exc.cause = divergence_cause(rotor, run, exc, exc.dataset)
         if store is not None:
             exc.saved_to = store.finish(exc.dataset)
         raise
@@ -362,8 +382,22 @@ def simulate(case: Case, run: RunOptions | None = None, progress: bool = False, 
     return ds
 
 
-def divergence_cause(rotor: RubbingRotor, run: RunOptions, error: IntegrationError) -> str:
-    """The likeliest reason a run failed, in words, from the system and the run options."""
+BUCKLING_SHARE = 0.5   # a rub force above this share of a blade's Euler load is named as the cause
+
+
+def divergence_cause(rotor: RubbingRotor, run: RunOptions, error: IntegrationError,
+                     recorded: xr.Dataset | None = None) -> str:
+    """The likeliest reason a run failed, in words, from the system, the run options and the rows recorded."""
+    if recorded is not None and recorded.sizes["time"] > 0 and recorded.sizes["blade"] > 0:
+        real = rotor.geometry.blade_real
+        # a cantilever's Euler load π² EI / (4 L²): the rub force compresses the blade along its length
+        euler = np.pi**2 * real[:, BENDING_STIFFNESS] / (4 * real[:, LENGTH] ** 2)
+        recent = recorded.normal_force.values[:, -20:].max(axis=1)
+        b = int(np.argmax(recent / euler))
+        if recent[b] > BUCKLING_SHARE * euler[b]:
+            return (f"the rub normal force on blade {b + 1} reached {recent[b]:.4g} N, near its Euler buckling load "
+                    f"π²EI/(4L²) = {euler[b]:.4g} N: the compressed blade buckles (and leaves the model's small "
+                    f"deflections); a smaller penetration δ0 or a lower speed keeps the rub below it")
     mass, damping, stiffness = (x[CONST] for x in (rotor.mass_h, rotor.damping_h, rotor.stiffness_h))
     if run.beta < 0.25 * (0.5 + run.gamma) ** 2:
         omega_max = float(np.sqrt(np.abs(scipy.linalg.eigvalsh(stiffness, mass)).max()))
@@ -395,16 +429,23 @@ def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState
     """
     if run.integrator == "reference":
         return _integrate_reference(rotor, run, state, n_steps, recording, rows, on_chunk, chunk)
-    stepper = CompiledNewmark(rotor.mass_h, rotor.damping_h, rotor.stiffness_h, rotor.force_h,
+    terms, profile = rotor.speed_terms()
+    stepper = CompiledNewmark(rotor.mass_h, terms, profile,
                               rotor.disk_dofs if rotor.disk_dofs is not None else np.zeros(0, dtype=np.int64),
                               [np.arange(s, s + bm.n_dof) for s, bm in rotor.blade_slices],
-                              rotor.geometry.arrays(), len(rotor.blade_slices), rotor.speed, run.dt,
+                              rotor.geometry.arrays(), len(rotor.blade_slices), run.dt,
                               run.gamma, run.beta, limit=run.divergence_limit)
+    if not rotor.constant_speed:
+        chunk = min(chunk, REFREEZE_STEPS)
     q, v, a = state.q.copy(), state.v.copy(), state.a.copy()
     clock, step = np.array([state.t]), np.array([state.step], dtype=np.int64)
     while step[0] < n_steps:
         before = int(step[0])
-        status = stepper.advance(q, v, a, clock, step, min(chunk, n_steps - before), recording, rows)
+        n = min(chunk, n_steps - before)
+        if not rotor.constant_speed:
+            middle = clock[0] + 0.5 * n * run.dt
+            stepper.freeze(rotor.speed_at(middle), rotor.angular_acceleration(middle))
+        status = stepper.advance(q, v, a, clock, step, n, recording, rows)
         if status == CONTACT_NOT_CONVERGED:
             raise ContactIterationError(f"the contact force did not converge at t = {clock[0]:.6g} s "
                                         f"(step {int(step[0]) + 1})", int(step[0]) + 1, float(clock[0] + run.dt))

@@ -22,7 +22,7 @@ from .modes import campbell
 from .config import load_system
 from .runstore import inputs_hash, replace_atomically
 from .signals import amplitude_spectrum, harmonic_amplitudes, signal
-from .simulate import Case, RunOptions, run_inputs, simulate
+from .simulate import Case, RunOptions, checked_delta0_um, run_inputs, simulate
 
 SWEEP_SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x_acc")
 
@@ -41,8 +41,8 @@ class SweepGrid:
                 raise ConfigError(name, list(values), "distinct values")
         if any(not s > 0 for s in self.speeds_rpm):
             raise ConfigError("speeds_rpm", list(self.speeds_rpm), "speeds above 0 rev/min")
-        if any(abs(d) > 2000 for d in self.delta0_um):
-            raise ConfigError("delta0_um", list(self.delta0_um), "penetrations in µm, |δ0| up to 2000")
+        for d in self.delta0_um:
+            checked_delta0_um("delta0_um", d)
         if any(m is not None and not 0 <= m <= 2 for m in self.friction):
             raise ConfigError("mu", list(self.friction), "friction coefficients between 0 and 2")
 

@@ -1,0 +1,183 @@
+"""Run-up and run-down: the speed ramped through the critical speeds, with order tracking.
+
+The equations of motion are polynomial in the speed Ω and the angular acceleration Ω̇:
+
+    D = D₀ + Ω D₁,   K = K₀ + Ω² K₂ + Ω̇ K₃,   f = f₀ + Ω² f₂ + Ω̇ f₃,
+
+each term a Fourier series in the disk angle θ. The terms are read off the rotor's equations at
+(Ω, Ω̇) = (0, 0), (1, 0) and (0, 1); :class:`RunUpRotor` evaluates them at Ω(t), Ω̇(t), θ(t) of a
+:class:`SpeedRamp`, with the rub law at the instantaneous speed. It runs on the reference
+Newmark integrator (dense solve every step): the compiled one assumes a constant speed.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import xarray as xr
+
+from .config import System, load_system
+from .errors import ConfigError
+from .fastnewmark import Recording, ramp_state
+from .kinematics import harmonic_basis
+from .modes import RPM, campbell, engine_order_crossings
+from .signals import order_track
+from .newmark import IntegrationError, initial_state
+from .simulate import (Case, RubbingRotor, RunOptions, _result_dataset, divergence_cause, integrate_recorded,
+                       recorded_channels, run_inputs)
+from .runstore import inputs_hash
+
+TRACKED_SIGNALS = ("rotor_x", "rotor_y", "casing_x_acc")
+
+
+@dataclass(frozen=True)
+class SpeedRamp:
+    """Ω held at start_rpm for settle_s, then ramped linearly to end_rpm over ramp_s."""
+
+    start_rpm: float
+    end_rpm: float
+    ramp_s: float
+    settle_s: float = 0.3
+
+    def __post_init__(self):
+        for name in ("start_rpm", "end_rpm"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ConfigError(name, value, "a speed >= 0 rev/min")
+        if self.start_rpm == self.end_rpm:
+            raise ConfigError("end_rpm", self.end_rpm, "a speed other than start_rpm (a ramp)")
+        if not (np.isfinite(self.ramp_s) and self.ramp_s > 0):
+            raise ConfigError("ramp_s", self.ramp_s, "a positive ramp time in s")
+        if not (np.isfinite(self.settle_s) and self.settle_s >= 0):
+            raise ConfigError("settle_s", self.settle_s, "a settling time >= 0 s")
+
+    @property
+    def acceleration(self) -> float:
+        return (self.end_rpm - self.start_rpm) * RPM / self.ramp_s
+
+    @property
+    def duration(self) -> float:
+        return self.settle_s + self.ramp_s
+
+    @property
+    def profile(self) -> tuple[float, float, float, float]:
+        return (self.start_rpm * RPM, self.acceleration, self.settle_s, self.ramp_s)
+
+    def _state(self, t) -> np.ndarray:
+        return np.array([ramp_state(self.profile, float(x)) for x in np.atleast_1d(t)])
+
+    def angle(self, t):
+        return self._state(t)[:, 0] if np.ndim(t) else float(self._state(t)[0, 0])
+
+    def speed(self, t):
+        return self._state(t)[:, 1] if np.ndim(t) else float(self._state(t)[0, 1])
+
+    def angular_acceleration(self, t) -> float:
+        return float(self._state(t)[0, 2])
+
+
+class RunUpRotor(RubbingRotor):
+    constant_speed = False
+
+    def __init__(self, system: System, case: Case, ramp: SpeedRamp):
+        super().__init__(system, replace_speed(case, ramp.start_rpm))
+        self.ramp = ramp
+        _, d0, k0, f0 = self.equation_harmonics(0.0, 0.0)
+        _, d1, k1, f1 = self.equation_harmonics(1.0, 0.0)
+        _, _, ka, fa = self.equation_harmonics(0.0, 1.0)
+        self.terms = {"d0": d0, "d1": d1 - d0, "k0": k0, "k2": k1 - k0, "k3": ka - k0,
+                      "f0": f0, "f2": f1 - f0, "f3": fa - f0}
+
+    def theta(self, t: float) -> float:
+        return float(self.ramp.angle(t))
+
+    def speed_at(self, t: float) -> float:
+        return float(self.ramp.speed(t))
+
+    def angular_acceleration(self, t: float) -> float:
+        return self.ramp.angular_acceleration(t)
+
+    def speed_terms(self) -> tuple[list, tuple]:
+        x = self.terms
+        return ([(0, x["d0"], x["k0"], x["f0"]), (1, x["d1"], None, None), (2, None, x["k2"], x["f2"]),
+                 (3, None, x["k3"], x["f3"])], self.ramp.profile)
+
+    def _harmonics_at(self, t: float):
+        w, a, x = self.speed_at(t), self.ramp.angular_acceleration(t), self.terms
+        return (x["d0"] + w * x["d1"], x["k0"] + w**2 * x["k2"] + a * x["k3"], x["f0"] + w**2 * x["f2"] + a * x["f3"])
+
+    def matrices(self, t: float):
+        basis = harmonic_basis(self.theta(t))
+        d, k, _ = self._harmonics_at(t)
+        return tuple(np.tensordot(basis, x, 1) for x in (self.mass_h, d, k))
+
+    def force(self, t: float) -> np.ndarray:
+        return harmonic_basis(self.theta(t)) @ self._harmonics_at(t)[2]
+
+    def step_operator(self, t, q, v, c_d, c_k):
+        m, d, k = self.matrices(t)
+        return m + c_d * d + c_k * k, self.force(t) - d @ v - k @ q
+
+
+def replace_speed(case: Case, speed_rpm: float) -> Case:
+    return replace(case, speed_rpm=float(speed_rpm))
+
+
+def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress: bool = False,
+           n_orders: int = 12, revolutions_per_block: int = 4) -> xr.Dataset:
+    """Simulate the ramp (recording from t = 0, the settling included) and track the orders."""
+    run = run or case.run
+    system = load_system(case.system)
+    rotor = RunUpRotor(system, case, ramp)
+    n_out = int(round(ramp.duration / run.dt / run.output_every))
+    n_steps = n_out * run.output_every
+    names, on_q, on_acc = recorded_channels(rotor, case.output_node)
+    rows = np.zeros((n_out, on_q.shape[0] + on_acc.shape[0] + 3 * len(rotor.blade_slices)))
+    times = run.dt * run.output_every * np.arange(1, n_out + 1)
+    state = initial_state(rotor, 0.0, *rotor.static_state())
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=f"{case.name} run-up", mininterval=0.5)
+    speed_case = replace_speed(case, ramp.start_rpm)
+    try:
+        integrate_recorded(rotor, run, state, n_steps, Recording(0, run.output_every, on_q, on_acc), rows,
+                           on_chunk=(lambda s, done: bar.update(done)) if bar is not None else None)
+    except IntegrationError as exc:
+        n_rows = max(0, (exc.step - 1) // run.output_every)
+        exc.dataset = _result_dataset(speed_case, run, system, rotor, names, rows[:n_rows], times[:n_rows], 1)
+        exc.dataset["speed_rpm"] = ("time", ramp.speed(times[:n_rows]) / RPM, {"units": "rev/min"})
+        exc.dataset.attrs["status"] = f"failed: {exc}"
+        exc.cause = divergence_cause(rotor, run, exc, exc.dataset)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    ds = _result_dataset(speed_case, run, system, rotor, names, rows, times, max(1, int(ramp.duration)))
+    speed_rpm = ramp.speed(times) / RPM
+    theta = ramp.angle(times)
+    ds["speed_rpm"] = ("time", speed_rpm, {"units": "rev/min", "long_name": "rotating speed"})
+    ds["theta"] = ("time", theta, {"units": "rad", "long_name": "rotor angle θ(t)"})
+    ramping = times > ramp.settle_s
+    tracks = []
+    for name in TRACKED_SIGNALS:
+        bins, amps = order_track(ds[name].values[ramping], times[ramping], theta[ramping], speed_rpm[ramping],
+                                 n_orders, revolutions_per_block)
+        tracks.append(amps)
+    ds["order_amplitude"] = (("signal", "speed_bin_rpm", "order"), np.array(tracks),
+                             {"long_name": "order-tracked amplitudes"})
+    ds = ds.assign_coords(signal=list(TRACKED_SIGNALS), speed_bin_rpm=("speed_bin_rpm", bins, {"units": "rev/min"}),
+                          order=np.arange(1, n_orders + 1),
+                          signal_units=("signal", [ds[name].attrs.get("units", "") for name in TRACKED_SIGNALS]))
+    low, high = sorted((ramp.start_rpm, ramp.end_rpm))
+    cd = campbell(system, np.linspace(low, high, 9), count=ds.sizes["mode"])
+    crossings = [c for c in engine_order_crossings(cd, range(1, 5)) if low <= c["speed_rpm"] <= high]
+    ds["campbell_frequency_hz"] = (("campbell_speed_rpm", "mode"), cd.frequency_hz.values, {"units": "Hz"})
+    ds = ds.assign_coords(campbell_speed_rpm=("campbell_speed_rpm", cd.speed_rpm.values, {"units": "rev/min"}))
+    inputs = run_inputs(case, run) | {"ramp": asdict(ramp)}
+    ds.attrs.update(kind="run-up", start_rpm=ramp.start_rpm, end_rpm=ramp.end_rpm, ramp_s=ramp.ramp_s,
+                    settle_s=ramp.settle_s, critical_speeds=json.dumps(crossings, default=float),
+                    inputs=json.dumps(inputs), inputs_sha256=inputs_hash(inputs), status="complete")
+    return ds

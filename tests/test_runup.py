@@ -1,0 +1,98 @@
+"""Run-up through the first lateral critical speed: order tracking against steady states and Campbell."""
+
+import json
+from dataclasses import replace
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from bladerub.assembly import node_dofs
+from bladerub.config import load_system
+from bladerub.errors import ConfigError
+from bladerub.harmonic import periodic_response
+from bladerub.runup import SpeedRamp, run_up
+from bladerub.signals import order_track
+from bladerub.simulate import BUILTIN_CASES, RubbingRotor, RunOptions
+
+CASE = BUILTIN_CASES["case1"]          # unbalance only: the 1× response passes the conical modes near 7,970 rev/min
+
+
+@lru_cache(maxsize=None)
+def slow_run_up():
+    return run_up(CASE, SpeedRamp(7000.0, 9200.0, ramp_s=6.0, settle_s=0.3), RunOptions(dt=1e-4, output_every=2))
+
+
+def steady_1x(speed_rpm: float) -> float:
+    rotor = RubbingRotor(load_system("test-rig"), replace(CASE, speed_rpm=speed_rpm))
+    q = periodic_response(rotor.mass_h, rotor.damping_h, rotor.stiffness_h, rotor.force_h, rotor.speed)
+    return 2 * abs(q[1][rotor._position[node_dofs(CASE.output_node)][0]])
+
+
+def tracked_1x(ds, speed_rpm: float) -> float:
+    track = ds.order_amplitude.sel(signal="rotor_x", order=1)
+    return float(np.interp(speed_rpm, track.speed_bin_rpm.values, track.values))
+
+
+@pytest.mark.parametrize("speed_rpm", [7400.0, 7700.0, 8400.0, 8800.0])
+def test_slow_run_up_1x_near_resonance_equals_the_steady_states(speed_rpm):
+    assert tracked_1x(slow_run_up(), speed_rpm) == pytest.approx(steady_1x(speed_rpm), rel=0.03)
+
+
+def test_run_up_1x_peak_sits_at_the_campbell_critical_speed():
+    ds = slow_run_up()
+    crossings = [c for c in json.loads(ds.attrs["critical_speeds"]) if c["order"] == 1 and c["family"] == "lateral"]
+    assert crossings, "the ramp should cross the conical modes"
+    critical = np.mean([c["speed_rpm"] for c in crossings])
+    track = ds.order_amplitude.sel(signal="rotor_x", order=1)
+    peak = float(track.speed_bin_rpm[int(np.argmax(track.values))])
+    assert peak == pytest.approx(critical, rel=0.01)
+    # a resonance, not a monotone trend: well above the ends of the ramp
+    assert track.max() > 2 * track.values[0] and track.max() > 2 * track.values[-1]
+
+
+def test_run_up_speed_and_angle_follow_the_ramp():
+    ds = slow_run_up()
+    t = ds.time.values
+    ramp = SpeedRamp(7000.0, 9200.0, ramp_s=6.0, settle_s=0.3)
+    np.testing.assert_allclose(ds.speed_rpm.values[t <= 0.3], 7000.0)
+    np.testing.assert_allclose(ds.speed_rpm.values[-1], 9200.0, rtol=1e-3)
+    omega = np.gradient(ds.theta.values, t)
+    np.testing.assert_allclose(omega[1:-1] * 60 / (2 * np.pi), ds.speed_rpm.values[1:-1], rtol=1e-4)
+    assert ramp.duration == pytest.approx(6.3)
+
+
+def test_compiled_run_up_with_rubbing_equals_the_reference():
+    ramp = SpeedRamp(900.0, 1500.0, ramp_s=0.05, settle_s=0.02)
+    runs = [run_up(BUILTIN_CASES["case4"], ramp, RunOptions(dt=2e-5, output_every=2, integrator=i))
+            for i in ("compiled", "reference")]
+    assert runs[1].normal_force.values.max() > 0
+    for name in ("rotor_x", "casing_x_acc", "blade_bending", "normal_force"):
+        ref = runs[1][name].values
+        assert np.abs(runs[0][name].values - ref).max() <= 1e-9 * np.abs(ref).max(), name
+
+
+def test_order_track_of_known_signals():
+    t = np.linspace(0, 2, 40001)
+    speed_rpm = 60 * (10 + 5 * t)                      # 10 to 20 rev/s
+    theta = 2 * np.pi * (10 * t + 2.5 * t**2)
+    # steady orders come out exact, whatever the speed does
+    speeds, amps = order_track(np.cos(theta) + 0.3 * np.sin(3 * theta), t, theta, speed_rpm, 4)
+    np.testing.assert_allclose(amps[:, [0, 2]], np.tile([1.0, 0.3], (len(speeds), 1)), rtol=1e-4)
+    assert np.all(amps[:, [1, 3]] < 1e-4)
+    # a growing 1× is read at each block's mean speed
+    speeds, amps = order_track((1 + t) * np.cos(theta), t, theta, speed_rpm, 1)
+    t_mean = (speeds / 60 - 10) / 5
+    np.testing.assert_allclose(amps[:, 0], 1 + t_mean, rtol=0.01)
+    assert np.all(np.diff(speeds) > 0)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(start_rpm=-1.0, end_rpm=100.0, ramp_s=1.0), "start_rpm"),
+    (dict(start_rpm=100.0, end_rpm=100.0, ramp_s=1.0), "end_rpm"),
+    (dict(start_rpm=100.0, end_rpm=200.0, ramp_s=0.0), "ramp_s"),
+    (dict(start_rpm=100.0, end_rpm=200.0, ramp_s=1.0, settle_s=-1.0), "settle_s"),
+])
+def test_bad_ramps_name_the_field(kwargs, field):
+    with pytest.raises(ConfigError, match=field):
+        SpeedRamp(**kwargs)
