@@ -44,16 +44,17 @@ class HubLeafSolver:
     leaf_inverse: np.ndarray  # (n_leaves, m, m): each leaf block's inverse, zero-padded to the largest
     harmonics: np.ndarray   # int64: the harmonics h whose coupling blocks B_h, C_h are not zero
     coupling_hl: np.ndarray  # (n_harm, n_h, n_l): B_h = A_h[hub, leaf]
-    leaf_coupling: np.ndarray  # (n_harm, n_l, n_h): W_h = A_LL⁻¹ C_h, C_h = A_h[leaf, hub]
-    hub_terms: np.ndarray   # (5, n_h, n_h): the θ-dependent hub block, with P_00 added to h = 0
-    condensed: np.ndarray   # (n_harm, n_harm, n_h, n_h): P_hk = B_h A_LL⁻¹ C_k
+    leaf_coupling: np.ndarray  # (n_harm, n_h, n_l): W_hᵀ, W_h = A_LL⁻¹ C_h, C_h = A_h[leaf, hub]
+    # Δ(θ) = Σ_m weight_m(θ) delta_terms[m]: first the hub block's own series b_h (with P_00 added
+    # to h = 0, as the base holds the constant hub), then -P_hk = -B_h A_LL⁻¹ C_k with weight b_h b_k
+    delta_terms: np.ndarray  # (5 + n_harm², n_h, n_h)
     base_inverse: np.ndarray  # (n_c, n_c): the constant condensed core matrix, inverted
     hub_columns: np.ndarray   # (n_c, n_h): base⁻¹ E
     hub_block: np.ndarray     # (n_h, n_h): Eᵀ base⁻¹ E
 
     def arrays(self) -> tuple:
         return (self.core, self.leaf, self.hub, self.leaf_start, self.leaf_inverse, self.harmonics,
-                self.coupling_hl, self.leaf_coupling, self.hub_terms, self.condensed, self.base_inverse,
+                self.coupling_hl, self.leaf_coupling, self.delta_terms, self.base_inverse,
                 self.hub_columns, self.hub_block)
 
 
@@ -112,12 +113,13 @@ def hub_leaf_solver(matrix_h: np.ndarray, hub: np.ndarray, leaves: list[np.ndarr
     base[np.ix_(hub_core, hub_core)] -= condensed[0, 0]
     hub_terms = matrix_h[:, hub][:, :, hub].copy()
     hub_terms[0] = condensed[0, 0]       # the constant hub part already sits in the base
+    delta_terms = np.concatenate([hub_terms, -condensed.reshape(-1, hub.size, hub.size)])
     base_inverse = np.linalg.inv(base)
     hub_columns = np.ascontiguousarray(base_inverse[:, hub_core])
     return HubLeafSolver(core=core, leaf=leaf, hub=hub_core.astype(np.int64), leaf_start=leaf_start,
                          leaf_inverse=leaf_inverse, harmonics=harmonics, coupling_hl=coupling_hl,
-                         leaf_coupling=leaf_coupling, hub_terms=np.ascontiguousarray(hub_terms),
-                         condensed=np.ascontiguousarray(condensed), base_inverse=np.ascontiguousarray(base_inverse),
+                         leaf_coupling=np.ascontiguousarray(leaf_coupling.transpose(0, 2, 1)),
+                         delta_terms=np.ascontiguousarray(delta_terms), base_inverse=np.ascontiguousarray(base_inverse),
                          hub_columns=hub_columns, hub_block=np.ascontiguousarray(base_inverse[np.ix_(hub_core, hub_core)]))
 
 
@@ -131,39 +133,42 @@ def harmonic_basis_into(theta: float, out: np.ndarray) -> None:
 def workspace(solver: HubLeafSolver) -> tuple:
     """Scratch arrays for factor_at and solve."""
     n_h, n_l, n_c = solver.hub.size, solver.leaf.size, solver.core.size
-    return (np.zeros((n_h, n_l)), np.zeros((n_l, n_h)), np.zeros((n_h, n_h)), np.zeros((n_h, n_h)),
+    return (np.zeros((n_h, n_l)), np.zeros((n_h, n_l)), np.zeros((n_h, n_h)), np.zeros((n_h, n_h)),
             np.zeros(n_h, dtype=np.int64), np.zeros(n_c), np.zeros(n_l), np.zeros(n_c), np.zeros(n_h), np.zeros(n_l),
-            np.zeros(n_h))
+            np.zeros(n_h), np.zeros(5 + solver.harmonics.size ** 2))
 
 
 @njit(cache=True, fastmath=FAST)
 def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
     """Form the angle's hub-leaf couplings and factorise the 6 × 6 Woodbury matrix I + Δ Eᵀbase⁻¹E."""
-    (core, leaf, hub, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling, hub_terms, condensed,
+    (core, leaf, hub, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling, delta_terms,
      base_inverse, hub_columns, hub_block) = arrays
     b_theta, w_theta, delta, lu, pivot = work[0], work[1], work[2], work[3], work[4]
     n_h, n_l = b_theta.shape
     n_harm = harmonics.size
+    # (inner loops run over contiguous rows, which the compiler vectorises)
     b_theta[:, :] = 0.0
     w_theta[:, :] = 0.0
     for a in range(n_harm):
         bh = basis[harmonics[a]]
         for i in range(n_h):
+            b_row, c_row, w_row, l_row = b_theta[i], coupling_hl[a, i], w_theta[i], leaf_coupling[a, i]
             for l in range(n_l):
-                b_theta[i, l] += bh * coupling_hl[a, i, l]
-        for l in range(n_l):
+                b_row[l] += bh * c_row[l]
+                w_row[l] += bh * l_row[l]
+    weights = work[11]
+    for h in range(5):
+        weights[h] = basis[h]
+    for a in range(n_harm):
+        for c in range(n_harm):
+            weights[5 + a * n_harm + c] = basis[harmonics[a]] * basis[harmonics[c]]
+    delta[:, :] = 0.0
+    for m in range(weights.size):
+        wm = weights[m]
+        for i in range(n_h):
+            d_row, t_row = delta[i], delta_terms[m, i]
             for j in range(n_h):
-                w_theta[l, j] += bh * leaf_coupling[a, l, j]
-    for i in range(n_h):
-        for j in range(n_h):
-            d = 0.0
-            for h in range(5):
-                d += basis[h] * hub_terms[h, i, j]
-            for a in range(n_harm):
-                ba = basis[harmonics[a]]
-                for c in range(n_harm):
-                    d -= ba * basis[harmonics[c]] * condensed[a, c, i, j]
-            delta[i, j] = d
+                d_row[j] += wm * t_row[j]
     for i in range(n_h):
         for j in range(n_h):
             s = 1.0 if i == j else 0.0
@@ -189,7 +194,7 @@ def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
 @njit(cache=True, fastmath=FAST)
 def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
-    (core, leaf, hub, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling, hub_terms, condensed,
+    (core, leaf, hub, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling, delta_terms,
      base_inverse, hub_columns, hub_block) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
     r_leaf = work[9]
@@ -249,9 +254,10 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     x_hub = work[10]
     for j in range(n_h):
         x_hub[j] = x_core[hub[j]]
+    # x_L = y - W(θ) x_H, with W(θ)ᵀ stored row by row
+    for j in range(n_h):
+        row, xj = w_theta[j], x_hub[j]
+        for l in range(n_l):
+            y[l] -= row[l] * xj
     for l in range(n_l):
-        row = w_theta[l]
-        acc = 0.0
-        for j in range(n_h):
-            acc += row[j] * x_hub[j]
-        x[leaf[l]] = y[l] - acc
+        x[leaf[l]] = y[l]
