@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
+from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, matvec_into, solve, workspace
 from .rub import rub_forces
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
@@ -134,19 +134,10 @@ class Recording:
 
 @njit(cache=True, fastmath=FAST)
 def _record(row, q, a, on_q, on_acc, diagnostics):
-    k = 0
-    for c in range(on_q.shape[0]):
-        acc = 0.0
-        for j in range(q.size):
-            acc += on_q[c, j] * q[j]
-        row[k] = acc
-        k += 1
-    for c in range(on_acc.shape[0]):
-        acc = 0.0
-        for j in range(a.size):
-            acc += on_acc[c, j] * a[j]
-        row[k] = acc
-        k += 1
+    n_q, n_a = on_q.shape[0], on_acc.shape[0]
+    matvec_into(on_q, q, row[:n_q])
+    matvec_into(on_acc, a, row[n_q:n_q + n_a])
+    k = n_q + n_a
     for r in range(diagnostics.shape[0]):
         for b in range(diagnostics.shape[1]):
             row[k] = diagnostics[r, b]

@@ -123,6 +123,17 @@ def hub_leaf_solver(matrix_h: np.ndarray, hub: np.ndarray, leaves: list[np.ndarr
                          hub_columns=hub_columns, hub_block=np.ascontiguousarray(base_inverse[np.ix_(hub_core, hub_core)]))
 
 
+@njit(cache=True, fastmath=FAST)
+def matvec_into(matrix: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = matrix @ x, row by row over contiguous memory (vectorised)."""
+    for i in range(matrix.shape[0]):
+        row = matrix[i]
+        acc = 0.0
+        for j in range(x.size):
+            acc += row[j] * x[j]
+        out[i] = acc
+
+
 @njit(cache=True)
 def harmonic_basis_into(theta: float, out: np.ndarray) -> None:
     out[0] = 1.0
@@ -135,7 +146,7 @@ def workspace(solver: HubLeafSolver) -> tuple:
     n_h, n_l, n_c = solver.hub.size, solver.leaf.size, solver.core.size
     return (np.zeros((n_h, n_l)), np.zeros((n_h, n_l)), np.zeros((n_h, n_h)), np.zeros((n_h, n_h)),
             np.zeros(n_h, dtype=np.int64), np.zeros(n_c), np.zeros(n_l), np.zeros(n_c), np.zeros(n_h), np.zeros(n_l),
-            np.zeros(n_h), np.zeros(5 + solver.harmonics.size ** 2))
+            np.zeros(n_h), np.zeros(5 + solver.harmonics.size ** 2), np.zeros(n_h))
 
 
 @njit(cache=True, fastmath=FAST)
@@ -208,26 +219,13 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     # leaves alone: y = A_LL⁻¹ r_L, block by block
     for b in range(leaf_start.size - 1):
         first, m = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
-        block, r_b, y_b = leaf_inverse[b], r_leaf[first:first + m], y[first:first + m]
-        for r in range(m):
-            row = block[r]
-            acc = 0.0
-            for c in range(m):
-                acc += row[c] * r_b[c]
-            y_b[r] = acc
+        matvec_into(leaf_inverse[b, :m, :m], r_leaf[first:first + m], y[first:first + m])
+    hub_rhs = work[12]
+    matvec_into(b_theta, y, hub_rhs)
     for i in range(n_h):
-        row = b_theta[i]
-        acc = 0.0
-        for l in range(n_l):
-            acc += row[l] * y[l]
-        r_core[hub[i]] -= acc
+        r_core[hub[i]] -= hub_rhs[i]
     # the condensed core: base⁻¹, then Woodbury's correction on the hub
-    for i in range(n_c):
-        row = base_inverse[i]
-        acc = 0.0
-        for j in range(n_c):
-            acc += row[j] * r_core[j]
-        x_core[i] = acc
+    matvec_into(base_inverse, r_core, x_core)
     for i in range(n_h):
         acc = 0.0
         for j in range(n_h):

@@ -148,6 +148,11 @@ def _with_units(name: str, units: str) -> str:
     return f"{name} ({units})"
 
 
+def _with_case(ds: xr.Dataset, title: str) -> str:
+    case = ds.attrs.get("case") or ds.attrs.get("system")
+    return f"{case}: {title}" if case else title
+
+
 def _legend_below(fig, handles) -> None:
     """A legend under the axes, so that it covers no data and no title."""
     if handles:
@@ -236,9 +241,7 @@ def plot_waterfall(ds: xr.Dataset, signal: str = "rotor_x", delta0_um: float | N
     where = ", ".join(s for s in (d_label, m_label) if s)
     notes = "; ".join(s for s in (d_note, m_note) if s)
     title = f"Cascade of {signal} spectra" + (f" at {where}" if where else "")
-    case = ds.attrs.get("case") or ds.attrs.get("system")
-    if case:
-        title = f"{case}: {title}"
+    title = _with_case(ds, title)
     if notes:
         title += f"\n({notes}; pass delta0_um= / mu= to choose)"
     ax.set_title(title, fontsize=10)
@@ -314,9 +317,7 @@ def plot_rub_map(ds: xr.Dataset, mu: float | None = None, blade: int | None = No
         title += f" at δ0 = {float(np.ravel(sub.delta0_um.values)[0]):g} µm"
     if m_label:
         title += f", {m_label}"
-    case = ds.attrs.get("case") or ds.attrs.get("system")
-    if case:
-        title = f"{case}: {title}"
+    title = _with_case(ds, title)
     if m_note:
         title += f"  ({m_note}; pass mu= to choose)"
     fig.suptitle(title, fontsize=11)
@@ -471,9 +472,7 @@ def plot_spectrogram(ds: xr.Dataset, signal: str = "rotor_x", orders=(1, 2, 3, 4
     ax.tick_params(labelbottom=False)
     title = (f"Spectrogram of {signal} (Hann window {data.attrs['window_s']:.3g} s, "
              f"resolution {data.attrs['frequency_resolution_hz']:.3g} Hz)")
-    if ds.attrs.get("case"):
-        title = f"{ds.attrs['case']}: {title}"
-    ax.set_title(title, fontsize=10)
+    ax.set_title(_with_case(ds, title), fontsize=10)
     _legend_below(fig, handles)
     ax_speed.plot(t_all[idx], speed[idx], "k-", lw=1.0, gid="speed")
     ax_speed.set_xlabel("time (s)")
@@ -526,9 +525,7 @@ def plot_order_tracks(ds: xr.Dataset, orders=(1, 2, 3), signal: str | None = Non
     what = f"{signal} amplitude" if signal else "amplitude"
     ax.set_ylabel(f"{what} ({shown_units})" if shown_units else what)
     title = "Order tracks" + (f" of {signal}" if signal else "") + note
-    if ds.attrs.get("case"):
-        title = f"{ds.attrs['case']}: {title}"
-    ax.set_title(title, fontsize=10)
+    ax.set_title(_with_case(ds, title), fontsize=10)
     ax.grid(alpha=0.3, which="both")
     ax.legend(title="order", fontsize=8, loc="best")
     return fig
