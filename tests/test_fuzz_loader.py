@@ -15,15 +15,13 @@ run time is fixed); set BLADERUB_FUZZ_RANDOM=1 to draw fresh ones.
 from __future__ import annotations
 
 import copy
-import datetime as dt
-import json
 import math
 import os
 import re
 import tomllib
 
 import pytest
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from bladerub import presets
@@ -44,7 +42,7 @@ def fuzz_settings(n: int, **kwargs) -> settings:
 
 @pytest.fixture(scope="module")
 def scratch(tmp_path_factory):
-    """One file, rewritten for each example (a module-scoped folder: hypothesis reruns the test body)."""
+    """One file, rewritten by each example (module-scoped: hypothesis runs the body many times per fixture)."""
     return tmp_path_factory.mktemp("fuzz") / "system.toml"
 
 
@@ -56,27 +54,49 @@ def load_or_config_error(path) -> System | ConfigError:
         assert isinstance(exc.field, str) and exc.field, exc
         assert isinstance(exc.expected, str) and exc.expected, exc
         assert str(exc).startswith(exc.field), exc
+        # which check caught it (shown by --hypothesis-show-statistics): the fuzzing must reach past the parser
+        event("ConfigError: " + ("TOML" if exc.field == str(path) else re.split(r"[.\[]", exc.field)[0]))
         return exc
     # anything else propagates and fails the test, with hypothesis's minimal failing input
     assert isinstance(system, System)
+    event("loaded")
     return system
 
 
 # ----------------------------------------------------------------------------- a small TOML writer
 class Raw(str):
-    """A TOML literal written as is (dates and times, which json cannot spell)."""
+    """A TOML literal written as is: dates and times, a hexadecimal integer of any length."""
 
 
-_BARE = re.compile(r"^[A-Za-z0-9_-]+$")
+def parsed(data):
+    """data with each Raw literal replaced by what TOML reads it as (a datetime, an int)."""
+    if isinstance(data, Raw):
+        return tomllib.loads(f"v = {data}")["v"]
+    if isinstance(data, dict):
+        return {k: parsed(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [parsed(v) for v in data]
+    return data
+
+
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
 
 
 def _key(k: str) -> str:
-    return k if _BARE.match(k) else _string(k)
+    return k if _BARE.fullmatch(k) else _string(k)
 
 
 def _string(s: str) -> str:
-    # a JSON string (ASCII, escapes \uXXXX) is a TOML basic string, except that TOML forbids a raw DEL
-    return json.dumps(s).replace("\x7f", "\\u007f")
+    """A TOML basic string (json.dumps would write characters beyond U+FFFF as surrogate pairs: not TOML)."""
+    out = []
+    for c in s:
+        if c in '"\\':
+            out.append("\\" + c)
+        elif ord(c) < 0x20 or ord(c) == 0x7F:
+            out.append(f"\\u{ord(c):04x}")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
 
 
 def _value(v) -> str:
@@ -136,6 +156,8 @@ def test_writer_round_trips_the_preset():
 HUGE_INTS = [2**63, -(2**63) - 1, 10**30, 10**308, 10**309, -(10**400), 2**1024, 10**4000]
 SPECIAL_FLOATS = [0.0, -0.0, -1.0, math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, 1e-300, 1e300]
 SPECIAL_STRINGS = ["", "steel", "test-rig", "nan", "1.5e7", "0", "true", "[]", "\u00e9\u4e2d", "a\tb", "\x00"]
+# TOML reads a hexadecimal literal of any length; this one is an int of 20000 bits (6021 digits)
+HUGE_HEX = Raw("0x" + "f" * 5000)
 DATES = [Raw("1979-05-27T07:32:00Z"), Raw("1979-05-27"), Raw("07:32:00"), Raw("1979-05-27T07:32:00.999")]
 
 scalars = st.one_of(
@@ -293,19 +315,28 @@ def test_random_text(scratch, text):
 @fuzz_settings(220)
 @given(data=mutated_dicts())
 @example(data={**BASE, "materials": {"steel": {**BASE["materials"]["steel"], "density": 10**400}}})
-@example(data={**BASE, "materials": {"steel": {**BASE["materials"]["steel"], "youngs_modulus": 16**5000}}})
+@example(data={**BASE, "materials": {"steel": {**BASE["materials"]["steel"], "youngs_modulus": HUGE_HEX}}})
 @example(data={**BASE, "blades": {**BASE["blades"], "count": 10**12}})
-@example(data={**BASE, "bearings": [{**BASE["bearings"][0], "node": 16**5000}]})
+@example(data={**BASE, "bearings": [{**BASE["bearings"][0], "node": HUGE_HEX}]})
 def test_mutated_data(scratch, data):
-    scratch.write_text(to_toml(data).replace("16**5000", "0x" + "f" * 5000), encoding="utf-8")
-    load_or_config_error(scratch)
+    text = to_toml(data)
+    tomllib.loads(text)  # the writer makes valid TOML, so every example reaches the checks of System.from_dict
+    scratch.write_text(text, encoding="utf-8")
+    from_file = load_or_config_error(scratch)
+    # the same data handed to System.from_dict directly (the API behind the file) get the same verdict;
+    # not always the same field, since the writer reorders keys and the first of several errors is named
+    try:
+        from_data = System.from_dict(parsed(data))
+    except ConfigError as exc:
+        from_data = exc
+    assert type(from_data) is type(from_file)
 
 
-def test_mutated_data_examples_are_written_as_meant(scratch):
+def test_mutated_data_examples_are_written_as_meant():
     """The @examples above rely on the writer: a 4001-digit int, and a hex literal of 20000 bits."""
     text = to_toml({"a": 10**4000})
     assert len(text) > 4000 and tomllib.loads(text)["a"] == 10**4000
-    assert tomllib.loads("a = 0x" + "f" * 5000)["a"] == 16**5000 - 1
+    assert tomllib.loads(to_toml({"a": HUGE_HEX}))["a"] == 16**5000 - 1
 
 
 @fuzz_settings(160)
@@ -323,7 +354,7 @@ def test_mutated_text(scratch, text):
 @example(source="a" * 300)                           # longer than a file name may be (ENAMETOOLONG)
 @example(source="no/such/dir/system.toml")
 def test_random_source_names(source):
-    """What is not a preset or a readable file is a ConfigError on the field 'system' (or a TOML error)."""
+    """A source name that is not a preset or a readable file is a ConfigError on the field 'system'."""
     load_or_config_error(source)
 
 
@@ -331,6 +362,9 @@ def test_random_source_names(source):
 @given(text=st.one_of(mutated_texts(), mutated_dicts().map(to_toml)))
 @example(text=BASE_TEXT)
 @example(text="x = " + "[" * 5000)
+@example(text='"a\\nb" = 1\n' + BASE_TEXT)              # a key with a newline: the error must stay one line
+@example(text='"" = 1\n' + BASE_TEXT)                    # an empty key: the field must still be named
+@example(text=BASE_TEXT.replace("count = 4", "count = 0x" + "f" * 5000, 1))
 def test_cli_check_exit_code_and_no_traceback(scratch, capsys, text):
     capsys.readouterr()  # the fixture lives across examples: drop what earlier ones printed
     scratch.write_text(text, encoding="utf-8")

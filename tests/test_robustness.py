@@ -102,3 +102,17 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert got.sizes["time"] == want.sizes["time"]
     for name in SIGNALS + ("time",):
         assert np.array_equal(got[name].values, want[name].values), name
+
+
+def test_penetration_beyond_the_rub_law_is_refused_before_running(tmp_path, capsys):
+    from bladerub import presets
+
+    # a casing 23 times stiffer in X, without friction: Eq. (20) for the rig's blade then ends near 0.24 mm
+    system = tmp_path / "stiff-casing.toml"
+    system.write_text(presets.read_text("test-rig")[0].replace("kx = 3.0e6", "kx = 7.0e7")
+                      .replace("friction_coefficient = 0.2", "friction_coefficient = 0.0"))
+    case = tmp_path / "deep.toml"
+    case.write_text(f'system = "{system}"\nspeed_rpm = 986.4\ndelta0_um = 200\nrubbing_blades = [1]\n')
+    assert main(["simulate", str(case), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bladerub: error: delta0_um") and "δ* = " in err[0]

@@ -19,27 +19,28 @@ from .errors import ConfigError
 
 
 # ----------------------------------------------------------------------------- helpers
-def _number(path: str, value: Any) -> float:
+def finite_number(path: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(path, value, "a number")
     try:
         v = float(value)  # an integer beyond the float range (~1.8e308) raises OverflowError here
     except OverflowError:
-        raise ConfigError(path, value, "a finite number (at most about 1.8e308 in size)") from None
+        # not the value itself in the message: past 4300 digits Python refuses to print it
+        raise ConfigError(path, None, f"a finite number, not an integer of {_digits(value)} digits") from None
     if not math.isfinite(v):
         raise ConfigError(path, value, "a finite number")
     return v
 
 
-def _positive(path: str, value: Any, unit: str) -> float:
-    v = _number(path, value)
+def positive_number(path: str, value: Any, unit: str) -> float:
+    v = finite_number(path, value)
     if v <= 0.0:
         raise ConfigError(path, value, f"a positive number ({unit})")
     return v
 
 
 def _non_negative(path: str, value: Any, unit: str) -> float:
-    v = _number(path, value)
+    v = finite_number(path, value)
     if v < 0.0:
         raise ConfigError(path, value, f"a number >= 0 ({unit})")
     return v
@@ -62,11 +63,12 @@ def _table(path: str, value: Any) -> dict:
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
-def _key_path(path: str, key: str) -> str:
+def _key_path(path: str, key: Any) -> str:
     """The field name of a key in a table, spelled as in TOML: quoted unless bare.
 
     A user's key can hold anything, a newline included; quoting keeps the error message one line.
     """
+    key = str(key)  # System.from_dict may be handed a dict with keys of any type
     name = key if _BARE_KEY.fullmatch(key) else json.dumps(key)
     return f"{path}.{name}" if path else name
 
@@ -76,6 +78,11 @@ def _no_unknown_keys(path: str, table: dict, known: set[str]) -> None:
         if key not in known:
             expected = ", ".join(sorted(known))
             raise ConfigError(_key_path(path, key), table[key], f"no such key; known keys here: {expected}")
+
+
+def _digits(value: int) -> str:
+    """'about N' decimal digits of an integer, without str(), which refuses more than 4300."""
+    return f"about {int(abs(value).bit_length() * math.log10(2)) + 1}"
 
 
 # an integer of more bits is beyond the float range (and, past 4300 digits, cannot even be printed)
@@ -93,15 +100,13 @@ def _no_huge_integers(data: Any) -> None:
     while stack:
         path, value = stack.pop()
         if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > _MAX_INT_BITS:
-            digits = int(value.bit_length() * math.log10(2))
-            raise ConfigError(path or "(top level)", None,
-                              f"a number of sensible size, not an integer of about {digits} digits")
+            raise ConfigError(path, None, f"a number of sensible size, not an integer of {_digits(value)} digits")
         if isinstance(value, (dict, list)):
             if id(value) in seen:
                 continue
             seen.add(id(value))
             if isinstance(value, dict):
-                stack.extend((_key_path(path, str(k)), v) for k, v in value.items())
+                stack.extend((_key_path(path, k), v) for k, v in value.items())
             else:
                 stack.extend((f"{path}[{i}]", v) for i, v in enumerate(value))
 
@@ -125,12 +130,12 @@ class Material:
     def from_dict(cls, path: str, d: Any) -> "Material":
         d = _table(path, d)
         _no_unknown_keys(path, d, {"density", "youngs_modulus", "poisson_ratio"})
-        nu = _number(f"{path}.poisson_ratio", d.get("poisson_ratio", 0.3))
+        nu = finite_number(f"{path}.poisson_ratio", d.get("poisson_ratio", 0.3))
         if not -1.0 < nu < 0.5:
             raise ConfigError(f"{path}.poisson_ratio", nu, "a Poisson ratio in (-1, 0.5)")
         return cls(
-            density=_positive(f"{path}.density", d.get("density"), "kg/m^3"),
-            youngs_modulus=_positive(f"{path}.youngs_modulus", d.get("youngs_modulus"), "Pa"),
+            density=positive_number(f"{path}.density", d.get("density"), "kg/m^3"),
+            youngs_modulus=positive_number(f"{path}.youngs_modulus", d.get("youngs_modulus"), "Pa"),
             poisson_ratio=nu,
         )
 
@@ -163,11 +168,11 @@ class Shaft:
         if not isinstance(lengths, list) or len(lengths) < 1:
             raise ConfigError(f"{path}.element_lengths", lengths, "a list of at least one element length (m)")
         n = len(lengths)
-        lengths = tuple(_positive(f"{path}.element_lengths[{i}]", v, "m") for i, v in enumerate(lengths))
+        lengths = tuple(positive_number(f"{path}.element_lengths[{i}]", v, "m") for i, v in enumerate(lengths))
         outer = d.get("outer_diameters")
         if not isinstance(outer, list) or len(outer) != n:
             raise ConfigError(f"{path}.outer_diameters", outer, f"a list of {n} diameters (m), one per element")
-        outer = tuple(_positive(f"{path}.outer_diameters[{i}]", v, "m") for i, v in enumerate(outer))
+        outer = tuple(positive_number(f"{path}.outer_diameters[{i}]", v, "m") for i, v in enumerate(outer))
         inner = d.get("inner_diameters", [0.0] * n)
         if not isinstance(inner, list) or len(inner) != n:
             raise ConfigError(f"{path}.inner_diameters", inner, f"a list of {n} diameters (m), one per element")
@@ -217,7 +222,7 @@ class TorsionalRestraint:
         _no_unknown_keys(path, d, {"node", "stiffness"})
         k = d.get("stiffness")
         return cls(_node(f"{path}.node", d.get("node"), n_nodes),
-                   None if k is None else _positive(f"{path}.stiffness", k, "N m/rad"))
+                   None if k is None else positive_number(f"{path}.stiffness", k, "N m/rad"))
 
 
 @dataclass(frozen=True)
@@ -239,12 +244,12 @@ class Disk:
                                    "eccentricity", "eccentricity_phase_deg"})
         return cls(
             node=_node(f"{path}.node", d.get("node"), n_nodes),
-            mass=_positive(f"{path}.mass", d.get("mass"), "kg"),
-            polar_inertia=_positive(f"{path}.polar_inertia", d.get("polar_inertia"), "kg m^2"),
-            diametral_inertia=_positive(f"{path}.diametral_inertia", d.get("diametral_inertia"), "kg m^2"),
-            radius=_positive(f"{path}.radius", d.get("radius"), "m"),
+            mass=positive_number(f"{path}.mass", d.get("mass"), "kg"),
+            polar_inertia=positive_number(f"{path}.polar_inertia", d.get("polar_inertia"), "kg m^2"),
+            diametral_inertia=positive_number(f"{path}.diametral_inertia", d.get("diametral_inertia"), "kg m^2"),
+            radius=positive_number(f"{path}.radius", d.get("radius"), "m"),
             eccentricity=_non_negative(f"{path}.eccentricity", d.get("eccentricity", 0.0), "m"),
-            eccentricity_phase_deg=_number(f"{path}.eccentricity_phase_deg", d.get("eccentricity_phase_deg", 0.0)),
+            eccentricity_phase_deg=finite_number(f"{path}.eccentricity_phase_deg", d.get("eccentricity_phase_deg", 0.0)),
         )
 
 
@@ -295,15 +300,15 @@ class BladeSet:
             raise ConfigError(f"{path}.n_modes", n_modes, "at most 20 assumed modes per field")
         kappa = d.get("shear_coefficient")
         if kappa is not None:
-            kappa = _positive(f"{path}.shear_coefficient", kappa, "dimensionless")
+            kappa = positive_number(f"{path}.shear_coefficient", kappa, "dimensionless")
         blades = []
         if count:
             base = dict(
-                length=_positive(f"{path}.length", d.get("length"), "m"),
-                width=_positive(f"{path}.width", d.get("width"), "m"),
-                thickness=_positive(f"{path}.thickness", d.get("thickness"), "m"),
+                length=positive_number(f"{path}.length", d.get("length"), "m"),
+                width=positive_number(f"{path}.width", d.get("width"), "m"),
+                thickness=positive_number(f"{path}.thickness", d.get("thickness"), "m"),
                 material=_material_ref(f"{path}.material", d.get("material"), materials),
-                stagger_angle_deg=_number(f"{path}.stagger_angle_deg", d.get("stagger_angle_deg", 0.0)),
+                stagger_angle_deg=finite_number(f"{path}.stagger_angle_deg", d.get("stagger_angle_deg", 0.0)),
             )
             blades = [Blade(angle_deg=360.0 * i / count, **base) for i in range(count)]
         length_fields = [f"{path}.length"] * len(blades)
@@ -321,10 +326,10 @@ class BladeSet:
             changes: dict[str, Any] = {}
             for key, unit in (("length", "m"), ("width", "m"), ("thickness", "m")):
                 if key in o:
-                    changes[key] = _positive(f"{opath}.{key}", o[key], unit)
+                    changes[key] = positive_number(f"{opath}.{key}", o[key], unit)
             for key in ("stagger_angle_deg", "angle_deg"):
                 if key in o:
-                    changes[key] = _number(f"{opath}.{key}", o[key])
+                    changes[key] = finite_number(f"{opath}.{key}", o[key])
             if "material" in o:
                 changes["material"] = _material_ref(f"{opath}.material", o["material"], materials)
             blades[i - 1] = replace(blades[i - 1], **changes)
@@ -354,12 +359,12 @@ class Casing:
         if mu > 2.0:
             raise ConfigError(f"{path}.friction_coefficient", mu, "a friction coefficient between 0 and 2")
         return cls(
-            mass=_positive(f"{path}.mass", d.get("mass"), "kg"),
-            kx=_positive(f"{path}.kx", d.get("kx"), "N/m"),
-            ky=_positive(f"{path}.ky", d.get("ky"), "N/m"),
+            mass=positive_number(f"{path}.mass", d.get("mass"), "kg"),
+            kx=positive_number(f"{path}.kx", d.get("kx"), "N/m"),
+            ky=positive_number(f"{path}.ky", d.get("ky"), "N/m"),
             cx=_non_negative(f"{path}.cx", d.get("cx", 0.0), "N s/m"),
             cy=_non_negative(f"{path}.cy", d.get("cy", 0.0), "N s/m"),
-            radius=_positive(f"{path}.radius", d.get("radius"), "m"),
+            radius=positive_number(f"{path}.radius", d.get("radius"), "m"),
             friction_coefficient=mu,
         )
 
@@ -480,17 +485,18 @@ def load_system(source: str | Path) -> System:
     """A preset name (see :func:`bladerub.presets.names`) or the path of a TOML file."""
     from . import presets
 
+    text, origin = presets.read_text(source)
+    return System.from_dict(parse_toml(text, origin))
+
+
+def parse_toml(text: str, origin: str) -> dict:
+    """TOML text as a dict; anything tomllib refuses (or chokes on) as a ConfigError on ``origin``."""
     try:
-        text, origin = presets.read_text(source)
-    except OSError as exc:  # e.g. a name longer than the file system allows, a file that cannot be read
-        raise ConfigError("system", str(source),
-                          f"a preset name or the path of a readable TOML file ({exc.strerror or exc})") from None
-    try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(origin, None, f"valid TOML ({exc})") from None
     except RecursionError:  # tomllib recurses once per level of nested arrays and inline tables
         raise ConfigError(origin, None, "valid TOML with arrays and inline tables nested less deeply") from None
     except ValueError as exc:  # int() refuses a decimal literal of more than 4300 digits
-        raise ConfigError(origin, None, f"valid TOML with numbers of sensible size ({exc.args[0].split(';')[0]})") from None
-    return System.from_dict(data)
+        reason = str(exc).split(";")[0]  # without its advice to call sys.set_int_max_str_digits()
+        raise ConfigError(origin, None, f"valid TOML with numbers of sensible size ({reason})") from None

@@ -33,18 +33,41 @@ class RubLaw:
 @njit(cache=True)
 def normal_force_scalar(delta: float, length: float, root_radius: float, bending_stiffness: float,
                         mass_per_length: float, casing_stiffness: float, friction: float, speed: float) -> float:
-    """Eq. (20) for one penetration: the compiled kernel behind :func:`normal_force`."""
+    """Eq. (20) for one penetration: the compiled kernel behind :func:`normal_force`.
+
+    Eq. (20) reads F = L γ₁ k_c [√5 α R − 5(α γ₁ − 2d)] / (20 γ₁ − 10 d/α + 6 α μ²), d = δ/L,
+    R = √(5γ₁(γ₁ + 4d/α) + 12 μ² d). Its numerator is a difference of nearly equal terms at small d;
+    multiplied by its conjugate it becomes F = 10 α d L γ₁ k_c / (√5 α R + 5 α γ₁ − 10 d), the same
+    function without the cancellation. Its denominator vanishes at d* = α(2γ₁ + 0.6 α μ²): the law
+    has no force for a blade pressed that far, and returns +inf from there on.
+    """
     if not delta > 0.0:
         return 0.0
     L, mu = length, friction
     alpha = (root_radius + L) / L
-    g1 = (3.0 * bending_stiffness / L**3
-          + mass_per_length * speed**2 * (81.0 / 280.0 * L + 3.0 / 8.0 * root_radius)) / casing_stiffness
+    g1 = rub_gamma1(length, root_radius, bending_stiffness, mass_per_length, casing_stiffness, speed)
     d = delta / L
     root = np.sqrt(5.0 * g1 * (g1 + 4.0 / alpha * d) + 12.0 * mu**2 * d)
-    numerator = -5.0 * (alpha * g1 - 2.0 * d) + np.sqrt(5.0) * alpha * root
-    denominator = 20.0 * g1 - 10.0 / alpha * d + 6.0 * alpha * mu**2
-    return L * g1 * casing_stiffness * numerator / denominator
+    denominator = np.sqrt(5.0) * alpha * root + 5.0 * alpha * g1 - 10.0 * d
+    if not denominator > 0.0:
+        return np.inf
+    return 10.0 * alpha * d * L * g1 * casing_stiffness / denominator
+
+
+@njit(cache=True)
+def rub_gamma1(length: float, root_radius: float, bending_stiffness: float, mass_per_length: float,
+               casing_stiffness: float, speed: float) -> float:
+    """γ₁ of Eq. (20): the blade's tip stiffness, bending and centrifugal, over the casing's."""
+    return (3.0 * bending_stiffness / length**3
+            + mass_per_length * speed**2 * (81.0 / 280.0 * length + 3.0 / 8.0 * root_radius)) / casing_stiffness
+
+
+def law_limit(law: RubLaw, speed: float) -> float:
+    """δ* = L α (2γ₁ + 0.6 α μ²), the penetration where Eq. (20) ends (its force grows without bound)."""
+    alpha = (law.root_radius + law.length) / law.length
+    g1 = rub_gamma1(law.length, law.root_radius, law.bending_stiffness, law.mass_per_length, law.casing_stiffness,
+                    speed)
+    return law.length * alpha * (2.0 * g1 + 0.6 * alpha * law.friction**2)
 
 
 def normal_force(delta: np.ndarray | float, law: RubLaw, speed: float) -> np.ndarray:

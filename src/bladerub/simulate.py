@@ -8,7 +8,6 @@ transient, and records the signals at a decimated rate into an xarray Dataset.
 from __future__ import annotations
 
 import json
-import tomllib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -19,7 +18,7 @@ import xarray as xr
 from . import __version__
 from .assembly import RotorModel, build_model, node_dofs
 from .casing import casing_matrices
-from .config import System, load_system
+from .config import System, finite_number, load_system, parse_toml, positive_number
 from .errors import ConfigError
 from .kinematics import CONST, TZ, X, Y, harmonic_basis, shift_harmonics
 from .fastnewmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
@@ -27,8 +26,8 @@ from .modal import state_matrix
 from .modes import RPM, natural_modes
 from .newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from .presets import read_text
-from .rub import (BENDING_STIFFNESS, GAP, LENGTH, NORMAL, PENETRATION, TANGENTIAL, RubGeometry,
-                  rub_forces)
+from .rub import (BENDING_STIFFNESS, CASING_STIFFNESS, FRICTION, GAP, LENGTH, MASS_PER_LENGTH, NORMAL, PENETRATION,
+                  ROOT_RADIUS, TANGENTIAL, RubGeometry, RubLaw, law_limit, rub_forces)
 from .runstore import RunStore, inputs_hash
 
 
@@ -75,44 +74,54 @@ BUILTIN_CASES = {
 
 def checked_delta0_um(field_name: str, value) -> float:
     """An initial penetration in µm, refusing values that look like metres (5e-5) or are out of range."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise ConfigError(field_name, value, "an initial penetration in µm")
+    value = finite_number(field_name, value)
     if abs(value) > 2000 or 0 < abs(value) < 1e-3:
         raise ConfigError(field_name, value, "a penetration in micrometres, 0.001 to 2000 µm in size "
                                              "(was it given in metres or millimetres?)")
-    return float(value)
+    return value
+
+
+CASE_KEYS = {"name", "system", "speed_rpm", "delta0_um", "rubbing_blades", "output_node", "friction_coefficient"}
 
 
 def load_case(source: str) -> Case:
     """A built-in case (case1 … case5) or a TOML file with system, speed_rpm, delta0_um, rubbing_blades."""
     if source in BUILTIN_CASES:
         return BUILTIN_CASES[source]
-    path = Path(source)
-    if not path.is_file():
-        raise ConfigError("case", source, f"one of {', '.join(BUILTIN_CASES)} or the path of a case TOML file")
     try:
-        d = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), None, f"valid TOML ({exc})") from None
-    known = {"name", "system", "speed_rpm", "delta0_um", "rubbing_blades", "output_node", "friction_coefficient"}
+        text = Path(source).read_text(encoding="utf-8") if Path(source).is_file() else None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("case", source, f"a readable UTF-8 case TOML file ({exc})") from None
+    if text is None:
+        raise ConfigError("case", source, f"one of {', '.join(BUILTIN_CASES)} or the path of a case TOML file")
+    d = parse_toml(text, source)
     for key in d:
-        if key not in known:
-            raise ConfigError(key, d[key], f"no such key; known keys here: {', '.join(sorted(known))}")
-    speed = d.get("speed_rpm")
-    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0:
-        raise ConfigError("speed_rpm", speed, "a positive speed in rev/min")
+        if key not in CASE_KEYS:
+            raise ConfigError(repr(key) if not str(key).isidentifier() else key, None,
+                              f"no such key; known keys here: {', '.join(sorted(CASE_KEYS))}")
+    speed = positive_number("speed_rpm", d.get("speed_rpm"), "rev/min")
     delta = checked_delta0_um("delta0_um", d.get("delta0_um", 0.0))
+    system = d.get("system", "test-rig")
+    if not isinstance(system, str):
+        raise ConfigError("system", system, "a preset name or the path of a system TOML file")
     blades = d.get("rubbing_blades", [])
     if blades == "all":
-        blades = list(range(1, 1 + (load_system(d.get("system", "test-rig")).blades.count)))
-    if not isinstance(blades, list) or not all(isinstance(b, int) and not isinstance(b, bool) and b >= 1 for b in blades):
-        raise ConfigError("rubbing_blades", blades, 'a list of blade numbers (from 1), or "all"')
+        blades = list(range(1, 1 + (load_system(system).blades.count)))
+    if not isinstance(blades, list) or not all(isinstance(b, int) and not isinstance(b, bool) and 1 <= b <= 10**6
+                                               for b in blades):
+        raise ConfigError("rubbing_blades", blades if isinstance(blades, (list, str)) else None,
+                          'a list of blade numbers (from 1), or "all"')
+    node = d.get("output_node", 9)
+    if isinstance(node, bool) or not isinstance(node, int) or not 1 <= node <= 10**6:
+        raise ConfigError("output_node", None if isinstance(node, int) and not isinstance(node, bool) else node,
+                          "a shaft node number (from 1)")
     mu = d.get("friction_coefficient")
-    if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0 <= mu <= 2):
-        raise ConfigError("friction_coefficient", mu, "a friction coefficient between 0 and 2")
-    return Case(name=str(d.get("name", path.stem)), system=str(d.get("system", "test-rig")),
-                speed_rpm=float(speed), delta0_um=float(delta), rubbing_blades=tuple(blades),
-                output_node=d.get("output_node", 9), friction_coefficient=None if mu is None else float(mu))
+    if mu is not None:
+        mu = finite_number("friction_coefficient", mu)
+        if not 0 <= mu <= 2:
+            raise ConfigError("friction_coefficient", mu, "a friction coefficient between 0 and 2")
+    return Case(name=str(d.get("name", Path(source).stem)), system=system, speed_rpm=speed, delta0_um=delta,
+                rubbing_blades=tuple(blades), output_node=node, friction_coefficient=mu)
 
 
 class RubbingRotor:
@@ -156,6 +165,21 @@ class RubbingRotor:
             offset += bm.n_dof
         self.geometry = self._rub_geometry(case)
         self.last_contact = np.zeros((3, len(self.blade_slices)))  # penetration, F_n, F_t
+        for b in case.rubbing_blades:
+            limit = self.law_limit(b - 1, self.speed)
+            if case.delta0 >= 0.5 * limit:
+                raise ConfigError("delta0_um", case.delta0_um,
+                                  f"a penetration well below δ* = {limit * 1e6:.4g} µm, where the rub law (Eq. 20) "
+                                  f"of blade {b} against this casing ends")
+
+    def rub_law(self, blade: int) -> RubLaw:
+        """Eq. (20)'s parameters for a blade (from 0)."""
+        r = self.geometry.blade_real[blade]
+        return RubLaw(r[LENGTH], r[ROOT_RADIUS], r[BENDING_STIFFNESS], r[MASS_PER_LENGTH], r[CASING_STIFFNESS],
+                      r[FRICTION])
+
+    def law_limit(self, blade: int, speed: float) -> float:
+        return law_limit(self.rub_law(blade), speed)
 
     def equation_harmonics(self, speed: float, acceleration: float):
         """M, D, K (n × n) and f as Fourier series in the disk angle θ, X(θ) = Σ_h b_h(θ) X_h, at Ω and Ω̇."""
@@ -393,6 +417,13 @@ def divergence_cause(rotor: RubbingRotor, run: RunOptions, error: IntegrationErr
         # a cantilever's Euler load π² EI / (4 L²): the rub force compresses the blade along its length
         euler = np.pi**2 * real[:, BENDING_STIFFNESS] / (4 * real[:, LENGTH] ** 2)
         recent = recorded.normal_force.values[:, -20:].max(axis=1)
+        reach = recorded.penetration.values[:, -20:].max(axis=1)
+        for b in np.flatnonzero(rotor.geometry.rubbing):
+            limit = rotor.law_limit(b, rotor.speed_at(error.t))
+            if reach[b] > 0.5 * limit:
+                return (f"blade {b + 1} penetrated the casing by {reach[b] * 1e6:.4g} µm, near δ* = {limit * 1e6:.4g} µm "
+                        f"where the rub law (Eq. 20) ends and its force grows without bound; a smaller δ0 keeps "
+                        f"the rub inside it")
         b = int(np.argmax(recent / euler))
         if recent[b] > BUCKLING_SHARE * euler[b]:
             return (f"the rub normal force on blade {b + 1} reached {recent[b]:.4g} N, near its Euler buckling load "
