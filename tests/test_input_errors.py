@@ -8,7 +8,6 @@ preset itself.
 from __future__ import annotations
 
 import copy
-import json
 import math
 import re
 import tomllib
@@ -19,62 +18,12 @@ import pytest
 from bladerub import presets
 from bladerub.cli import main
 from bladerub.config import System, load_system
+from toml_writer import to_toml  # tests/ is on sys.path under pytest
 
 BASE_TEXT = presets.read_text("test-rig")[0]
 BASE = tomllib.loads(BASE_TEXT)
 
 
-# ----------------------------------------------------------------------------- a small TOML writer
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-
-
-def _key(k: str) -> str:
-    return k if _BARE_KEY.match(k) else json.dumps(k)
-
-
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)  # a JSON string is a valid TOML basic string
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(f"cannot write {type(v).__name__} as TOML")
-
-
-def _is_table_array(v) -> bool:
-    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
-
-
-def _write_table(lines: list[str], prefix: str, table: dict) -> None:
-    for k, v in table.items():
-        if not isinstance(v, dict) and not _is_table_array(v):
-            lines.append(f"{_key(k)} = {_value(v)}")
-    for k, v in table.items():
-        name = f"{prefix}.{_key(k)}" if prefix else _key(k)
-        if isinstance(v, dict):
-            lines.extend(["", f"[{name}]"])
-            _write_table(lines, name, v)
-        elif _is_table_array(v):
-            for item in v:
-                lines.extend(["", f"[[{name}]]"])
-                _write_table(lines, name, item)
-
-
-def to_toml(data: dict) -> str:
-    lines: list[str] = []
-    _write_table(lines, "", data)
-    return "\n".join(lines) + "\n"
 
 
 # ----------------------------------------------------------------------------- the mutations

@@ -1,7 +1,6 @@
 """The Newmark integrator against exact solutions of linear systems."""
 
 import numpy as np
-import pytest
 import scipy.linalg
 
 from bladerub.newmark import MatrixSystem, initial_state, integrate

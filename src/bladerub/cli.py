@@ -212,8 +212,8 @@ def cmd_runup(args) -> int:
     try:
         ds = run_up(case, ramp, case.run, progress=not args.quiet)
     except IntegrationError as exc:
-        saved = out / "runup.nc"
-        replace_atomically(saved, lambda tmp: exc.dataset.to_netcdf(tmp, engine="h5netcdf"))
+        saved, partial = out / "runup.nc", exc.dataset
+        replace_atomically(saved, lambda tmp: partial.to_netcdf(tmp, engine="h5netcdf"))
         return _report_failure(exc, saved)
     replace_atomically(out / "runup.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
     crossings = json.loads(ds.attrs["critical_speeds"])

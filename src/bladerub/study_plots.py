@@ -7,7 +7,7 @@ plot_spectrogram, is spectrogram_data, so that what the figure shows can be chec
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 import matplotlib
 
