@@ -129,6 +129,15 @@ FILE_CASES = [
      both(setv("blades.length", 0.2), setv("blades.overrides", [{"blade": 1, "length": 0.1}])),
      "blades.length"),
     ("casing-radius-negative", setv("casing.radius", -0.224), "casing.radius"),
+    # sizes in millimetres (or micrometres) where metres are meant
+    ("element-length-in-mm", setv("shaft.element_lengths[0]", 107.2), "shaft.element_lengths[0]"),
+    ("diameter-in-mm", setv("shaft.outer_diameters[1]", 103.2), "shaft.outer_diameters[1]"),
+    ("blade-length-in-mm", setv("blades.length", 122.0), "blades.length"),
+    ("blade-width-in-mm", setv("blades.width", 4.75), "blades.width"),
+    ("blade-thickness-in-mm", setv("blades.thickness", 6.654), "blades.thickness"),
+    ("disk-radius-in-mm", setv("disks[0].radius", 100.0), "disks[0].radius"),
+    ("eccentricity-in-um", setv("disks[0].eccentricity", 20.0), "disks[0].eccentricity"),
+    ("casing-radius-in-mm", setv("casing.radius", 224.0), "casing.radius"),
     ("casing-mass-missing", delete("casing.mass"), "casing.mass"),
     ("friction-negative", setv("casing.friction_coefficient", -0.2), "casing.friction_coefficient"),
     ("friction-above-2", setv("casing.friction_coefficient", 2.5), "casing.friction_coefficient"),
@@ -334,3 +343,12 @@ def test_valid_override_is_accepted(tmp_path, capsys):
 
 def test_enough_cases():
     assert len(FILE_CASES) + len(TEXT_CASES) + len(ARG_CASES) >= 25
+
+
+def test_a_size_in_millimetres_is_named_as_such(tmp_path, capsys):
+    data = copy.deepcopy(BASE)
+    data["blades"]["length"] = 122.0
+    path = tmp_path / "system.toml"
+    path.write_text(to_toml(data), encoding="utf-8")
+    line = assert_one_error_line(["check", str(path)], capsys, "blades.length")
+    assert "122" in line and "at most 5 m" in line and "millimetres" in line

@@ -39,6 +39,22 @@ def positive_number(path: str, value: Any, unit: str) -> float:
     return v
 
 
+# Largest plausible sizes (m). Far beyond any rotor of this kind, and far below what the same
+# size in millimetres reads as in metres: a 107 mm shaft element entered as 107 is refused.
+MAX_LENGTH_M = {"element": 20.0, "diameter": 5.0, "disk radius": 5.0, "eccentricity": 0.05, "blade length": 5.0,
+                "blade width": 2.0, "blade thickness": 0.5, "casing radius": 10.0}
+
+
+def length_m(path: str, value: Any, what: str, allow_zero: bool = False) -> float:
+    """A positive (or, with allow_zero, non-negative) length in metres, refusing sizes that read as mm or µm."""
+    v = _non_negative(path, value, "m") if allow_zero else positive_number(path, value, "m")
+    top = MAX_LENGTH_M[what]
+    if v > top:
+        raise ConfigError(path, v, f"a {what} in metres, at most {top:g} m (was it given in millimetres"
+                                   f"{' or micrometres' if what == 'eccentricity' else ''}?)")
+    return v
+
+
 def _non_negative(path: str, value: Any, unit: str) -> float:
     v = finite_number(path, value)
     if v < 0.0:
@@ -168,15 +184,16 @@ class Shaft:
         if not isinstance(lengths, list) or len(lengths) < 1:
             raise ConfigError(f"{path}.element_lengths", lengths, "a list of at least one element length (m)")
         n = len(lengths)
-        lengths = tuple(positive_number(f"{path}.element_lengths[{i}]", v, "m") for i, v in enumerate(lengths))
+        lengths = tuple(length_m(f"{path}.element_lengths[{i}]", v, "element") for i, v in enumerate(lengths))
         outer = d.get("outer_diameters")
         if not isinstance(outer, list) or len(outer) != n:
             raise ConfigError(f"{path}.outer_diameters", outer, f"a list of {n} diameters (m), one per element")
-        outer = tuple(positive_number(f"{path}.outer_diameters[{i}]", v, "m") for i, v in enumerate(outer))
+        outer = tuple(length_m(f"{path}.outer_diameters[{i}]", v, "diameter") for i, v in enumerate(outer))
         inner = d.get("inner_diameters", [0.0] * n)
         if not isinstance(inner, list) or len(inner) != n:
             raise ConfigError(f"{path}.inner_diameters", inner, f"a list of {n} diameters (m), one per element")
-        inner = tuple(_non_negative(f"{path}.inner_diameters[{i}]", v, "m") for i, v in enumerate(inner))
+        inner = tuple(length_m(f"{path}.inner_diameters[{i}]", v, "diameter", allow_zero=True)
+                      for i, v in enumerate(inner))
         for i, (di, do) in enumerate(zip(inner, outer)):
             if di >= do:
                 raise ConfigError(f"{path}.inner_diameters[{i}]", di,
@@ -247,8 +264,8 @@ class Disk:
             mass=positive_number(f"{path}.mass", d.get("mass"), "kg"),
             polar_inertia=positive_number(f"{path}.polar_inertia", d.get("polar_inertia"), "kg m^2"),
             diametral_inertia=positive_number(f"{path}.diametral_inertia", d.get("diametral_inertia"), "kg m^2"),
-            radius=positive_number(f"{path}.radius", d.get("radius"), "m"),
-            eccentricity=_non_negative(f"{path}.eccentricity", d.get("eccentricity", 0.0), "m"),
+            radius=length_m(f"{path}.radius", d.get("radius"), "disk radius"),
+            eccentricity=length_m(f"{path}.eccentricity", d.get("eccentricity", 0.0), "eccentricity", allow_zero=True),
             eccentricity_phase_deg=finite_number(f"{path}.eccentricity_phase_deg", d.get("eccentricity_phase_deg", 0.0)),
         )
 
@@ -304,9 +321,9 @@ class BladeSet:
         blades = []
         if count:
             base = dict(
-                length=positive_number(f"{path}.length", d.get("length"), "m"),
-                width=positive_number(f"{path}.width", d.get("width"), "m"),
-                thickness=positive_number(f"{path}.thickness", d.get("thickness"), "m"),
+                length=length_m(f"{path}.length", d.get("length"), "blade length"),
+                width=length_m(f"{path}.width", d.get("width"), "blade width"),
+                thickness=length_m(f"{path}.thickness", d.get("thickness"), "blade thickness"),
                 material=_material_ref(f"{path}.material", d.get("material"), materials),
                 stagger_angle_deg=finite_number(f"{path}.stagger_angle_deg", d.get("stagger_angle_deg", 0.0)),
             )
@@ -324,9 +341,9 @@ class BladeSet:
             if i > count:
                 raise ConfigError(f"{opath}.blade", i, f"a blade number from 1 to {count}")
             changes: dict[str, Any] = {}
-            for key, unit in (("length", "m"), ("width", "m"), ("thickness", "m")):
+            for key in ("length", "width", "thickness"):
                 if key in o:
-                    changes[key] = positive_number(f"{opath}.{key}", o[key], unit)
+                    changes[key] = length_m(f"{opath}.{key}", o[key], f"blade {key}")
             for key in ("stagger_angle_deg", "angle_deg"):
                 if key in o:
                     changes[key] = finite_number(f"{opath}.{key}", o[key])
@@ -364,7 +381,7 @@ class Casing:
             ky=positive_number(f"{path}.ky", d.get("ky"), "N/m"),
             cx=_non_negative(f"{path}.cx", d.get("cx", 0.0), "N s/m"),
             cy=_non_negative(f"{path}.cy", d.get("cy", 0.0), "N s/m"),
-            radius=positive_number(f"{path}.radius", d.get("radius"), "m"),
+            radius=length_m(f"{path}.radius", d.get("radius"), "casing radius"),
             friction_coefficient=mu,
         )
 
