@@ -295,22 +295,19 @@ def test_bad_argument(argv, field, tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
-def test_error_names_the_value(tmp_path, capsys):
+@pytest.mark.parametrize("path, value, field, pieces", [
+    ("materials.steel.poisson_ratio", 0.6, "materials.steel.poisson_ratio", ("0.6", "(-1, 0.5)")),
+    # the room left for the blade: casing.radius - disk radius = 0.224 - 0.1
+    ("blades.length", 0.2, "blades.length", ("0.124",)),
+    ("blades.length", 122.0, "blades.length", ("122", "at most 5 m", "millimetres")),
+])
+def test_error_names_the_value_and_what_is_expected(path, value, field, pieces, tmp_path, capsys):
     data = copy.deepcopy(BASE)
-    data["materials"]["steel"]["poisson_ratio"] = 0.6
-    path = tmp_path / "nu.toml"
-    path.write_text(to_toml(data), encoding="utf-8")
-    line = assert_one_error_line(["check", str(path)], capsys, "materials.steel.poisson_ratio")
-    assert "0.6" in line and "(-1, 0.5)" in line
-
-
-def test_blade_tip_message_gives_the_room_left(tmp_path, capsys):
-    data = copy.deepcopy(BASE)
-    data["blades"]["length"] = 0.2
-    path = tmp_path / "long.toml"
-    path.write_text(to_toml(data), encoding="utf-8")
-    line = assert_one_error_line(["check", str(path)], capsys, "blades.length")
-    assert "0.124" in line  # casing.radius - disk radius = 0.224 - 0.1
+    setv(path, value)(data)
+    file = tmp_path / "system.toml"
+    file.write_text(to_toml(data), encoding="utf-8")
+    line = assert_one_error_line(["check", str(file)], capsys, field)
+    assert all(piece in line for piece in pieces), line
 
 
 # ----------------------------------------------------------------------------- the positive cases
@@ -344,11 +341,3 @@ def test_valid_override_is_accepted(tmp_path, capsys):
 def test_enough_cases():
     assert len(FILE_CASES) + len(TEXT_CASES) + len(ARG_CASES) >= 25
 
-
-def test_a_size_in_millimetres_is_named_as_such(tmp_path, capsys):
-    data = copy.deepcopy(BASE)
-    data["blades"]["length"] = 122.0
-    path = tmp_path / "system.toml"
-    path.write_text(to_toml(data), encoding="utf-8")
-    line = assert_one_error_line(["check", str(path)], capsys, "blades.length")
-    assert "122" in line and "at most 5 m" in line and "millimetres" in line

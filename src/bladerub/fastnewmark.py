@@ -145,6 +145,17 @@ def _record(row, q, a, on_q, on_acc, diagnostics):
 
 
 @njit(cache=True, fastmath=FAST)
+def _acceleration(touching, g, x_base, x_g, a, solver, work):
+    """a = A⁻¹(rhs + g) from x_base = A⁻¹ rhs, skipping the solve when no blade touches (g = 0)."""
+    if touching:
+        solve(g, x_g, solver, work)
+        for i in range(a.size):
+            a[i] = x_base[i] + x_g[i]
+    else:
+        a[:] = x_base
+
+
+@njit(cache=True, fastmath=FAST)
 def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, correction, solver, work,
             geometry, n_blades, first_step, every, on_q, on_acc, out):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
@@ -180,13 +191,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
         factor_at(basis, solver, work)
         solve(rhs, x_base, solver, work)
         touching = rub_forces(theta, omega, q_pred, geometry, g, diagnostics) if n_blades > 0 else False
-        if touching:
-            solve(g, x_g, solver, work)
-            for i in range(n):
-                a[i] = x_base[i] + x_g[i]
-        else:
-            for i in range(n):
-                a[i] = x_base[i]
+        _acceleration(touching, g, x_base, x_g, a, solver, work)
         converged = False
         for _it in range(max_iter):
             for i in range(n):
@@ -212,13 +217,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
                     top = max(top, abs(new))
                     a[i] = new
                 settled = settled and step_change <= tol * top
-            elif touching:
-                solve(g, x_g, solver, work)
-                for i in range(n):
-                    a[i] = x_base[i] + x_g[i]
             else:
-                for i in range(n):
-                    a[i] = x_base[i]
+                _acceleration(touching, g, x_base, x_g, a, solver, work)
             if settled:
                 converged = True
                 break
