@@ -101,3 +101,17 @@ def test_rotor_matrices_have_the_hub_leaf_structure():
     solver = hub_leaf_solver(rotor.mass_h + 1e-6 * rotor.damping_h + 1e-11 * rotor.stiffness_h,
                              rotor.disk_dofs, leaves)
     assert solver.hub.size == 6 and solver.leaf.size == sum(l.size for l in leaves)
+
+
+def test_every_compiled_module_is_in_the_kernel_cache_key():
+    # numba does not notice a change in a callee defined in another file; the cache folder is
+    # named after a hash of these files, so each compiled module must be among them
+    from pathlib import Path
+
+    import bladerub.jit as jit
+
+    package = Path(jit.__file__).parent
+    compiled = {p.name for p in package.glob("*.py") if "@njit" in p.read_text(encoding="utf-8")}
+    assert compiled <= set(jit.KERNEL_MODULES)
+    assert not [p.name for p in package.glob("*.py") if "from numba import njit" in p.read_text(encoding="utf-8")
+                and p.name != "jit.py"]

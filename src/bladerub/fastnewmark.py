@@ -20,9 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
-from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, matvec_into, solve, workspace
+from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
 from .rub import rub_forces
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
@@ -134,25 +134,23 @@ class Recording:
 
 @njit(cache=True, fastmath=FAST)
 def _record(row, q, a, on_q, on_acc, diagnostics):
-    n_q, n_a = on_q.shape[0], on_acc.shape[0]
-    matvec_into(on_q, q, row[:n_q])
-    matvec_into(on_acc, a, row[n_q:n_q + n_a])
-    k = n_q + n_a
+    k = 0
+    for c in range(on_q.shape[0]):
+        acc = 0.0
+        for j in range(q.size):
+            acc += on_q[c, j] * q[j]
+        row[k] = acc
+        k += 1
+    for c in range(on_acc.shape[0]):
+        acc = 0.0
+        for j in range(a.size):
+            acc += on_acc[c, j] * a[j]
+        row[k] = acc
+        k += 1
     for r in range(diagnostics.shape[0]):
         for b in range(diagnostics.shape[1]):
             row[k] = diagnostics[r, b]
             k += 1
-
-
-@njit(cache=True, fastmath=FAST)
-def _acceleration(touching, g, x_base, x_g, a, solver, work):
-    """a = A⁻¹(rhs + g) from x_base = A⁻¹ rhs, skipping the solve when no blade touches (g = 0)."""
-    if touching:
-        solve(g, x_g, solver, work)
-        for i in range(a.size):
-            a[i] = x_base[i] + x_g[i]
-    else:
-        a[:] = x_base
 
 
 @njit(cache=True, fastmath=FAST)
@@ -191,7 +189,13 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
         factor_at(basis, solver, work)
         solve(rhs, x_base, solver, work)
         touching = rub_forces(theta, omega, q_pred, geometry, g, diagnostics) if n_blades > 0 else False
-        _acceleration(touching, g, x_base, x_g, a, solver, work)
+        if touching:
+            solve(g, x_g, solver, work)
+            for i in range(n):
+                a[i] = x_base[i] + x_g[i]
+        else:
+            for i in range(n):
+                a[i] = x_base[i]
         converged = False
         for _it in range(max_iter):
             for i in range(n):
@@ -217,8 +221,13 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
                     top = max(top, abs(new))
                     a[i] = new
                 settled = settled and step_change <= tol * top
+            elif touching:
+                solve(g, x_g, solver, work)
+                for i in range(n):
+                    a[i] = x_base[i] + x_g[i]
             else:
-                _acceleration(touching, g, x_base, x_g, a, solver, work)
+                for i in range(n):
+                    a[i] = x_base[i]
             if settled:
                 converged = True
                 break

@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 
 # Reassociation lets the compiler vectorise the dot products; no flag that assumes finite values,
@@ -123,17 +123,6 @@ def hub_leaf_solver(matrix_h: np.ndarray, hub: np.ndarray, leaves: list[np.ndarr
                          hub_columns=hub_columns, hub_block=np.ascontiguousarray(base_inverse[np.ix_(hub_core, hub_core)]))
 
 
-@njit(cache=True, fastmath=FAST)
-def matvec_into(matrix: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """out = matrix @ x, row by row over contiguous memory (vectorised)."""
-    for i in range(matrix.shape[0]):
-        row = matrix[i]
-        acc = 0.0
-        for j in range(x.size):
-            acc += row[j] * x[j]
-        out[i] = acc
-
-
 @njit(cache=True)
 def harmonic_basis_into(theta: float, out: np.ndarray) -> None:
     out[0] = 1.0
@@ -146,7 +135,7 @@ def workspace(solver: HubLeafSolver) -> tuple:
     n_h, n_l, n_c = solver.hub.size, solver.leaf.size, solver.core.size
     return (np.zeros((n_h, n_l)), np.zeros((n_h, n_l)), np.zeros((n_h, n_h)), np.zeros((n_h, n_h)),
             np.zeros(n_h, dtype=np.int64), np.zeros(n_c), np.zeros(n_l), np.zeros(n_c), np.zeros(n_h), np.zeros(n_l),
-            np.zeros(n_h), np.zeros(5 + solver.harmonics.size ** 2), np.zeros(n_h))
+            np.zeros(n_h), np.zeros(5 + solver.harmonics.size ** 2))
 
 
 @njit(cache=True, fastmath=FAST)
@@ -209,6 +198,8 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
      base_inverse, hub_columns, hub_block) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
     r_leaf = work[9]
+    # The products below are written out rather than shared through a helper: measured, the
+    # helper cost case 4 about a quarter of its steps per second (90k against 118k steps/s).
     n_h, n_l = b_theta.shape
     n_c = core.size
     # (loops index from 0 over slices: no wrap-around checks, so the compiler vectorises them)
@@ -219,13 +210,26 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     # leaves alone: y = A_LL⁻¹ r_L, block by block
     for b in range(leaf_start.size - 1):
         first, m = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
-        matvec_into(leaf_inverse[b, :m, :m], r_leaf[first:first + m], y[first:first + m])
-    hub_rhs = work[12]
-    matvec_into(b_theta, y, hub_rhs)
+        block, r_b, y_b = leaf_inverse[b], r_leaf[first:first + m], y[first:first + m]
+        for r in range(m):
+            row = block[r]
+            acc = 0.0
+            for c in range(m):
+                acc += row[c] * r_b[c]
+            y_b[r] = acc
     for i in range(n_h):
-        r_core[hub[i]] -= hub_rhs[i]
+        row = b_theta[i]
+        acc = 0.0
+        for l in range(n_l):
+            acc += row[l] * y[l]
+        r_core[hub[i]] -= acc
     # the condensed core: base⁻¹, then Woodbury's correction on the hub
-    matvec_into(base_inverse, r_core, x_core)
+    for i in range(n_c):
+        row = base_inverse[i]
+        acc = 0.0
+        for j in range(n_c):
+            acc += row[j] * r_core[j]
+        x_core[i] = acc
     for i in range(n_h):
         acc = 0.0
         for j in range(n_h):

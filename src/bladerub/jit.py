@@ -1,0 +1,37 @@
+"""Where numba keeps the compiled kernels: one folder per version of their sources.
+
+numba's cache notices a change to the file that defines a function, but not to the functions it
+calls from other files: a step loop compiled against an older solver would be loaded as if it
+were current, and run the old code. So the kernels' cache folder is named after a hash of all
+the kernel modules' sources. The kernel modules import ``njit`` from here, which sets the folder
+before the first of them is compiled. A NUMBA_CACHE_DIR set by the user wins.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import numba
+from numba import njit  # noqa: F401  (re-exported: the kernel modules take it from here)
+
+KERNEL_MODULES = ("jit.py", "rub.py", "hubsolve.py", "fastnewmark.py")
+
+
+def kernel_cache_dir() -> Path:
+    here = Path(__file__).parent
+    digest = hashlib.sha256(b"".join((here / name).read_bytes() for name in KERNEL_MODULES)).hexdigest()[:16]
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    for folder in (base / "bladerub" / "numba" / digest, Path(tempfile.gettempdir()) / f"bladerub-numba-{digest}"):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            return folder
+        except OSError:
+            continue
+    return Path(tempfile.mkdtemp(prefix="bladerub-numba-"))
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = str(kernel_cache_dir())
