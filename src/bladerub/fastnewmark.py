@@ -189,6 +189,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
         factor_at(basis, solver, work)
         solve(rhs, x_base, solver, work)
         touching = rub_forces(theta, omega, q_pred, geometry, g, diagnostics) if n_blades > 0 else False
+        # a = A⁻¹(rhs + g), here and in the iteration, written out: as a helper it cost 8 % of the speed
         if touching:
             solve(g, x_g, solver, work)
             for i in range(n):
