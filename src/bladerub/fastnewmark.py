@@ -135,18 +135,13 @@ class Recording:
 @njit(cache=True, fastmath=FAST)
 def _record(row, q, a, on_q, on_acc, diagnostics):
     k = 0
-    for c in range(on_q.shape[0]):
-        acc = 0.0
-        for j in range(q.size):
-            acc += on_q[c, j] * q[j]
-        row[k] = acc
-        k += 1
-    for c in range(on_acc.shape[0]):
-        acc = 0.0
-        for j in range(a.size):
-            acc += on_acc[c, j] * a[j]
-        row[k] = acc
-        k += 1
+    for rows, x in ((on_q, q), (on_acc, a)):
+        for c in range(rows.shape[0]):
+            acc = 0.0
+            for j in range(x.size):
+                acc += rows[c, j] * x[j]
+            row[k] = acc
+            k += 1
     for r in range(diagnostics.shape[0]):
         for b in range(diagnostics.shape[1]):
             row[k] = diagnostics[r, b]
