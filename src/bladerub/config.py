@@ -79,7 +79,7 @@ def _table(path: str, value: Any) -> dict:
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
-def _key_path(path: str, key: Any) -> str:
+def field_name(path: str, key: Any) -> str:
     """The field name of a key in a table, spelled as in TOML: quoted unless bare.
 
     A user's key can hold anything, a newline included; quoting keeps the error message one line.
@@ -93,7 +93,7 @@ def _no_unknown_keys(path: str, table: dict, known: set[str]) -> None:
     for key in table:
         if key not in known:
             expected = ", ".join(sorted(known))
-            raise ConfigError(_key_path(path, key), table[key], f"no such key; known keys here: {expected}")
+            raise ConfigError(field_name(path, key), table[key], f"no such key; known keys here: {expected}")
 
 
 def _digits(value: int) -> str:
@@ -122,7 +122,7 @@ def _no_huge_integers(data: Any) -> None:
                 continue
             seen.add(id(value))
             if isinstance(value, dict):
-                stack.extend((_key_path(path, k), v) for k, v in value.items())
+                stack.extend((field_name(path, k), v) for k, v in value.items())
             else:
                 stack.extend((f"{path}[{i}]", v) for i, v in enumerate(value))
 
@@ -437,7 +437,7 @@ class System:
         if not isinstance(description, str):
             raise ConfigError("description", description, "a string")
         mats = _table("materials", d.get("materials", {}))
-        materials = {k: Material.from_dict(_key_path("materials", k), v) for k, v in mats.items()}
+        materials = {k: Material.from_dict(field_name("materials", k), v) for k, v in mats.items()}
         if "shaft" not in d:
             raise ConfigError("shaft", None, "a [shaft] table")
         shaft = Shaft.from_dict("shaft", d["shaft"], materials)

@@ -18,7 +18,7 @@ import xarray as xr
 from . import __version__
 from .assembly import RotorModel, build_model, node_dofs
 from .casing import casing_matrices
-from .config import System, finite_number, load_system, parse_toml, positive_number
+from .config import System, field_name, finite_number, load_system, parse_toml, positive_number
 from .errors import ConfigError
 from .kinematics import CONST, TZ, X, Y, harmonic_basis, shift_harmonics
 from .fastnewmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
@@ -97,7 +97,7 @@ def load_case(source: str) -> Case:
     d = parse_toml(text, source)
     for key in d:
         if key not in CASE_KEYS:
-            raise ConfigError(repr(key) if not str(key).isidentifier() else key, None,
+            raise ConfigError(field_name("", key), None,
                               f"no such key; known keys here: {', '.join(sorted(CASE_KEYS))}")
     speed = positive_number("speed_rpm", d.get("speed_rpm"), "rev/min")
     delta = checked_delta0_um("delta0_um", d.get("delta0_um", 0.0))
