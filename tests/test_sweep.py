@@ -1,5 +1,6 @@
 """Sweeps: Dask gives each point's own numbers; a killed sweep restarts to the uninterrupted result."""
 
+import json
 import os
 import signal
 import subprocess
@@ -77,3 +78,34 @@ def test_killed_sweep_restarts_to_the_uninterrupted_result(tmp_path):
 def test_bad_grids_name_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=field):
         SweepGrid(**kwargs)
+
+
+def test_sweep_on_an_existing_cluster_equals_the_local_one(tmp_path):
+    # a scheduler and two single-thread workers started apart, as on a real cluster
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--port", "0",
+                               "--dashboard-address", ":0", "--scheduler-file", str(scheduler_file)], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)]
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.2)                                  # the file is written whole; let it land
+        address = json.loads(scheduler_file.read_text())["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                                       "--nthreads", "1", "--nworkers", "2", "--dashboard-address", ":0"], env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+        from dask.distributed import Client
+
+        with Client(address, timeout=60) as client:      # fail, not hang, if the workers never come
+            client.wait_for_workers(2, timeout=60)
+        grid = SweepGrid(speeds_rpm=(900.0, 986.4), delta0_um=(50.0,))
+        remote = run_sweep(BUILTIN_CASES["case2"], grid, RUN, tmp_path / "remote", scheduler=address, progress=False)
+    finally:
+        for p in procs:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    local = run_sweep(BUILTIN_CASES["case2"], grid, RUN, tmp_path / "local", workers=0, progress=False)
+    for name in local.data_vars:
+        assert np.array_equal(remote[name].values, local[name].values, equal_nan=True), name
