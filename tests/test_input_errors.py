@@ -129,6 +129,7 @@ FILE_CASES = [
      both(setv("blades.length", 0.2), setv("blades.overrides", [{"blade": 1, "length": 0.1}])),
      "blades.length"),
     ("casing-radius-negative", setv("casing.radius", -0.224), "casing.radius"),
+    ("no-blades-but-a-bad-length", lambda d: d["blades"].update(count=0, length="long"), "blades.length"),
     # sizes in millimetres (or micrometres) where metres are meant
     ("element-length-in-mm", setv("shaft.element_lengths[0]", 107.2), "shaft.element_lengths[0]"),
     ("diameter-in-mm", setv("shaft.outer_diameters[1]", 103.2), "shaft.outer_diameters[1]"),

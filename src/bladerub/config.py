@@ -328,6 +328,14 @@ class BladeSet:
                 stagger_angle_deg=finite_number(f"{path}.stagger_angle_deg", d.get("stagger_angle_deg", 0.0)),
             )
             blades = [Blade(angle_deg=360.0 * i / count, **base) for i in range(count)]
+        else:  # no blades, but what is written is still checked: a typo should not wait for count > 0
+            for key in ("length", "width", "thickness"):
+                if key in d:
+                    length_m(f"{path}.{key}", d[key], f"blade {key}")
+            if "material" in d:
+                _material_ref(f"{path}.material", d["material"], materials)
+            if "stagger_angle_deg" in d:
+                finite_number(f"{path}.stagger_angle_deg", d["stagger_angle_deg"])
         length_fields = [f"{path}.length"] * len(blades)
         overrides = d.get("overrides", [])
         if not isinstance(overrides, list):
