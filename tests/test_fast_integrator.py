@@ -84,7 +84,7 @@ def test_hub_leaf_solver_refuses_matrices_without_the_structure():
 
 def test_sparse_residual_equals_dense_products():
     rotor = RubbingRotor(load_system("test-rig"), BUILTIN_CASES["case4"])
-    residual = SparseHarmonicResidual.from_harmonics(rotor.damping_h, rotor.stiffness_h, rotor.force_h)
+    residual = SparseHarmonicResidual.from_terms([(0, rotor.damping_h, rotor.stiffness_h, rotor.force_h)])
     rng = np.random.default_rng(1)
     q, v, out = rng.standard_normal(rotor.n_dof), rng.standard_normal(rotor.n_dof), np.zeros(rotor.n_dof)
     for theta in (0.0, 1.1, 4.0):

@@ -52,10 +52,6 @@ class SparseHarmonicResidual:
     MAX_GAP = 32
 
     @classmethod
-    def from_harmonics(cls, damping_h: np.ndarray, stiffness_h: np.ndarray, force_h: np.ndarray):
-        return cls.from_terms([(0, damping_h, stiffness_h, force_h)])
-
-    @classmethod
     def from_terms(cls, terms):
         """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each."""
         n = next(x.shape[-1] for _, *arrays in terms for x in arrays if x is not None)

@@ -82,7 +82,7 @@ class RunUpRotor(RubbingRotor):
     constant_speed = False
 
     def __init__(self, system: System, case: Case, ramp: SpeedRamp):
-        super().__init__(system, replace_speed(case, ramp.start_rpm))
+        super().__init__(system, replace(case, speed_rpm=float(ramp.start_rpm)))
         self.ramp = ramp
         _, d0, k0, f0 = self.equation_harmonics(0.0, 0.0)
         _, d1, k1, f1 = self.equation_harmonics(1.0, 0.0)
@@ -121,10 +121,6 @@ class RunUpRotor(RubbingRotor):
         return m + c_d * d + c_k * k, self.force(t) - d @ v - k @ q
 
 
-def replace_speed(case: Case, speed_rpm: float) -> Case:
-    return replace(case, speed_rpm=float(speed_rpm))
-
-
 def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress: bool = False,
            n_orders: int = 12, revolutions_per_block: int = 4) -> xr.Dataset:
     """Simulate the ramp (recording from t = 0, the settling included) and track the orders."""
@@ -141,13 +137,18 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=f"{case.name} run-up", mininterval=0.5)
-    speed_case = replace_speed(case, ramp.start_rpm)
+    speed_case = replace(case, speed_rpm=float(ramp.start_rpm))
+
+    def revolutions(n_rows: int) -> int:
+        return max(1, int(ramp.angle(times[n_rows - 1]) / (2 * np.pi))) if n_rows else 1
+
     try:
         integrate_recorded(rotor, run, state, n_steps, Recording(0, run.output_every, on_q, on_acc), rows,
                            on_chunk=(lambda s, done: bar.update(done)) if bar is not None else None)
     except IntegrationError as exc:
         n_rows = max(0, (exc.step - 1) // run.output_every)
-        exc.dataset = _result_dataset(speed_case, run, system, rotor, names, rows[:n_rows], times[:n_rows], 1)
+        exc.dataset = _result_dataset(speed_case, run, system, rotor, names, rows[:n_rows], times[:n_rows],
+                                      revolutions(n_rows))
         exc.dataset["speed_rpm"] = ("time", ramp.speed(times[:n_rows]) / RPM, {"units": "rev/min"})
         exc.dataset.attrs["status"] = f"failed: {exc}"
         exc.cause = divergence_cause(rotor, run, exc, exc.dataset)
@@ -155,7 +156,7 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
     finally:
         if bar is not None:
             bar.close()
-    ds = _result_dataset(speed_case, run, system, rotor, names, rows, times, max(1, int(ramp.duration)))
+    ds = _result_dataset(speed_case, run, system, rotor, names, rows, times, revolutions(n_out))
     speed_rpm = ramp.speed(times) / RPM
     theta = ramp.angle(times)
     ds["speed_rpm"] = ("time", speed_rpm, {"units": "rev/min", "long_name": "rotating speed"})
