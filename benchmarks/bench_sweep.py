@@ -5,7 +5,7 @@
 Each point is a rub simulation of case 4 (all four blades rubbing, δ0 = 50 µm) at its own speed
 near 986 rev/min, ``--duration`` seconds recorded after a 0.2 s transient, saved to its point file
 by the worker (``sweep.run_point``, the unit of work ``run_sweep`` hands a worker). For 1 and 2
-workers: a local Dask cluster of single-threaded worker processes is started and warmed (one
+workers: the local Dask cluster ``run_sweep`` starts (``sweep.local_cluster``) is started and warmed (one
 point each, so that imports and the compiled kernels are loaded, as a long sweep's first point
 would), then ``--points`` points are timed from submission to the last completion. The parallel
 efficiency is (rate on 2)/(2 × rate on 1). The CPU seconds the workers spent per point, the
@@ -29,7 +29,7 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from bladerub.model.case import BUILTIN_CASES, RunOptions  # noqa: E402
-from bladerub.studies.sweep import run_point  # noqa: E402
+from bladerub.studies.sweep import local_cluster, run_point  # noqa: E402
 
 SPEED_RPM = 986.4
 FORECAST_POINTS = 1000
@@ -48,10 +48,10 @@ def process_seconds() -> float:
 
 
 def timed_workers(workers: int, count: int, duration: float, folder: Path) -> dict:
-    from dask.distributed import Client, LocalCluster, wait
+    from dask.distributed import Client, wait
 
     start = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    cluster = local_cluster(workers)
     client = Client(cluster)
     try:
         warm = point_cases(workers, duration, 1000 * workers)

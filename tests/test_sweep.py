@@ -14,7 +14,7 @@ import xarray as xr
 from bladerub.errors import ConfigError
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.studies.simulate import simulate
-from bladerub.studies.sweep import SweepGrid, point_cases, point_path, run_sweep
+from bladerub.studies.sweep import LOCAL_CLUSTER_CONFIG, SweepGrid, local_cluster, point_cases, point_path, run_sweep
 
 RUN = RunOptions(duration=0.12, transient=0.04)
 GRID = SweepGrid(speeds_rpm=(900.0, 986.4), delta0_um=(30.0, 60.0), friction=(None, 0.1))
@@ -40,6 +40,18 @@ def test_two_worker_dask_sweep_equals_each_point_run_alone(tmp_path):
     serial = run_sweep(BUILTIN_CASES["case4"], GRID, RUN, tmp_path / "serial", workers=0, progress=False)
     for name in ds.data_vars:
         assert np.array_equal(ds[name].values, serial[name].values, equal_nan=True), name
+
+
+def test_local_cluster_workers_run_without_the_profiler_and_with_slower_monitors():
+    """The settings are read when the processes start: the workers must have them, not just this process."""
+    import dask
+    from dask.distributed import Client
+
+    assert dask.config.get("distributed.worker.profile.enabled") is True     # Dask's default, here untouched
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        seen = next(iter(client.run(lambda: {key: dask.config.get(key) for key in LOCAL_CLUSTER_CONFIG}).values()))
+        assert seen == LOCAL_CLUSTER_CONFIG
+    assert dask.config.get("distributed.worker.profile.enabled") is True     # not changed for the rest of the process
 
 
 def test_killed_sweep_restarts_to_the_uninterrupted_result(tmp_path):

@@ -195,15 +195,39 @@ def _connect(scheduler: str, timeout: float):
         raise ConfigError("--scheduler", scheduler, f"a scheduler address such as tcp://host:8786 ({exc})") from None
 
 
-def _run_on_dask(todo, workers: int, scheduler: str | None, bar, task=run_point,
-                 connect_timeout: float = 30.0) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
+# A local cluster's workers each run one compute-bound point at a time, often on as many cores as
+# there are workers. Dask's defaults watch them closely: a statistical profiler sampling every worker
+# every 10 ms, and memory, system and work-stealing monitors every 0.1-0.5 s in the workers and the
+# scheduler. On an idle 2-worker cluster that took 10 % of a core (4 % in the scheduler, 3 % in each
+# worker), taken from the points; with these settings it takes 2 % (benchmarks/bench_sweep.py). A
+# cluster of the user's own (``scheduler=``) keeps its own settings.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "2s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.admin.tick.interval": "1s",
+    "distributed.scheduler.work-stealing-interval": "1s",
+}
+
+
+def local_cluster(workers: int):
+    """A Dask cluster of ``workers`` single-threaded processes on this machine, set up for compute-bound points."""
+    import dask
+    from dask.distributed import LocalCluster
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")    # inherited by the local workers
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):            # read when the scheduler and workers start
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+
+
+def _run_on_dask(todo, workers: int, scheduler: str | None, bar, task=run_point,
+                 connect_timeout: float = 30.0) -> None:
+    from dask.distributed import Client, as_completed
+
     if scheduler is not None:
         client, cluster = _connect(scheduler, connect_timeout), None
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+        cluster = local_cluster(workers)
         client = Client(cluster)
     try:
         futures = client.map(task, [c for c, _ in todo], [p for _, p in todo], pure=False)
