@@ -40,7 +40,8 @@ _CF4 = (3.0 + 2.0 * np.sqrt(3.0)) / 12.0, (3.0 - 2.0 * np.sqrt(3.0)) / 12.0
 
 @dataclass(frozen=True)
 class PeriodicModes:
-    """Modes q(t) = e^{λt} P(Ωt): exponents (m,), P sampled at θ_j = 2πj/S, shape (m, S, n)."""
+    """Modes q(t) = e^{λt} P(Ωt): exponents (m,), P sampled at θ_j = 2πj/S, shape (m, S, n); the speed Ω,
+    or one per mode (m,) where modes of many speeds are gathered (a Campbell diagram's)."""
 
     exponent: np.ndarray
     periodic: np.ndarray
@@ -71,7 +72,8 @@ def times_transpose(vectors: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """vectors @ weightᵀ for vectors (..., n), through a sparse copy of the weight (a rotor's
     matrices are mostly zeros: the shaft's bands and the blades' blocks)."""
     flat = vectors.reshape(-1, vectors.shape[-1])
-    return (scipy.sparse.csr_matrix(weight) @ flat.T).T.reshape(vectors.shape)
+    # the product reads its right-hand side row by row: a contiguous copy first is twice as fast
+    return (scipy.sparse.csr_matrix(weight) @ np.ascontiguousarray(flat.T)).T.reshape(vectors.shape)
 
 
 def shift_harmonic(modes: PeriodicModes, k: np.ndarray) -> PeriodicModes:
@@ -102,7 +104,7 @@ def vibrating_modes(modes: PeriodicModes) -> PeriodicModes:
     lam = modes.exponent
     keep = (lam.imag > 0.0) & (-lam.real < OVERDAMPED_RATIO * np.abs(lam))
     order = np.flatnonzero(keep)[np.argsort(np.abs(lam[keep]))]
-    return PeriodicModes(lam[order], modes.periodic[order], modes.speed)
+    return PeriodicModes(lam[order], modes.periodic[order], modes.speed if np.ndim(modes.speed) == 0 else modes.speed[order])
 
 
 # ----------------------------------------------------------------------------- rotating frame
@@ -210,8 +212,15 @@ def rotating_frame_modes(mass_h, damping_h, stiffness_h, speed: float, pairs: np
     m, d, k = rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed, pairs, 0.0)
     lam, vectors = nearest_eigenpairs(m, d, k, radius=largest, count=count, margin=2.0 * speed, solver=solver,
                                       basis=basis)
+    return turned_modes(lam, vectors, speed, pairs, samples, mass_h[0])
+
+
+def turned_modes(lam: np.ndarray, vectors: np.ndarray, speed: float, pairs: np.ndarray, samples: int,
+                 weight) -> PeriodicModes:
+    """Eigenpairs (λ, φ) of the rotating-frame equations as modes in the model's coordinates, P(θ) = R(θ)φ,
+    aliases resolved by the ``weight`` (the θ-mean mass, dense or sparse)."""
     shapes = vectors / np.linalg.norm(vectors, axis=0)
-    return to_fixed_frame(PeriodicModes(lam, np.repeat(shapes.T[:, None, :], samples, axis=1), speed), pairs, mass_h[0])
+    return to_fixed_frame(PeriodicModes(lam, np.repeat(shapes.T[:, None, :], samples, axis=1), speed), pairs, weight)
 
 
 def to_fixed_frame(modes: PeriodicModes, pairs: np.ndarray, weight: np.ndarray) -> PeriodicModes:

@@ -65,20 +65,23 @@ def vibrating(lam: np.ndarray) -> np.ndarray:
 
 def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, radius: float = np.inf,
                        count: int | None = None, margin: float = 0.0,
-                       solver: str = "sparse", basis: "ModalBasis | None" = None) -> tuple[np.ndarray, np.ndarray]:
+                       solver: str = "sparse", basis: "ModalBasis | None" = None,
+                       projected: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues λ (both of each conjugate pair) and displacement vectors (n, m), at least every one with |λ| ≤ radius.
 
     With ``count``, at least every λ with |λ| up to the ``count``-th smallest |λ| among the
     vibrating ones plus ``margin`` (all of them where there are fewer), and none beyond radius.
     The dense solver returns every eigenvalue with |λ| ≤ radius; the sparse one those it found, a
     superset of what was asked and complete up to the largest |λ| it returns (less the shift). The
-    reduced one (with ``count`` and a ``basis``) those that pass its check, else the sparse one's.
+    reduced one (with ``count`` and a ``basis``) those that pass its check, else the sparse one's;
+    ``projected``: Bᵀ(M, D, K)B where the caller has them (reduced_eigenpairs). M, D, K may be
+    scipy.sparse matrices.
     """
     if solver not in SOLVERS:
         raise ValueError(f"solver {solver!r}: one of {SOLVERS}")
     n = mass.shape[0]
     if solver == "reduced" and basis is not None and count is not None and not np.isfinite(radius):
-        found = reduced_eigenpairs(basis, mass, damping, stiffness, count, margin)
+        found = reduced_eigenpairs(basis, mass, damping, stiffness, count, margin, projected=projected)
         if found is not None:
             lam, x = found
             return np.concatenate([lam, np.conj(lam)]), np.hstack([x, np.conj(x)])
@@ -86,7 +89,8 @@ def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndar
         found = _shift_invert(mass, damping, stiffness, radius, count, margin)
         if found is not None:
             return found
-    lam, vec = scipy.linalg.eig(state_matrix(mass, damping, stiffness))
+    lam, vec = scipy.linalg.eig(state_matrix(*(x.toarray() if scipy.sparse.issparse(x) else x
+                                               for x in (mass, damping, stiffness))))
     keep = np.abs(lam) <= radius
     return lam[keep], vec[:n, keep]
 
@@ -147,7 +151,8 @@ def _shift_invert(mass, damping, stiffness, radius: float, count: int | None, ma
 
 
 def quadratic_eigenproblem(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray,
-                           count: int | None = None, solver: str = "dense", basis: "ModalBasis | None" = None):
+                           count: int | None = None, solver: str = "dense", basis: "ModalBasis | None" = None,
+                           projected: tuple | None = None):
     """Eigenvalues with positive imaginary part, by ascending |λ|, and their displacement vectors.
 
     Returns (λ, Φ) with Φ[:, k] normalised to unit length and its largest entry real. Static and
@@ -155,7 +160,7 @@ def quadratic_eigenproblem(mass: np.ndarray, damping: np.ndarray, stiffness: np.
     overdamped pair picks up a vanishing imaginary part and would pose as a mode near 0 Hz.
     With ``count``, at least the ``count`` lowest (the sparse solver may return a few more).
     """
-    lam, vec = nearest_eigenpairs(mass, damping, stiffness, count=count, solver=solver, basis=basis)
+    lam, vec = nearest_eigenpairs(mass, damping, stiffness, count=count, solver=solver, basis=basis, projected=projected)
     keep = vibrating(lam)
     lam, vec = lam[keep], vec[:, keep]
     order = np.argsort(np.abs(lam))
@@ -237,12 +242,14 @@ def modal_loads(modes: np.ndarray, *terms: np.ndarray) -> list[np.ndarray]:
 
 
 def reduced_eigenpairs(basis: ModalBasis, mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray,
-                       count: int, margin: float = 0.0, tolerance: float = TOLERANCE):
+                       count: int, margin: float = 0.0, tolerance: float = TOLERANCE, projected: tuple | None = None):
     """Eigenvalues (Im λ > 0, vibrating, by |λ|) and displacement vectors of the ``count`` lowest modes
     plus those within ``margin`` of the count-th, from the basis; None where one fails the check
-    (module docstring) or the basis holds too few (the caller then solves in full)."""
+    (module docstring) or the basis holds too few (the caller then solves in full). ``projected``:
+    Bᵀ(M, D, K)B where the caller has them (a Campbell diagram projects its matrices' speed
+    coefficients once); the check always uses the full M, D, K (dense or scipy.sparse)."""
     b = basis.vectors
-    reduced = [b.T @ x @ b for x in (mass, damping, stiffness)]
+    reduced = projected if projected is not None else [b.T @ (x @ b) for x in (mass, damping, stiffness)]
     lam, vec = scipy.linalg.eig(state_matrix(*reduced))
     vec = vec[:basis.size]
     modes = vibrating(lam)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 import scipy.optimize
+import scipy.sparse
 import xarray as xr
 
 from .. import __version__
@@ -21,23 +22,30 @@ from ..model.system import System
 from ..units import RPM
 from ..solvers.floquet import rotating_frame_matrices
 from ..solvers.modal import ModalBasis, modal_basis, modal_loads
+from .campbell_modes import SpeedPolynomial, diagram_modes, speed_polynomial
 from .mode_content import lateral_pairs
 from .modes import at_speed, mode_table, stability_onset
 
 # below this correlation a mode starts a branch of its own rather than continue one
 BRANCH_MAC = 0.3
+# frequencies this close (relative) where two branches first appear count as one repeated frequency
+REPEATED = 1e-7
 # how far above max_hz modes are computed, so that a branch rising through it is not cut short
 MARGIN = 1.25
 # the reduced solver's basis: this many times the modes asked, plus a few, of the modes at rest, and
-# the static corrections of the lowest (the modes asked and a few more)
-BASIS_FACTOR, BASIS_EXTRA, CORRECTED_EXTRA = 3, 10, 6
+# the static corrections of the lowest (the modes asked and a few more). Measured (50 speeds to 3000
+# rev/min, 14 modes): 81 vectors on the rig and 77 on the 48-element rotor, every speed passing the
+# check; 3·count + 10 modes with the corrections of count + 6 gave 96 and 91, and fewer corrections
+# (of count + 6, with 2·count + 4 modes) fail it at every speed on the rig.
+BASIS_FACTOR, BASIS_EXTRA, CORRECTED_EXTRA = 1, 12, 12
 
 
 def mac(a: np.ndarray, b: np.ndarray, mass: np.ndarray) -> np.ndarray:
-    """|aᴴMb|² / (aᴴMa · bᴴMb) for every column pair of a and b."""
-    cross = np.conj(a.T) @ mass @ b
+    """|aᴴMb|² / (aᴴMa · bᴴMb) for every column pair of a and b (M dense or scipy.sparse)."""
+    mass_b = mass @ b
+    cross = np.conj(a.T) @ mass_b
     norm_a = np.real(np.sum(np.conj(a) * (mass @ a), axis=0))
-    norm_b = np.real(np.sum(np.conj(b) * (mass @ b), axis=0))
+    norm_b = np.real(np.sum(np.conj(b) * mass_b, axis=0))
     return np.abs(cross) ** 2 / np.outer(norm_a, norm_b)
 
 
@@ -50,12 +58,15 @@ def modes_wanted(model: RotorModel, speeds_rpm: np.ndarray, max_hz: float) -> in
     return top + 2
 
 
-def reduction_basis(model: RotorModel, speeds_rpm: np.ndarray, wanted: int) -> ModalBasis:
+def reduction_basis(model: RotorModel, speeds_rpm: np.ndarray, wanted: int, poly: SpeedPolynomial | None = None) -> ModalBasis:
     """The reduced solver's basis for these speeds: modes at rest and the static corrections by the
-    non-proportional damping and by what turning at the top speed adds to D and K (rotating frame)."""
+    non-proportional damping and by what turning at the top speed adds to D and K (rotating frame;
+    ``poly``: its matrices' polynomial in Ω where the caller has it)."""
     pairs = lateral_pairs(model)
 
     def turned(speed_rpm):
+        if poly is not None:
+            return tuple(x.toarray() for x in poly.at(speed_rpm * RPM))
         at = at_speed(model, speed_rpm)
         return rotating_frame_matrices(*at.equation_harmonics(speed_rpm * RPM)[:3], speed_rpm * RPM, pairs, 0.0)
 
@@ -84,12 +95,21 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     model = at_speed(system, 0.0)
     speeds = np.asarray(speeds_rpm, float)
     wanted = count if count is not None else modes_wanted(model, speeds, max_hz)
-    basis = reduction_basis(model, speeds, wanted) if solver == "reduced" else None
-    frames = [mode_table(at_speed(model, s), s, count=wanted, method=method, solver=solver, basis=basis)
-              for s in speeds]
+    # the whole diagram at once where its matrices are a polynomial in the speed (campbell_modes.py);
+    # the dense solver, the reference, keeps the per-speed path
+    poly = None
+    if solver != "dense" and method in ("auto", "rotating-frame") and len(speeds):
+        poly = speed_polynomial(model, float(np.abs(speeds).max()) * RPM)
+    basis = reduction_basis(model, speeds, wanted, poly) if solver == "reduced" else None
+    if poly is not None:
+        frames = diagram_modes(model, poly, speeds * RPM, wanted, solver, basis, frozen_at_rest=method == "auto")
+    else:
+        frames = [mode_table(at_speed(model, s), s, count=wanted, method=method, solver=solver, basis=basis)
+                  for s in speeds]
     if count is None:
         frames = [_below(f, max_hz) for f in frames]
-    branch_of = track_branches([f["shapes"] for f in frames], model.mass(0.0), forced=count is not None)
+    branch_of = track_branches([f["shapes"] for f in frames], scipy.sparse.csr_matrix(model.mass(0.0)),
+                               forced=count is not None)
     n_branches = 1 + max((b.max(initial=-1) for b in branch_of), default=-1)
     width = max(f["stationary_hz"].shape[1] for f in frames)
 
@@ -103,9 +123,7 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
                 out[i, b] = values
         return out
 
-    # branches numbered by frequency where they first appear
-    first = np.array([next(float(f) for f in column if np.isfinite(f)) for column in gather("frequency_hz", np.nan).T])
-    order = np.argsort(first, kind="stable")
+    order = branch_order(gather("frequency_hz", np.nan))
     growth = np.array([float((-f["damping_ratio"]).max(initial=-np.inf)) for f in frames])
     onset = stability_onset(model, speeds, method, wanted, growth=growth, solver=solver)
 
@@ -142,6 +160,27 @@ def _below(frame: dict, max_hz: float) -> dict:
     keep = np.flatnonzero(frame["frequency_hz"] <= max_hz)
     return {name: (values if name == "method" else values[:, keep] if name == "shapes" else values[keep])
             for name, values in frame.items()}
+
+
+def branch_order(frequency: np.ndarray) -> np.ndarray:
+    """The branches (columns of ``frequency``, speed × branch, NaN where absent) numbered by frequency where
+    they first appear; a repeated frequency there (a lateral pair at rest, whose two shapes any solver may
+    mix differently) by the frequency at the next speed, so that the numbering does not depend on the mix."""
+    def at(column, later):
+        finite = np.flatnonzero(np.isfinite(column))
+        return column[finite[min(later, len(finite) - 1)]]
+
+    first = np.array([at(c, 0) for c in frequency.T])
+    second = np.array([at(c, 1) for c in frequency.T])
+    order = list(np.argsort(first, kind="stable"))
+    swapped = True
+    while swapped:
+        swapped = False
+        for i in range(len(order) - 1):
+            a, b = order[i], order[i + 1]
+            if abs(first[a] - first[b]) <= REPEATED * first[b] and second[b] < second[a]:
+                order[i], order[i + 1], swapped = b, a, True
+    return np.array(order, dtype=int)
 
 
 def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = False) -> list[np.ndarray]:

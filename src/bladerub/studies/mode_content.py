@@ -105,7 +105,7 @@ def periodic_modes(model: RotorModel, speed: float, method: str, theta: float, c
 def frame_frequencies(modes: PeriodicModes, model: RotorModel, mean_mass: np.ndarray):
     """rotating_hz (m,) and stationary_hz (m, c) padded with NaN, and the shaft's share of each mode."""
     pairs = lateral_pairs(model)
-    speed = modes.speed
+    speed = np.broadcast_to(modes.speed, modes.exponent.shape)   # one per mode where they come from many speeds
     mean_mass = scipy.sparse.csr_matrix(mean_mass)
     k, content = harmonic_content(to_rotating_frame(modes, pairs).periodic, mean_mass)
     # P's harmonics sit within a few of the representative: k in FFT order covers -S/2 .. S/2 - 1
@@ -120,7 +120,7 @@ def frame_frequencies(modes: PeriodicModes, model: RotorModel, mean_mass: np.nda
         strong = np.flatnonzero(on_shaft[i] >= STATIONARY_SHARE * on_shaft[i].sum())
         strong = strong[np.argsort(-on_shaft[i, strong])]
         found = []
-        for f in np.abs(modes.exponent[i] + 1j * k[strong] * speed) / (2 * np.pi):
+        for f in np.abs(modes.exponent[i] + 1j * k[strong] * speed[i]) / (2 * np.pi):
             if all(abs(f - g) > 1e-9 * f for g in found):
                 found.append(float(f))
         lists.append(found)
@@ -139,7 +139,7 @@ def per_dof_energy(modes: PeriodicModes, mass_harmonics: np.ndarray | None, froz
     # M(θ_j) P_j = Σ_h b_h(θ_j) M_h P_j: one sparse product per harmonic, all samples at once
     basis = np.array([basis_at(angle) for angle in modes.angles])   # (S, h)
     weighted = sum(basis[None, :, h, None] * times_transpose(periodic, mass_harmonics[h])
-                   for h in range(len(mass_harmonics)) if np.any(mass_harmonics[h]))
+                   for h in range(len(mass_harmonics)) if abs(mass_harmonics[h]).max() > 0)
     return np.mean(np.real(np.conj(periodic) * weighted), axis=1)
 
 
@@ -156,7 +156,7 @@ def whirl_ratios(modes: PeriodicModes, model: RotorModel) -> np.ndarray:
     x, y = c[:, :, shaft & (dofs.kind == "X")], c[:, :, shaft & (dofs.kind == "Y")]
     forward = np.sum(np.abs(x + 1j * y) ** 2, axis=2)
     backward = np.sum(np.abs(x - 1j * y) ** 2, axis=2)
-    sign = np.sign(modes.exponent.imag[:, None] + k[None, :] * modes.speed)
+    sign = np.sign(modes.exponent.imag[:, None] + k[None, :] * np.broadcast_to(modes.speed, modes.exponent.shape)[:, None])
     net = np.sum(sign * (forward - backward), axis=1)
     norm = np.sum(forward + backward, axis=1)
     return np.divide(net, norm, out=np.zeros_like(net), where=norm > 0)

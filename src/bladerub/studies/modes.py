@@ -41,57 +41,64 @@ BLADE_ONLY_ROTOR_SHARE = 1e-4
 COUPLED_BLADE_SHARE = 0.25
 
 
-def energy_shares(model: RotorModel, per_dof: np.ndarray) -> dict[str, float]:
-    """Split of a mode's mass-weighted content (per DOF, Re(φ̄ ⊙ Mφ)) between blades and the rotor's axial, torsional, lateral DOFs.
+def energy_shares(model: RotorModel, per_dof: np.ndarray) -> dict[str, np.ndarray]:
+    """Split of each mode's mass-weighted content (``per_dof`` (mode, DOF), Re(φ̄ ⊙ Mφ)) between blades and
+    the rotor's axial, torsional, lateral DOFs: one array along the mode per share.
 
     ``blade_stage_k`` is the share of stage k's blades; ``disk_tilt`` and ``disk_translation``
     are those of the bladed disk that tilts most (of any disk where none carries blades).
     """
-    total = per_dof.sum()
+    total = per_dof.sum(axis=1)
     dofs = model.dofs
     shaft = dofs.part == "shaft"
+
+    def share(where):
+        return per_dof[:, where].sum(axis=1) / total
+
     shares = {
-        "blade": per_dof[~shaft].sum() / total,
-        "axial": per_dof[shaft & (dofs.kind == "Z")].sum() / total,
-        "torsion": per_dof[shaft & (dofs.kind == "TZ")].sum() / total,
-        "lateral": per_dof[shaft & np.isin(dofs.kind, ("X", "Y", "TX", "TY"))].sum() / total,
+        "blade": share(~shaft),
+        "axial": share(shaft & (dofs.kind == "Z")),
+        "torsion": share(shaft & (dofs.kind == "TZ")),
+        "lateral": share(shaft & np.isin(dofs.kind, ("X", "Y", "TX", "TY"))),
     }
     for k in range(1, len(model.system.stages) + 1):
-        shares[f"blade_stage_{k}"] = per_dof[dofs.stage == k].sum() / total
+        shares[f"blade_stage_{k}"] = share(dofs.stage == k)
     disks = model.system.stage_disks or model.system.disks[:1]
-    tilt = translation = 0.0
+    tilt = translation = np.zeros(len(total))
     for disk in disks:
         at_disk = shaft & (dofs.number == disk.node)
-        disk_tilt = per_dof[at_disk & np.isin(dofs.kind, ("TX", "TY"))].sum() / total
-        if disk_tilt >= tilt:
-            tilt, translation = disk_tilt, per_dof[at_disk & np.isin(dofs.kind, ("X", "Y"))].sum() / total
+        disk_tilt = share(at_disk & np.isin(dofs.kind, ("TX", "TY")))
+        larger = disk_tilt >= tilt
+        tilt = np.where(larger, disk_tilt, tilt)
+        translation = np.where(larger, share(at_disk & np.isin(dofs.kind, ("X", "Y"))), translation)
     shares["disk_tilt"] = tilt
     shares["disk_translation"] = translation
-    return {k: float(v) for k, v in shares.items()}
+    return shares
 
 
-def blade_stage(shares: dict[str, float], family: str) -> int:
+def blade_stage(shares: dict[str, np.ndarray], families: np.ndarray) -> np.ndarray:
     """The stage whose blades a blade family's mode moves most (from 1); 0 for a rotor mode."""
     stages = sorted((k for k in shares if k.startswith("blade_stage_")), key=lambda k: int(k.rsplit("_", 1)[1]))
-    if "blade" not in family or not stages:
-        return 0
-    return 1 + int(np.argmax([shares[k] for k in stages]))
+    if not stages:
+        return np.zeros(len(families), dtype=int)
+    most = 1 + np.argmax(np.stack([shares[k] for k in stages]), axis=0)
+    return np.where(["blade" in f for f in families], most, 0).astype(int)
 
 
-def classify(shares: dict[str, float]) -> str:
-    rotor = {k: shares[k] for k in ("axial", "torsion", "lateral")}
-    dominant = max(rotor, key=rotor.get)
-    rotor_total = sum(max(v, 0.0) for v in rotor.values())
-    if rotor_total < BLADE_ONLY_ROTOR_SHARE:
-        return "blade-blade"
-    if shares["blade"] > COUPLED_BLADE_SHARE:
-        return {"axial": "axial+blade", "torsion": "torsional+blade", "lateral": "lateral+blade"}[dominant]
-    if dominant == "lateral":
-        # the disk swings when its tilt holds a noticeable share of the kinetic energy, and more
-        # than its translation does
-        swing = shares["disk_tilt"] > max(shares["disk_translation"], DISK_SWING_SHARE)
-        return "disk-swing" if swing else "lateral"
-    return {"axial": "axial", "torsion": "torsional"}[dominant]
+def classify(shares: dict[str, np.ndarray]) -> np.ndarray:
+    """Each mode's family (FAMILY_TEXT) from its energy shares."""
+    rotor = np.stack([shares[k] for k in ("axial", "torsion", "lateral")])
+    dominant = np.argmax(rotor, axis=0)        # the first of equal ones, as max() of a dict
+    rotor_total = np.clip(rotor, 0.0, None).sum(axis=0)
+    # the disk swings when its tilt holds a noticeable share of the kinetic energy, and more
+    # than its translation does
+    swing = shares["disk_tilt"] > np.maximum(shares["disk_translation"], DISK_SWING_SHARE)
+    alone = np.array(["axial", "torsional", "disk-swing"], dtype=object)[np.where(dominant == 2, 2, dominant)]
+    alone[(dominant == 2) & ~swing] = "lateral"
+    coupled = np.array(["axial+blade", "torsional+blade", "lateral+blade"], dtype=object)[dominant]
+    family = np.where(shares["blade"] > COUPLED_BLADE_SHARE, coupled, alone)
+    family[rotor_total < BLADE_ONLY_ROTOR_SHARE] = "blade-blade"
+    return family.astype(object)
 
 
 def natural_modes(system_or_model: System | RotorModel | str | Path, speed_rpm: float = 0.0, theta: float = 0.0,
@@ -182,36 +189,43 @@ def mode_table(model: RotorModel, speed_rpm: float, theta: float = 0.0, count: i
     modes = periodic_modes(model, speed, chosen, theta, count, harmonics, solver, basis)
     if count is not None:
         modes = PeriodicModes(modes.exponent[:count], modes.periodic[:count], speed)
-    lam = modes.exponent
-    mean_mass = harmonics[0][0]
     frozen_mass = model.mass(theta) if chosen == "frozen" else None
-    energy = per_dof_energy(modes, harmonics[0], frozen_mass)
-    shares = [energy_shares(model, e) for e in energy]
-    families = [classify(s) for s in shares]
+    return {"method": chosen, **describe_modes(model, modes, harmonics[0], frozen_mass)}
+
+
+def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.ndarray,
+                   frozen_mass: np.ndarray | None = None) -> dict:
+    """mode_table's arrays (less the method) of modes found at one speed or, with ``modes.speed`` one per
+    mode, at many: what their energy, frame and blade content say. ``mass_harmonics``: M's θ-harmonics
+    (5, n, n), dense or a list of sparse matrices; ``frozen_mass``: M at the frozen angle (frozen modes)."""
+    lam = modes.exponent
+    speed = np.broadcast_to(modes.speed, lam.shape)
+    energy = per_dof_energy(modes, mass_harmonics, frozen_mass)
+    shares = energy_shares(model, energy)
+    families = classify(shares)
     n_stages = len(model.system.stages)
     ratios = whirl_ratios(modes, model)
     rotating_hz, stationary_hz, shaft_share = frame_frequencies(
-        modes, model, frozen_mass if frozen_mass is not None else mean_mass)
+        modes, model, frozen_mass if frozen_mass is not None else mass_harmonics[0])
     stationary_hz[shaft_share < BLADE_ONLY_ROTOR_SHARE] = np.nan  # the shaft stays at rest
     stationary_hz = stationary_hz[:, :max(1, int(np.isfinite(stationary_hz).sum(axis=1).max(initial=0)))]
     diameters = nodal_diameters(modes, model)
+    lateral = np.isin(families, LATERAL_FAMILIES) & (speed != 0.0)
     return {
-        "method": chosen,
         "exponent": lam,
         "frequency_hz": natural_frequency_hz(lam),
         "rotating_hz": rotating_hz,
         "stationary_hz": stationary_hz,
-        "nodal_diameter": np.where([("blade" in f) for f in families], diameters, -1),
+        "nodal_diameter": np.where(["blade" in f for f in families], diameters, -1),
         "damping_ratio": damping_ratio(lam),
         "stable": lam.real <= MARGINAL_GROWTH * np.abs(lam),
-        "family": np.array(families, dtype=object),
-        "whirl": np.array(["-" if (fam not in LATERAL_FAMILIES or speed == 0.0) else ("forward" if r > 0 else "backward")
-                           for fam, r in zip(families, ratios)], dtype=object),
+        "family": families,
+        "whirl": np.where(lateral, np.where(ratios > 0, "forward", "backward"), "-").astype(object),
         "whirl_ratio": ratios,
-        "blade_energy_share": np.array([s["blade"] for s in shares]),
-        "mode_stage": np.array([blade_stage(s, fam) for s, fam in zip(shares, families)], dtype=int),
-        "stage_blade_energy_share": np.array([[s[f"blade_stage_{k}"] for k in range(1, n_stages + 1)]
-                                              for s in shares]).reshape(len(shares), n_stages),
+        "blade_energy_share": shares["blade"],
+        "mode_stage": blade_stage(shares, families),
+        "stage_blade_energy_share": np.array([shares[f"blade_stage_{k}"] for k in range(1, n_stages + 1)],
+                                             dtype=float).reshape(n_stages, len(lam)).T,
         "shapes": _normalised(modes.periodic[:, 0, :].T),
     }
 

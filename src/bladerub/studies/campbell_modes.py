@@ -1,0 +1,124 @@
+"""The modes of a whole Campbell diagram at once, where the rotating frame makes the equations constant.
+
+The rotor's θ-harmonics are polynomials in the speed Ω (gyroscopic, Coriolis and parametric
+damping ∝ Ω, centrifugal stiffening and spin softening ∝ Ω²), and turning into the rotating frame
+adds Coriolis (∝ Ω) and centripetal (∝ Ω²) terms, so that the rotating-frame matrices are
+
+    M̃,   D̃(Ω) = D̃₀ + Ω D̃₁,   K̃(Ω) = K̃₀ + Ω K̃₁ + Ω² K̃₂.
+
+They are taken once per diagram from the assembly at 0 and ±the top speed (exact for a
+quadratic; checked at a fourth speed), kept sparse, projected once onto the reduced solver's
+basis, and combined per speed; the modes of all speeds are then described (energy, frames,
+families, whirl, nodal diameters) in one batch (modes.describe_modes). Where the bearings depend
+on the speed, or the frame does not make the equations constant (Floquet), or the dense solver is
+asked for (the reference), the diagram is solved speed by speed instead (modes.mode_table).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+
+from ..model.assembly import RotorModel
+from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices,
+                               rotating_frame_variation, turned_modes, vibrating_modes)
+from ..solvers.modal import ModalBasis, nearest_eigenpairs, quadratic_eigenproblem
+from .mode_content import CONSTANT_SAMPLES, lateral_pairs
+from .modes import describe_modes
+
+# the polynomial must give the assembled matrices at a fourth speed to this (relative to their largest entry)
+POLYNOMIAL_TOLERANCE = 1e-12
+# where the fourth speed lies, as a share of the top speed (any speed that is not a node)
+CHECK_SPEED = 0.61
+
+
+@dataclass(frozen=True)
+class SpeedPolynomial:
+    """The rotating-frame M̃, D̃ = D₀ + ΩD₁, K̃ = K₀ + ΩK₁ + Ω²K₂ (CSR) and M's θ-harmonics (for the energies)."""
+
+    mass: scipy.sparse.csr_matrix
+    damping: tuple[scipy.sparse.csr_matrix, ...]
+    stiffness: tuple[scipy.sparse.csr_matrix, ...]
+    mass_harmonics: tuple[scipy.sparse.csr_matrix, ...]
+
+    def at(self, speed: float):
+        """M̃, D̃, K̃ at the speed (rad/s)."""
+        return self.mass, _combine(self.damping, speed), _combine(self.stiffness, speed)
+
+    def projected(self, basis: ModalBasis) -> "SpeedPolynomial":
+        """The same polynomial on the basis, Bᵀ X B for each coefficient (dense)."""
+        b = basis.vectors
+
+        def project(x):
+            return b.T @ (x @ b)
+
+        return SpeedPolynomial(project(self.mass), tuple(map(project, self.damping)),
+                               tuple(map(project, self.stiffness)), ())
+
+
+def _combine(coefficients, speed: float):
+    out = coefficients[0]
+    for power, c in enumerate(coefficients[1:], 1):
+        out = out + speed**power * c
+    return out
+
+
+def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | None:
+    """The rotating-frame matrices' polynomial in Ω (rad/s) up to ``top_speed``; None where it does not hold:
+    speed-dependent bearings, or equations that the rotating frame leaves varying at 0 or ±top_speed
+    (the harmonics being quadratic in Ω, these three bound every speed between), or a fourth speed
+    that the polynomial misses by more than POLYNOMIAL_TOLERANCE."""
+    if model.system.speed_dependent_bearings:
+        return None
+    s = top_speed if top_speed > 0 else 1.0
+    pairs = lateral_pairs(model)
+    harmonics = {v: model.equation_harmonics(v)[:3] for v in (0.0, s, -s)}
+    if any(rotating_frame_variation(*h, v, pairs) > ROTATING_FRAME_TOLERANCE for v, h in harmonics.items()):
+        return None
+    turned = {v: rotating_frame_matrices(*h, v, pairs, 0.0) for v, h in harmonics.items()}
+    (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = turned[0.0], turned[s], turned[-s]
+    csr = scipy.sparse.csr_matrix
+    poly = SpeedPolynomial(csr(m0), (csr(d0), csr((d_up - d_down) / (2 * s))),
+                           (csr(k0), csr((k_up - k_down) / (2 * s)), csr((k_up + k_down - 2 * k0) / (2 * s**2))),
+                           tuple(csr(h) for h in harmonics[0.0][0]))
+    check = CHECK_SPEED * s
+    for got, want in zip(poly.at(check), rotating_frame_matrices(*model.equation_harmonics(check)[:3], check, pairs, 0.0)):
+        if np.abs(got.toarray() - want).max() > POLYNOMIAL_TOLERANCE * np.abs(want).max():
+            return None
+    return poly
+
+
+def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, count: int, solver: str,
+                  basis: ModalBasis | None = None, frozen_at_rest: bool = True) -> list[dict]:
+    """mode_table's dict at each speed (rad/s): the ``count`` lowest modes by ``solver`` (sparse or reduced),
+    in the rotating frame, or frozen at rest (``frozen_at_rest``: what method "auto" does there)."""
+    pairs = lateral_pairs(model)
+    projected = poly.projected(basis) if basis is not None else None
+    turned, frozen = [], []
+    for i, speed in enumerate(speeds):
+        m, d, k = poly.at(speed)
+        reduced = projected.at(speed) if projected is not None else None
+        if frozen_at_rest and speed == 0.0:
+            lam, shapes = quadratic_eigenproblem(m, d, k, count=count, solver=solver, basis=basis, projected=reduced)
+            periodic = np.repeat(shapes.T[:count, None, :], CONSTANT_SAMPLES, axis=1).astype(complex)
+            frozen.append((i, PeriodicModes(lam[:count], periodic, 0.0)))
+            continue
+        lam, vectors = nearest_eigenpairs(m, d, k, count=count, margin=2.0 * speed, solver=solver, basis=basis,
+                                          projected=reduced)
+        modes = vibrating_modes(turned_modes(lam, vectors, speed, pairs, CONSTANT_SAMPLES, poly.mass))
+        turned.append((i, PeriodicModes(modes.exponent[:count], modes.periodic[:count], speed)))
+    frames = [None] * len(speeds)
+    for group, method, frozen_mass in ((turned, "rotating-frame", None), (frozen, "frozen", model.mass(0.0))):
+        if not group:
+            continue
+        batch = PeriodicModes(np.concatenate([g.exponent for _, g in group]),
+                              np.concatenate([g.periodic for _, g in group]),
+                              np.concatenate([np.full(len(g.exponent), g.speed) for _, g in group]))
+        table = describe_modes(model, batch, poly.mass_harmonics, frozen_mass)
+        ends = np.cumsum([len(g.exponent) for _, g in group])
+        for (i, _), stop, start in zip(group, ends, np.concatenate([[0], ends[:-1]])):
+            frames[i] = {"method": method, **{name: (values[:, start:stop] if name == "shapes" else values[start:stop])
+                                              for name, values in table.items()}}
+    return frames
