@@ -272,11 +272,11 @@ def reduced_eigenpairs(basis: ModalBasis, mass: np.ndarray, damping: np.ndarray,
 
 def error_bound(lam, x, mass, damping, stiffness, mass_factor, ritz) -> np.ndarray:
     """min(ρ, ρ²/δ) for each pair (λ̃, x) (module docstring), ``ritz`` every Ritz value, for the gaps."""
-    mx = mass @ x
-    residual = lam**2 * mx + lam * (damping @ x) + stiffness @ x
+    mx, kx = _times(mass, x), _times(stiffness, x)
+    residual = lam**2 * mx + lam * _times(damping, x) + kx
     inverse_mass_residual = scipy.linalg.cho_solve(mass_factor, residual)
     top = np.sqrt(np.abs(np.einsum("ij,ij->j", np.conj(residual), inverse_mass_residual)))
-    energy = np.real(np.einsum("ij,ij->j", np.conj(x), stiffness @ x) + np.abs(lam) ** 2 * np.einsum("ij,ij->j", np.conj(x), mx))
+    energy = np.real(np.einsum("ij,ij->j", np.conj(x), kx) + np.abs(lam) ** 2 * np.einsum("ij,ij->j", np.conj(x), mx))
     rho = top / np.sqrt(np.abs(energy))
     # a cluster (Ritz values within CLUSTER of each other): its block residual, the root sum of its
     # members' squared residuals, over its gap to the Ritz values outside
@@ -285,3 +285,9 @@ def error_bound(lam, x, mass, damping, stiffness, mass_factor, ritz) -> np.ndarr
     distance = np.abs(lam[:, None] - ritz[None, :])
     gap = np.where(distance > CLUSTER * np.abs(lam)[:, None], distance, np.inf).min(axis=1)
     return np.minimum(rho, rho_cluster**2 / gap)
+
+
+def _times(a, x: np.ndarray) -> np.ndarray:
+    """a @ x for a real (dense or sparse) a and a complex x, by its real and imaginary parts (numpy would
+    copy a dense a to complex first)."""
+    return a @ x.real + 1j * (a @ x.imag)

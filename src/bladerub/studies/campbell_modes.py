@@ -7,9 +7,10 @@ adds Coriolis (∝ Ω) and centripetal (∝ Ω²) terms, so that the rotating-fr
     M̃,   D̃(Ω) = D̃₀ + Ω D̃₁,   K̃(Ω) = K̃₀ + Ω K̃₁ + Ω² K̃₂.
 
 They are taken once per diagram from the assembly at 0 and ±the top speed (exact for a
-quadratic; checked at a fourth speed), kept sparse, projected once onto the reduced solver's
-basis, and combined per speed; the modes of all speeds are then described (energy, frames,
-families, whirl, nodal diameters) in one batch (modes.describe_modes). Where the bearings depend
+quadratic; checked at a fourth speed), projected once onto the reduced solver's basis, and
+combined per speed (dense: a sum of a few n × n arrays costs less than one of sparse matrices at
+these sizes); the modes of all speeds are then turned into the fixed frame and described (energy,
+frames, families, whirl, nodal diameters) in one batch (modes.describe_modes). Where the bearings depend
 on the speed, or the frame does not make the equations constant (Floquet), or the dense solver is
 asked for (the reference), the diagram is solved speed by speed instead (modes.mode_table).
 """
@@ -36,11 +37,11 @@ CHECK_SPEED = 0.61
 
 @dataclass(frozen=True)
 class SpeedPolynomial:
-    """The rotating-frame M̃, D̃ = D₀ + ΩD₁, K̃ = K₀ + ΩK₁ + Ω²K₂ (CSR) and M's θ-harmonics (for the energies)."""
+    """The rotating-frame M̃, D̃ = D₀ + ΩD₁, K̃ = K₀ + ΩK₁ + Ω²K₂ and M's θ-harmonics (CSR, for the energies)."""
 
-    mass: scipy.sparse.csr_matrix
-    damping: tuple[scipy.sparse.csr_matrix, ...]
-    stiffness: tuple[scipy.sparse.csr_matrix, ...]
+    mass: np.ndarray
+    damping: tuple[np.ndarray, ...]
+    stiffness: tuple[np.ndarray, ...]
     mass_harmonics: tuple[scipy.sparse.csr_matrix, ...]
 
     def at(self, speed: float):
@@ -79,13 +80,12 @@ def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | N
         return None
     turned = {v: rotating_frame_matrices(*h, v, pairs, 0.0) for v, h in harmonics.items()}
     (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = turned[0.0], turned[s], turned[-s]
-    csr = scipy.sparse.csr_matrix
-    poly = SpeedPolynomial(csr(m0), (csr(d0), csr((d_up - d_down) / (2 * s))),
-                           (csr(k0), csr((k_up - k_down) / (2 * s)), csr((k_up + k_down - 2 * k0) / (2 * s**2))),
-                           tuple(csr(h) for h in harmonics[0.0][0]))
+    poly = SpeedPolynomial(m0, (d0, (d_up - d_down) / (2 * s)),
+                           (k0, (k_up - k_down) / (2 * s), (k_up + k_down - 2 * k0) / (2 * s**2)),
+                           tuple(scipy.sparse.csr_matrix(h) for h in harmonics[0.0][0]))
     check = CHECK_SPEED * s
     for got, want in zip(poly.at(check), rotating_frame_matrices(*model.equation_harmonics(check)[:3], check, pairs, 0.0)):
-        if np.abs(got.toarray() - want).max() > POLYNOMIAL_TOLERANCE * np.abs(want).max():
+        if np.abs(got - want).max() > POLYNOMIAL_TOLERANCE * np.abs(want).max():
             return None
     return poly
 
@@ -96,7 +96,7 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
     in the rotating frame, or frozen at rest (``frozen_at_rest``: what method "auto" does there)."""
     pairs = lateral_pairs(model)
     projected = poly.projected(basis) if basis is not None else None
-    turned, frozen = [], []
+    found, frozen = [], []
     for i, speed in enumerate(speeds):
         m, d, k = poly.at(speed)
         reduced = projected.at(speed) if projected is not None else None
@@ -107,8 +107,10 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
             continue
         lam, vectors = nearest_eigenpairs(m, d, k, count=count, margin=2.0 * speed, solver=solver, basis=basis,
                                           projected=reduced)
-        modes = vibrating_modes(turned_modes(lam, vectors, speed, pairs, CONSTANT_SAMPLES, poly.mass))
-        turned.append((i, PeriodicModes(modes.exponent[:count], modes.periodic[:count], speed)))
+        # one of each conjugate pair: the other's turned mode is the conjugate of this one's
+        upper = lam.imag >= 0.0
+        found.append((i, speed, lam[upper], vectors[:, upper]))
+    turned = _turned_at_speeds(found, pairs, poly.mass_harmonics[0], count) if found else []
     frames = [None] * len(speeds)
     for group, method, frozen_mass in ((turned, "rotating-frame", None), (frozen, "frozen", model.mass(0.0))):
         if not group:
@@ -122,3 +124,24 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
             frames[i] = {"method": method, **{name: (values[:, start:stop] if name == "shapes" else values[start:stop])
                                               for name, values in table.items()}}
     return frames
+
+
+def _turned_at_speeds(found: list, pairs: np.ndarray, mean_mass, count: int) -> list:
+    """(speed index, the ``count`` lowest vibrating modes in the model's coordinates) for each (index, speed,
+    λ, φ) found in the rotating frame with Im λ ≥ 0, all speeds turned at once (floquet.turned_modes).
+
+    A mode whose frequency in the fixed frame turns out negative is replaced by its conjugate, which
+    is what the conjugate eigenpair gives (its harmonics mirror): an eigenvalue with Im λ = 0 has none."""
+    lam = np.concatenate([f[2] for f in found])
+    speed = np.concatenate([np.full(len(f[2]), f[1]) for f in found])
+    where = np.concatenate([np.full(len(f[2]), n) for n, f in enumerate(found)])
+    modes = turned_modes(lam, np.hstack([f[3] for f in found]), speed, pairs, CONSTANT_SAMPLES, mean_mass)
+    flip = (modes.exponent.imag < 0.0) & (lam.imag > 0.0)
+    exponent = np.where(flip, np.conj(modes.exponent), modes.exponent)
+    periodic = np.where(flip[:, None, None], np.conj(modes.periodic), modes.periodic)
+    out = []
+    for n, (i, s, _, _) in enumerate(found):
+        mine = where == n
+        kept = vibrating_modes(PeriodicModes(exponent[mine], periodic[mine], s))
+        out.append((i, PeriodicModes(kept.exponent[:count], kept.periodic[:count], s)))
+    return out

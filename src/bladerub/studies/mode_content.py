@@ -42,10 +42,12 @@ STATIONARY_SHARE = 0.05
 # the Floquet basis: the mean system's modes up to this multiple of the highest frequency wanted
 FLOQUET_CUTOFF_FACTOR = 2.5
 FLOQUET_MIN_CUTOFF_HZ = 3000.0
-# P(θ) of the frozen and the rotating-frame modes holds the harmonics -1, 0, 1 only (R(θ)φ), and
-# what is taken of it (content in either frame, energy against M(θ), of harmonics up to 4θ) holds
-# harmonics below 8: eight samples give all of it exactly (Floquet modes keep SAMPLES_PER_PERIOD)
-CONSTANT_SAMPLES = 8
+# P(θ) of the frozen and the rotating-frame modes holds the harmonics -1, 0, 1 only (R(θ)φ), -2 … 2
+# once its alias is resolved, and what is taken of it is exact from S samples where no two of
+# those harmonics alias (S ≥ 5) and the mean of the energy P̄ ⊙ M(θ)P, a trigonometric polynomial
+# of degree 4 (M's harmonics reach 2θ), is exact (S ≥ 5): six samples, one spare (Floquet modes keep
+# SAMPLES_PER_PERIOD)
+CONSTANT_SAMPLES = 6
 
 
 def lateral_pairs(model: RotorModel) -> np.ndarray:
