@@ -1,15 +1,17 @@
-"""Modal speed: Campbell diagrams by the sparse solver against the full dense solve, and by each method.
+"""Modal speed: Campbell diagrams by the reduced and the sparse solver against the full dense solve, and by each method.
 
     python benchmarks/bench_modal.py [--speeds 50] [--max-rpm 3000] [--count 14] [--json] [--skip-methods]
 
 Two systems: the test rig (137 DOF) and a 48-element bladeless rotor (the rig's shaft, bearings
 and disks with every element split into 4 to 6, 293 DOF), built here. For each, ``campbell`` over
 ``--speeds`` speeds from 0 to ``--max-rpm`` with the ``--count`` lowest modes (method ``auto``)
-by ``solver="sparse"`` (shift-invert Arnoldi, only the modes asked for), by ``solver="reduced"``
-(a basis of the modes at rest, each speed checked, under ``"reduced"`` in the output) and by ``solver="dense"``
-(the whole eigenproblem at every speed, the reference), measured in the same run, alternately,
-best of ``--repeat``; ``max_frequency_difference`` is the largest relative difference of their
-frequencies at any speed. Then (unless --skip-methods) the rig by the frozen, rotating-frame and
+by ``solver="reduced"`` (campbell's default: a basis of the modes at rest, each speed checked; the
+top-level figures), by ``solver="sparse"`` (shift-invert Arnoldi, only the modes asked for, under
+``"sparse"``) and by ``solver="dense"`` (the whole eigenproblem at every speed, the reference),
+measured in the same run, alternately, best of ``--repeat`` by CPU time;
+``max_frequency_difference`` is the largest relative difference of their sorted frequencies at
+any speed, ``max_branch_frequency_difference`` branch by branch, and ``same_branches`` says whether
+every branch has the dense diagram's family, whirl and nodal diameter at every speed. Then (unless --skip-methods) the rig by the frozen, rotating-frame and
 Floquet methods and by Floquet with anisotropic bearings (k_y = 0.6 k_x), each over the frozen one.
 CPU seconds are printed beside the wall ones: on a shared machine they are the steadier figure.
 """
@@ -57,25 +59,26 @@ def sorted_frequencies(ds) -> np.ndarray:
 def solver_comparison(system: System, speeds: np.ndarray, count: int, repeat: int) -> dict:
     model = build_model(system)
     campbell(model, speeds[:3], count=count)   # warm caches
-    best = {"sparse": (np.inf, np.inf, None), "reduced": (np.inf, np.inf, None), "dense": (np.inf, np.inf, None)}
+    best = {"reduced": (np.inf, np.inf, None), "sparse": (np.inf, np.inf, None), "dense": (np.inf, np.inf, None)}
     for _ in range(repeat):
         for solver in best:
             wall, cpu, ds = timed(model, speeds, count=count, solver=solver)
             best[solver] = min(best[solver], (wall, cpu, ds), key=lambda t: t[1])
-    (wall, cpu, fast), (ref_wall, ref_cpu, ref) = best["sparse"], best["dense"]
-    a, b = sorted_frequencies(fast), sorted_frequencies(ref)
-    red_wall, red_cpu, red = best["reduced"]
-    c = sorted_frequencies(red)
-    reduced = {"speeds_per_s": len(speeds) / red_wall, "reference_speeds_per_s": len(speeds) / ref_wall,
-               "cpu_s": red_cpu, "speedup_wall": ref_wall / red_wall, "speedup_cpu": ref_cpu / red_cpu,
-               "max_frequency_difference": float(np.nanmax(np.abs(c - b) / b)),
-               "same_families": bool(np.all(red.family.values == ref.family.values))}
-    return {"reduced": reduced, "dof": model.n_dof, "speeds_per_s": len(speeds) / wall, "reference_speeds_per_s": len(speeds) / ref_wall,
-            "cpu_s": cpu, "reference_cpu_s": ref_cpu, "speedup_wall": ref_wall / wall, "speedup_cpu": ref_cpu / cpu,
-            "max_frequency_difference": float(np.nanmax(np.abs(a - b) / b)),
-            "methods_used": sorted(set(fast.method.values))}
+    ref_wall, ref_cpu, ref = best["dense"]
+    b = sorted_frequencies(ref)
 
+    def entry(solver):
+        wall, cpu, ds = best[solver]
+        return {"solver": solver, "speeds_per_s": len(speeds) / wall, "reference_speeds_per_s": len(speeds) / ref_wall,
+                "cpu_s": cpu, "reference_cpu_s": ref_cpu, "speedup_wall": ref_wall / wall, "speedup_cpu": ref_cpu / cpu,
+                "max_frequency_difference": float(np.nanmax(np.abs(sorted_frequencies(ds) - b) / b)),
+                "max_branch_frequency_difference": float(np.nanmax(np.abs(ds.frequency_hz.values - ref.frequency_hz.values)
+                                                                   / ref.frequency_hz.values)),
+                "same_branches": bool(all(np.all(ds[v].values == ref[v].values) for v in ("family", "whirl", "nodal_diameter"))),
+                "methods_used": sorted(set(ds.method.values))}
 
+    # campbell's default (reduced) at the top level, as the sparse solver was before it became the default
+    return {**entry("reduced"), "dof": model.n_dof, "sparse": entry("sparse")}
 def method_comparison(rig: System, speeds: np.ndarray, count: int) -> dict:
     anisotropic = dataclasses.replace(rig, bearings=tuple(dataclasses.replace(b, kyy=0.6 * b.kxx) for b in rig.bearings))
     runs = {"frozen": (rig, "frozen"), "rotating-frame": (rig, "rotating-frame"), "floquet": (rig, "floquet"),
@@ -114,8 +117,10 @@ def main(argv=None) -> int:
           f"(load average {result['load_average']:.2f}):")
     for name in ("rig", "bladeless_48"):
         e = result[name]
-        print(f"  {name:<14} {e['dof']:4d} DOF  sparse {e['speeds_per_s']:7.1f} speeds/s, dense {e['reference_speeds_per_s']:6.1f}:"
-              f"  {e['speedup_wall']:5.1f}× wall, {e['speedup_cpu']:5.1f}× CPU;  frequencies within {e['max_frequency_difference']:.1e}")
+        for solver in (e, e["sparse"]):
+            print(f"  {name:<14} {e['dof']:4d} DOF  {solver['solver']:<8} {solver['speeds_per_s']:7.1f} speeds/s, dense "
+                  f"{solver['reference_speeds_per_s']:6.1f}:  {solver['speedup_wall']:5.1f}× wall, {solver['speedup_cpu']:5.1f}× CPU;"
+                  f"  frequencies within {solver['max_frequency_difference']:.1e}, same branches: {solver['same_branches']}")
     for name, entry in result.get("methods", {}).items():
         print(f"  {name:<30} {entry['seconds']:7.2f} s ({entry['cpu_s']:6.2f} s CPU)  "
               f"{entry['speeds_per_s']:6.1f} speeds/s  {entry['time_over_frozen']:5.2f} × frozen")

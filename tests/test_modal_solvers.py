@@ -139,8 +139,11 @@ def test_reduced_solver_error_bound_holds_against_the_closed_form_of_a_chain():
 
 @pytest.mark.parametrize("name", ["test-rig", "bladeless"])
 def test_reduced_campbell_frequencies_are_the_dense_ones_to_1e6(name, monkeypatch):
+    """campbell's default solver at the benchmark's 50 speeds (benchmarks/bench_modal.py): every speed
+    answered by the reduction, each branch's frequency within 1e-6 of the dense solve's, the same
+    families, whirl and nodal diameters in the same branches."""
     model = build_model(load_system("test-rig") if name == "test-rig" else bladeless_rig())
-    speeds = np.linspace(0.0, 3000.0, 12)
+    speeds = np.linspace(0.0, 3000.0, 50)
     answered = []
     checked = modal.reduced_eigenpairs
 
@@ -150,10 +153,12 @@ def test_reduced_campbell_frequencies_are_the_dense_ones_to_1e6(name, monkeypatc
         return found
 
     monkeypatch.setattr(modal, "reduced_eigenpairs", counting)
-    reduced = campbell(model, speeds, count=14, solver="reduced")
+    reduced = campbell(model, speeds, count=14)
     dense = campbell(model, speeds, count=14, solver="dense")
+    assert reduced.attrs["solver"] == "reduced"
     assert len(answered) == len(speeds) and all(answered)   # the reduction, not its fallback, answered
-    a, b = sorted_frequencies(reduced), sorted_frequencies(dense)
+    a, b = reduced.frequency_hz.values, dense.frequency_hz.values
     assert np.all(np.isfinite(a))
-    assert np.abs(a - b).max() < 1e-6 * b.min()
-    assert np.all(reduced.family.values == dense.family.values)   # the same branches, in the same order
+    assert np.abs(a - b).max() < 1e-6 * b.min()   # branch by branch
+    for name in ("family", "whirl", "nodal_diameter"):   # the same branches, in the same order
+        assert np.all(reduced[name].values == dense[name].values), name
