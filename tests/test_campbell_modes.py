@@ -38,7 +38,7 @@ def test_the_speed_polynomial_gives_the_assembled_rotating_frame_matrices_at_oth
         speed = share * TOP_RPM * RPM
         assembled = rotating_frame_matrices(*rig.equation_harmonics(speed)[:3], speed, pairs, 0.0)
         for got, want in zip(poly.at(speed), assembled):
-            assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
+            assert np.abs(got.toarray() - want).max() <= 1e-12 * np.abs(want).max()
 
 
 def test_no_speed_polynomial_where_the_rotating_frame_leaves_the_equations_varying():

@@ -66,7 +66,7 @@ def reduction_basis(model: RotorModel, speeds_rpm: np.ndarray, wanted: int, poly
 
     def turned(speed_rpm):
         if poly is not None:
-            return poly.at(speed_rpm * RPM)
+            return tuple(x.toarray() for x in poly.at(speed_rpm * RPM))
         at = at_speed(model, speed_rpm)
         return rotating_frame_matrices(*at.equation_harmonics(speed_rpm * RPM)[:3], speed_rpm * RPM, pairs, 0.0)
 

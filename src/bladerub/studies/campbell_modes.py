@@ -8,8 +8,7 @@ adds Coriolis (∝ Ω) and centripetal (∝ Ω²) terms, so that the rotating-fr
 
 They are taken once per diagram from the assembly at 0 and ±the top speed (exact for a
 quadratic; checked at a fourth speed), projected once onto the reduced solver's basis, and
-combined per speed (dense: a sum of a few n × n arrays costs less than one of sparse matrices at
-these sizes); the modes of all speeds are then turned into the fixed frame and described (energy,
+combined per speed (sparse: the check's products with the full matrices are then cheap); the modes of all speeds are then turned into the fixed frame and described (energy,
 frames, families, whirl, nodal diameters) in one batch (modes.describe_modes). Where the bearings depend
 on the speed, or the frame does not make the equations constant (Floquet), or the dense solver is
 asked for (the reference), the diagram is solved speed by speed instead (modes.mode_table).
@@ -37,11 +36,11 @@ CHECK_SPEED = 0.61
 
 @dataclass(frozen=True)
 class SpeedPolynomial:
-    """The rotating-frame M̃, D̃ = D₀ + ΩD₁, K̃ = K₀ + ΩK₁ + Ω²K₂ and M's θ-harmonics (CSR, for the energies)."""
+    """The rotating-frame M̃, D̃ = D₀ + ΩD₁, K̃ = K₀ + ΩK₁ + Ω²K₂ and M's θ-harmonics (for the energies), CSR."""
 
-    mass: np.ndarray
-    damping: tuple[np.ndarray, ...]
-    stiffness: tuple[np.ndarray, ...]
+    mass: scipy.sparse.csr_matrix
+    damping: tuple[scipy.sparse.csr_matrix, ...]
+    stiffness: tuple[scipy.sparse.csr_matrix, ...]
     mass_harmonics: tuple[scipy.sparse.csr_matrix, ...]
 
     def at(self, speed: float):
@@ -80,12 +79,13 @@ def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | N
         return None
     turned = {v: rotating_frame_matrices(*h, v, pairs, 0.0) for v, h in harmonics.items()}
     (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = turned[0.0], turned[s], turned[-s]
-    poly = SpeedPolynomial(m0, (d0, (d_up - d_down) / (2 * s)),
-                           (k0, (k_up - k_down) / (2 * s), (k_up + k_down - 2 * k0) / (2 * s**2)),
-                           tuple(scipy.sparse.csr_matrix(h) for h in harmonics[0.0][0]))
+    csr = scipy.sparse.csr_matrix
+    poly = SpeedPolynomial(csr(m0), (csr(d0), csr((d_up - d_down) / (2 * s))),
+                           (csr(k0), csr((k_up - k_down) / (2 * s)), csr((k_up + k_down - 2 * k0) / (2 * s**2))),
+                           tuple(csr(h) for h in harmonics[0.0][0]))
     check = CHECK_SPEED * s
     for got, want in zip(poly.at(check), rotating_frame_matrices(*model.equation_harmonics(check)[:3], check, pairs, 0.0)):
-        if np.abs(got - want).max() > POLYNOMIAL_TOLERANCE * np.abs(want).max():
+        if np.abs(got.toarray() - want).max() > POLYNOMIAL_TOLERANCE * np.abs(want).max():
             return None
     return poly
 

@@ -112,10 +112,12 @@ def frame_frequencies(modes: PeriodicModes, model: RotorModel, mean_mass: np.nda
     k, content = harmonic_content(to_rotating_frame(modes, pairs).periodic, mean_mass)
     # P's harmonics sit within a few of the representative: k in FFT order covers -S/2 .. S/2 - 1
     rotating = np.abs(modes.exponent + 1j * k[np.argmax(content, axis=1)] * speed) / (2 * np.pi)
-    on_shaft_only = scipy.sparse.diags((model.dofs.part == "shaft").astype(float))
-    shaft_mass = on_shaft_only @ mean_mass @ on_shaft_only
-    _, on_shaft = harmonic_content(modes.periodic, shaft_mass)
+    shaft = model.dofs.part == "shaft"
     _, total = harmonic_content(modes.periodic, mean_mass)
+    on_shaft = total
+    if not shaft.all():   # a rotor without blades is all shaft
+        on_shaft_only = scipy.sparse.diags(shaft.astype(float))
+        _, on_shaft = harmonic_content(modes.periodic, on_shaft_only @ mean_mass @ on_shaft_only)
     share = on_shaft.sum(axis=1) / total.sum(axis=1)
     lists = []
     for i in range(len(modes.exponent)):
