@@ -102,7 +102,10 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     poly = None
     if solver != "dense" and method in ("auto", "rotating-frame") and len(speeds):
         poly = speed_polynomial(model, float(np.abs(speeds).max()) * RPM)
-    basis = reduction_basis(model, speeds, wanted, poly) if solver == "reduced" else None
+    # the basis is made for the rotating frame's equations: the frozen ones (fixed-frame gyroscopic terms)
+    # fail its check at 30 of the bench's 50 speeds on the rig, so they are solved the sparse way
+    reduce = solver == "reduced" and method in ("auto", "rotating-frame")
+    basis = reduction_basis(model, speeds, wanted, poly) if reduce else None
     if poly is not None:
         frames = diagram_modes(model, poly, speeds * RPM, wanted, solver, basis, frozen_at_rest=method == "auto")
     else:
