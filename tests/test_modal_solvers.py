@@ -137,13 +137,21 @@ def test_reduced_solver_error_bound_holds_against_the_closed_form_of_a_chain():
                                     tolerance=0.1 * (bound / exact).max()) is None
 
 
-@pytest.mark.parametrize("name", ["test-rig", "bladeless"])
-def test_reduced_campbell_frequencies_are_the_dense_ones_to_1e6(name, monkeypatch):
-    """campbell's default solver at the benchmark's 50 speeds (benchmarks/bench_modal.py): every speed
-    answered by the reduction, each branch's frequency within 1e-6 of the dense solve's, the same
-    families, whirl and nodal diameters in the same branches."""
-    model = build_model(load_system("test-rig") if name == "test-rig" else bladeless_rig())
-    speeds = np.linspace(0.0, 3000.0, 50)
+BENCH_SPEEDS = np.linspace(0.0, 3000.0, 50)
+
+
+@pytest.fixture(scope="module", params=["test-rig", "bladeless"])
+def dense_diagram(request):
+    model = build_model(load_system("test-rig") if request.param == "test-rig" else bladeless_rig())
+    return model, campbell(model, BENCH_SPEEDS, count=14, solver="dense")
+
+
+@pytest.mark.parametrize("solver", ["sparse", "reduced"])
+def test_campbell_by_either_fast_solver_is_the_dense_one_branch_by_branch(dense_diagram, solver, monkeypatch):
+    """At the benchmark's 50 speeds (benchmarks/bench_modal.py), the default (sparse) and the reduced
+    solver: each branch's frequency within 1e-6 of the dense solve's, the same families, whirl and
+    nodal diameters in the same branches; the reduction answers every speed itself."""
+    model, dense = dense_diagram
     answered = []
     checked = modal.reduced_eigenpairs
 
@@ -153,12 +161,12 @@ def test_reduced_campbell_frequencies_are_the_dense_ones_to_1e6(name, monkeypatc
         return found
 
     monkeypatch.setattr(modal, "reduced_eigenpairs", counting)
-    reduced = campbell(model, speeds, count=14)
-    dense = campbell(model, speeds, count=14, solver="dense")
-    assert reduced.attrs["solver"] == "reduced"
-    assert len(answered) == len(speeds) and all(answered)   # the reduction, not its fallback, answered
-    a, b = reduced.frequency_hz.values, dense.frequency_hz.values
+    fast = campbell(model, BENCH_SPEEDS, count=14, **({} if solver == "sparse" else {"solver": solver}))
+    assert fast.attrs["solver"] == solver
+    if solver == "reduced":
+        assert len(answered) == len(BENCH_SPEEDS) and all(answered)   # the reduction, not its fallback, answered
+    a, b = fast.frequency_hz.values, dense.frequency_hz.values
     assert np.all(np.isfinite(a))
     assert np.abs(a - b).max() < 1e-6 * b.min()   # branch by branch
     for name in ("family", "whirl", "nodal_diameter"):   # the same branches, in the same order
-        assert np.all(reduced[name].values == dense[name].values), name
+        assert np.all(fast[name].values == dense[name].values), name

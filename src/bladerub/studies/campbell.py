@@ -81,18 +81,20 @@ def reduction_basis(model: RotorModel, speeds_rpm: np.ndarray, wanted: int, poly
 
 
 def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | None = 20,
-             max_hz: float | None = None, method: str = "auto", solver: str = "reduced") -> xr.Dataset:
+             max_hz: float | None = None, method: str = "auto", solver: str = "sparse") -> xr.Dataset:
     """Natural frequencies against speed, tracked as branches, with frames, families, whirl and stability.
 
     ``count`` modes at every speed, or (``count=None``) every mode up to ``max_hz``. Speed-dependent
-    bearing coefficients are taken at each speed. ``solver``: ``reduced`` (the default: a basis of
-    the modes at rest made once, each speed's modes checked on the full matrices against an error
-    bound of 1e-6, the sparse solve at a speed that fails it: solvers/modal.py), ``sparse`` (only
-    the modes asked for, ARPACK: frequencies within 1e-8 of the dense ones, their last digits
-    depending on round-off, e.g. on memory layout) or ``dense`` (the whole eigenproblem at every
-    speed, the reference, repeatable to the last digit, solved and described speed by speed). The
-    other two take the whole diagram at once where the rotating frame makes the equations constant
-    and the bearings do not depend on the speed (campbell_modes.py).
+    bearing coefficients are taken at each speed. ``solver``: ``sparse`` (the default: only the
+    modes asked for, ARPACK, with a proof that none below them is missing: frequencies within 1e-8
+    of the dense ones, their last digits depending on round-off, e.g. on memory layout),
+    ``reduced`` (a basis of the modes at rest made once, each speed's modes checked on the full
+    matrices against an error bound of 1e-6, the sparse solve at a speed that fails it:
+    solvers/modal.py; for the rotating frame's modes, method ``frozen`` is solved the sparse way
+    under it) or ``dense`` (the whole eigenproblem at every speed, the reference, repeatable to the
+    last digit, solved and described speed by speed). The other two take the whole diagram at once
+    where the rotating frame makes the equations constant and the bearings do not depend on the
+    speed (campbell_modes.py).
     """
     model = at_speed(system, 0.0)
     speeds = np.asarray(speeds_rpm, float)
