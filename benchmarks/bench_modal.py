@@ -8,7 +8,8 @@ and disks with every element split into 4 to 6, 293 DOF), built here. For each, 
 by ``solver="sparse"`` (campbell's default: shift-invert Arnoldi, only the modes asked for; the
 top-level figures), by ``solver="reduced"`` (a basis of the modes at rest, each speed checked, under
 ``"reduced"``) and by ``solver="dense"`` (the whole eigenproblem at every speed, the reference),
-measured in the same run, alternately, best of ``--repeat`` by CPU time;
+measured in the same run, alternately (the fast ones twice in a row each time), best of ``--repeat``
+rounds by CPU time;
 ``max_frequency_difference`` is the largest relative difference of their sorted frequencies at
 any speed, ``max_branch_frequency_difference`` branch by branch, and ``same_branches`` says whether
 every branch has the dense diagram's family, whirl and nodal diameter at every speed. Then (unless --skip-methods) the rig by the frozen, rotating-frame and
@@ -62,8 +63,11 @@ def solver_comparison(system: System, speeds: np.ndarray, count: int, repeat: in
     best = {"sparse": (np.inf, np.inf, None), "reduced": (np.inf, np.inf, None), "dense": (np.inf, np.inf, None)}
     for _ in range(repeat):
         for solver in best:
-            wall, cpu, ds = timed(model, speeds, count=count, solver=solver)
-            best[solver] = min(best[solver], (wall, cpu, ds), key=lambda t: t[1])
+            # the fast solvers twice in a row: the first diagram after another solver's was measured up
+            # to 20 % slower, whichever solver came first (the dense one's 2 % less for its length)
+            for _ in range(1 if solver == "dense" else 2):
+                wall, cpu, ds = timed(model, speeds, count=count, solver=solver)
+                best[solver] = min(best[solver], (wall, cpu, ds), key=lambda t: t[1])
     ref_wall, ref_cpu, ref = best["dense"]
     b = sorted_frequencies(ref)
 
