@@ -10,8 +10,10 @@ They are taken once per diagram from the assembly at 0 and ±the top speed (exac
 quadratic; checked at a fourth speed), projected once onto the reduced solver's basis, and
 combined per speed (sparse: the check's products with the full matrices are then cheap); the modes of all speeds are then turned into the fixed frame and described (energy,
 frames, families, whirl, nodal diameters) in one batch (modes.describe_modes). Where the bearings depend
-on the speed, or the frame does not make the equations constant (Floquet), or the dense solver is
-asked for (the reference), the diagram is solved speed by speed instead (modes.mode_table).
+on the speed (a bearing table: the Rayleigh coefficients, from each speed's frequencies, then change
+the damping everywhere), or the frame does not make the equations constant (Floquet), or the method
+is frozen, or the dense solver is asked for (the reference), the diagram is solved speed by speed
+instead (modes.mode_table).
 """
 
 from __future__ import annotations
