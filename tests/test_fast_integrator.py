@@ -138,6 +138,23 @@ def test_banded_core_solve_equals_a_dense_solve(seed):
 
 
 @pytest.mark.parametrize("seed", range(3))
+def test_core_of_uncoupled_parts_is_solved_block_by_block_like_a_dense_solve(seed):
+    # a core whose DOFs fall into three uncoupled sets, interleaved (as a shaft's lateral, axial and
+    # torsional DOFs are node by node), one hub in each of two of them: reordered into three blocks
+    rng = np.random.default_rng(400 + seed)
+    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=15, hubs=((0, 3), (1, 4)), leaf_sizes=((4, 5), (3,)))
+    part = np.arange(a.shape[1]) % 3
+    part[15:] = -1                                   # the leaves keep their couplings to their hubs
+    core = np.arange(15)
+    a[0][np.ix_(core, core)] *= part[:15, None] == part[None, :15]
+    solver = hub_leaf_solver(a, hubs, leaves)
+    blocks = solver.base_band[5]
+    assert list(np.diff(blocks)) == [5, 5, 5]
+    assert set(part[solver.core[blocks[1]:blocks[2]]]) == {1}       # each block one set of DOFs
+    assert_solves_like_dense(solver, a, rng, n_angles=4, rtol=1e-11, atol=1e-13)
+
+
+@pytest.mark.parametrize("seed", range(3))
 def test_solve_restricted_to_contact_dofs_equals_a_dense_solve_there(seed):
     # a right-hand side on a few DOFs (two of hub 1's, one core DOF off the hubs, parts of two
     # leaves of different hubs): the restricted solve gives the dense solution on them

@@ -86,7 +86,7 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
                      contact_work: tuple) -> None:
     """x = A(θ)⁻¹ rhs on the contact DOFs for an rhs zero off them (x elsewhere is left as it was)."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
-     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block) = arrays
+     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block, hub_span) = arrays
     w_theta, delta, lu, pivot = work[1], work[2], work[3], work[4]
     s, x_hub = work[8], work[10]
     (_, leaves, leaf_hub_group, leaf_dofs, leaf_local, leaf_counts, inverse, hub_gain, core_dofs, core_inverse,

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg.lapack
+import scipy.sparse
+import scipy.sparse.csgraph
 
 from ..jit import njit
 
@@ -76,28 +78,51 @@ class HubLeafSolver:
     base_band: tuple          # the constant condensed core matrix's band LU or inverse (see band_lu)
     hub_columns: np.ndarray   # (n_h, n_c): base⁻¹ E, column by column
     hub_block: np.ndarray     # (n_h, n_h): Eᵀ base⁻¹ E
+    hub_span: np.ndarray      # int64 (n_h, 2): the block of the core each hub DOF's column of base⁻¹E lies in
 
     def arrays(self) -> tuple:
         return (self.core, self.leaf, self.hub, self.hub_groups, self.leaf_groups, self.leaf_start,
                 self.leaf_inverse, self.harmonics, self.coupling_hl, self.leaf_coupling, self.delta_terms,
-                self.active, self.coupled, self.active_terms, self.base_band, self.hub_columns, self.hub_block)
+                self.active, self.coupled, self.active_terms, self.base_band, self.hub_columns, self.hub_block,
+                self.hub_span)
 
 
 # A dense product with the inverse (2n² flops) runs about four times as fast per flop as the band's
 # substitutions (2n(k + u) flops, in n short loops each waiting for the last: measured on the rig's
-# 67-DOF core, 0.47 against 0.9 µs): the inverse is kept where n <= DENSE_BELOW_BAND (k + u + 1).
+# 67-DOF core, 0.47 against 0.9 µs): the inverse's diagonal blocks of sizes n_b are kept where
+# Σ n_b² <= DENSE_BELOW_BAND n (k + u + 1).
 DENSE_BELOW_BAND = 4
 
 
-def band_lu(matrix: np.ndarray) -> tuple:
-    """The LU factors of a banded matrix with partial pivoting: (lower, upper, inverse diagonal, pivots, inverse).
+def coupled_blocks(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An order of the rows and columns that makes ``matrix`` block diagonal, and where each block starts.
+
+    The blocks are the connected sets of its nonzero pattern (a shaft's lateral, axial and torsional
+    DOFs, each casing's X and Y), each in its original order, so that a banded block stays banded.
+    """
+    pattern = scipy.sparse.csr_matrix((matrix != 0.0) | (matrix != 0.0).T)
+    count, labels = scipy.sparse.csgraph.connected_components(pattern, directed=False)
+    first = np.full(count, matrix.shape[0])
+    np.minimum.at(first, labels, np.arange(matrix.shape[0]))
+    rank = np.argsort(np.argsort(first))          # blocks in the order of their first DOF
+    order = np.lexsort((np.arange(matrix.shape[0]), rank[labels]))
+    sizes = np.bincount(rank[labels], minlength=count)
+    return order.astype(np.int64), np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+
+
+def band_lu(matrix: np.ndarray, blocks: np.ndarray | None = None) -> tuple:
+    """The LU factors of a banded matrix with partial pivoting: (lower, upper, inverse diagonal, pivots, inverse,
+    blocks).
 
     lower[j, :k] holds column j's multipliers below the diagonal (rows j+1 …), upper[j, :u] column
     j's entries of U above it (rows j−u …, u the band of U, which pivoting may widen from the
-    matrix's own; it is cut to what the factors fill), each row contiguous for :func:`core_solve`;
-    ``inverse`` is the matrix's inverse where that is the faster to apply (DENSE_BELOW_BAND), else empty.
+    matrix's own; it is cut to what the factors fill), each row contiguous for :func:`core_solve`.
+    ``blocks`` (starts, with the end; default one block) says where the matrix is block diagonal:
+    ``inverse`` is then its inverse on those diagonal blocks, where that is the faster to apply
+    (DENSE_BELOW_BAND), else empty. (Pivoting stays within a block: its columns are zero outside it.)
     """
     n = matrix.shape[0]
+    blocks = np.array([0, n], dtype=np.int64) if blocks is None else np.asarray(blocks, dtype=np.int64)
     rows, cols = np.nonzero(matrix)
     kl = int(max((rows - cols).max(initial=0), 0))
     ku = int(max((cols - rows).max(initial=0), 0))
@@ -114,17 +139,30 @@ def band_lu(matrix: np.ndarray) -> tuple:
     u = int(filled[-1]) + 1 if filled.size else 0
     upper = np.ascontiguousarray(above[:u][::-1].T)   # upper[j, r] = U[j − u + r, j]
     lower = np.ascontiguousarray(lu[kv + 1:].T)
-    inverse = np.linalg.inv(matrix) if n <= DENSE_BELOW_BAND * (kl + u + 1) else np.zeros((0, 0))
-    return lower, upper, 1.0 / lu[kv], pivots.astype(np.int64), inverse
+    sizes = np.diff(blocks)
+    inverse = np.zeros((0, 0))
+    if np.sum(sizes**2) <= DENSE_BELOW_BAND * n * (kl + u + 1):
+        inverse = np.zeros((n, n))
+        for lo, hi in zip(blocks[:-1], blocks[1:]):
+            inverse[lo:hi, lo:hi] = np.linalg.inv(matrix[lo:hi, lo:hi])
+    return lower, upper, 1.0 / lu[kv], pivots.astype(np.int64), inverse, blocks
 
 
 @njit(cache=True, fastmath=FAST)
 def core_solve(band: tuple, r: np.ndarray, x: np.ndarray) -> None:
-    """x = A⁻¹ r for the factors of :func:`band_lu`: the inverse's product, or LAPACK's dgbtrs on one right-hand side."""
-    lower, upper, inverse_diagonal, pivots, inverse = band
+    """x = A⁻¹ r for the factors of :func:`band_lu`: the inverse's product block by block, or LAPACK's dgbtrs on one
+    right-hand side."""
+    lower, upper, inverse_diagonal, pivots, inverse, blocks = band
     n, kl = lower.shape
     if inverse.shape[0] > 0:
-        dense_matvec(inverse, r, x, n, n)
+        for b in range(blocks.size - 1):
+            lo, hi = blocks[b], blocks[b + 1]
+            for i in range(lo, hi):
+                row, rs = inverse[i, lo:hi], r[lo:hi]
+                acc = 0.0
+                for j in range(hi - lo):
+                    acc += row[j] * rs[j]
+                x[i] = acc
         return
     for i in range(n):
         x[i] = r[i]
@@ -218,6 +256,12 @@ def hub_leaf_solver(matrix_h: np.ndarray, hubs: list[np.ndarray], leaves: list[l
     hub_core = np.searchsorted(core, hub)
     base = constant[np.ix_(core, core)].copy()
     base[np.ix_(hub_core, hub_core)] -= condensed[0, 0]
+    # the core reordered block by block, so that its solve skips the zero blocks of its inverse
+    order, blocks = coupled_blocks(base)
+    core, base = core[order], base[np.ix_(order, order)]
+    hub_core = np.argsort(order)[hub_core]
+    block_of = np.searchsorted(blocks, hub_core, side="right") - 1
+    hub_span = np.stack([blocks[block_of], blocks[block_of + 1]], axis=1).astype(np.int64)
     hub_terms = matrix_h[:, hub][:, :, hub].copy()
     hub_terms[0] = condensed[0, 0]       # the constant hub part already sits in the base
     delta_terms = np.concatenate([hub_terms, -condensed.reshape(harmonics.size**2, hub.size, hub.size)])
@@ -229,8 +273,9 @@ def hub_leaf_solver(matrix_h: np.ndarray, hubs: list[np.ndarray], leaves: list[l
                          leaf_coupling=np.ascontiguousarray(leaf_coupling.transpose(0, 2, 1)),
                          delta_terms=np.ascontiguousarray(delta_terms), active=active,
                          coupled=active.any(axis=0).astype(np.int64),
-                         active_terms=np.any(delta_terms != 0.0, axis=(1, 2)).astype(np.int64), base_band=band_lu(base),
-                         hub_columns=hub_columns, hub_block=np.ascontiguousarray(hub_columns[:, hub_core].T))
+                         active_terms=np.any(delta_terms != 0.0, axis=(1, 2)).astype(np.int64),
+                         base_band=band_lu(base, blocks), hub_columns=hub_columns,
+                         hub_block=np.ascontiguousarray(hub_columns[:, hub_core].T), hub_span=hub_span)
 
 
 @njit(cache=True)
@@ -252,7 +297,7 @@ def workspace(solver: HubLeafSolver) -> tuple:
 def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
     """Form the angle's hub-leaf couplings and factorise the Woodbury matrix I + Δ Eᵀbase⁻¹E (6S × 6S)."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
-     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block) = arrays
+     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot = work[0], work[1], work[2], work[3], work[4]
     n_h = b_theta.shape[0]
     n_harm = harmonics.size
@@ -345,7 +390,7 @@ def woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s):
 def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
-     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block) = arrays
+     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
     r_leaf = work[9]
     # A helper called as a function cost case 4 about a quarter of its steps per second (90k against
@@ -380,9 +425,10 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
         x_hub[j] = x_core[hub[j]]
     woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s)
     for j in range(n_h):
-        column, sj = hub_columns[j], s[j]
-        for i in range(n_c):
-            x_core[i] -= column[i] * sj
+        lo, hi, sj = hub_span[j, 0], hub_span[j, 1], s[j]
+        column, part = hub_columns[j, lo:hi], x_core[lo:hi]
+        for i in range(hi - lo):
+            part[i] -= column[i] * sj
     for i in range(n_c):
         x[core[i]] = x_core[i]
     for j in range(n_h):

@@ -89,15 +89,17 @@ def solve_cost(solver) -> Cost:
     square = float(np.sum(groups * groups))
     cost = Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
     cost += Cost.of(4.0 * coupling, 16.0 * coupling, float(np.mean(leaves)) if leaves.size else 1.0)
-    lower, upper, inverse = solver.base_band[0], solver.base_band[1], solver.base_band[4]
+    lower, upper, inverse, blocks = solver.base_band[0], solver.base_band[1], solver.base_band[4], solver.base_band[5]
     kl, ku = lower.shape[1], upper.shape[1]
     if inverse.size:
-        cost += Cost.of(2.0 * n_c * n_c, 8.0 * n_c * n_c, n_c)
+        sizes = np.diff(blocks).astype(float)
+        cost += Cost.of(2.0 * float(np.sum(sizes**2)), 8.0 * float(np.sum(sizes**2)), _weighted_mean(sizes))
     else:
         cost += Cost.of(2.0 * n_c * kl, 8.0 * n_c * kl, max(kl, 1)) + Cost.of(2.0 * n_c * ku + n_c,
                                                                              8.0 * n_c * (ku + 1), max(ku, 1))
     cost += Cost.of(2.0 * (square + n_h * n_h), 8.0 * (square + n_h * n_h), max(n_h, 1))
-    cost += Cost.of(2.0 * n_c * n_h, 8.0 * n_c * n_h, n_c)
+    spans = np.diff(solver.hub_span, axis=1).ravel().astype(float)
+    cost += Cost.of(2.0 * float(spans.sum()), 8.0 * float(spans.sum()), _weighted_mean(spans))
     return cost
 
 
