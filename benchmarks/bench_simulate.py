@@ -3,12 +3,15 @@
     python benchmarks/bench_simulate.py [--steps 100000] [--reference-steps 3000] [--pairs 3] [--dt 1e-5]
                                         [--two-stage-steps 50000] [--two-stage-reference-steps 300]
                                         [--shaft-steps 50000] [--shaft-reference-steps 600]
+                                        [--stiff-steps 50000] [--stiff-reference-steps 1500]
                                         [--memory-duration 10] [--json]
     python benchmarks/bench_simulate.py --memory [--durations 3,30] [--memory-dt 4e-5] [--json]
 
 Case 4 (four blades rubbing) on the test-rig preset at its full model size; beside it the two-stage
 rub case (examples/two-stage-rub.toml: the two-stage preset, 28 blades, stage 2 rubbing; two 6-DOF
-hubs in the compiled solver), and case 4 on the rig with its shaft cut into 10, 20 and 40 elements
+hubs in the compiled solver), case 4 against a stiff contact (``stiff_contact``: the casing's
+contact_stiffness 1000 times its mount's, at dt = 4e-5 s, where the contact iteration needs
+Newton's step), and case 4 on the rig with its shaft cut into 10, 20 and 40 elements
 (each element split in equal parts, the parts on the same nodes as before), to show how the cost
 grows with the shaft. Both integrators start from the same static state and record every 5th step.
 
@@ -41,6 +44,7 @@ import resource
 import subprocess
 import sys
 import time
+import tomllib
 from dataclasses import replace
 from pathlib import Path
 
@@ -49,7 +53,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
-from bladerub.model.system import load_system, refined_shaft  # noqa: E402
+from bladerub.model.system import System, load_system, refined_shaft  # noqa: E402
+from bladerub.store import presets  # noqa: E402
 from bladerub.solvers.hubsolve import FAST, dense_matvec  # noqa: E402
 from bladerub.solvers.newmark import initial_state  # noqa: E402
 from bladerub.solvers.stepcost import step_cost  # noqa: E402
@@ -59,6 +64,9 @@ from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_r
 from bladerub.studies.result import recorded_channels  # noqa: E402
 
 RECORD_EVERY = 5
+# case 4 against a casing whose contact is this many times its mount's stiffness, at the case's own
+# step: the fixed-point contact iteration alone does not converge there (Newton's step does)
+STIFF_CONTACT, STIFF_DT = 1000.0, 4e-5
 TWO_STAGE_CASE = Path(__file__).resolve().parent.parent / "examples" / "two-stage-rub.toml"
 SHAFT_ELEMENTS = (10, 20, 40)
 
@@ -105,6 +113,13 @@ def ceiling_seconds(lengths) -> float:
     return total
 
 
+def stiff_contact_system(factor: float) -> System:
+    """The test rig with its casing's contact_stiffness ``factor`` times the mount's kx."""
+    table = tomllib.loads(presets.read_text("test-rig")[0])
+    table["casing"]["contact_stiffness"] = factor * table["casing"]["kx"]
+    return System.from_dict(table)
+
+
 def compiled_run(rotor: RubbingRotor, dt: float, n_steps: int):
     """CPU seconds, recorded rows and the loop's counters of n_steps compiled steps from the static state."""
     run = RunOptions(dt=dt)
@@ -146,6 +161,7 @@ def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, p
     steps_per_s = 1.0 / float(np.median(fast))
     ceiling = 1.0 / ceiling_seconds(cost.pop("lengths"))
     return {
+        "dt_s": dt,
         "n_dof": rotor.n_dof,
         "stages": len(rotor.stage_disk_nodes),
         "blades": len(rotor.blade_slices),
@@ -230,6 +246,9 @@ def main(argv=None) -> int:
     p.add_argument("--shaft-steps", type=int, default=50_000, help="compiled steps of each shaft variant")
     p.add_argument("--shaft-reference-steps", type=int, default=600,
                    help="reference steps of the 10-element shaft (fewer for the longer ones, ∝ 1/elements)")
+    p.add_argument("--stiff-steps", type=int, default=50_000,
+                   help=f"compiled steps of case 4, contact {STIFF_CONTACT:g} times as stiff (dt = {STIFF_DT:g} s)")
+    p.add_argument("--stiff-reference-steps", type=int, default=1_500, help="reference steps of that case")
     p.add_argument("--memory-duration", type=float, default=10.0,
                    help="physical seconds of the memory run (0 to skip)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -247,6 +266,10 @@ def main(argv=None) -> int:
         rotor = RubbingRotor(load_system(case.system), case)
         result[key] = {"case": case.name, **measured(rotor, args.dt, steps, reference_steps, args.pairs)}
     rig = load_system(case4.system)
+    stiff = stiff_contact_system(STIFF_CONTACT)
+    result["stiff_contact"] = {"case": case4.name, "contact_stiffness_over_kx": STIFF_CONTACT,
+                               **measured(RubbingRotor(stiff, replace(case4, system=stiff)), STIFF_DT,
+                                          args.stiff_steps, args.stiff_reference_steps, args.pairs)}
     result["shaft_elements"] = {}
     for elements in SHAFT_ELEMENTS:
         parts = elements // len(rig.shaft.element_lengths)
@@ -268,15 +291,18 @@ def main(argv=None) -> int:
     print("dense matrix-vector rates on this machine (GFLOP/s by size): "
           + ", ".join(f"{k}: {v:.1f}" for k, v in result["matvec_gflops_by_size"].items()))
     shafts = [(f"shaft of {n} elements, case 4", by_elements[str(n)]) for n in SHAFT_ELEMENTS]
-    for title, r in [("case 4 on the test rig", result["case4"]), ("two-stage rub case", result["two_stage"]), *shafts]:
-        print(f"{title}: {r['n_dof']} DOF, {r['blades']} blades on {r['stages']} stage(s), dt = {args.dt:g} s")
+    stiff_title = f"case 4, contact {STIFF_CONTACT:g} x the casing mount's stiffness"
+    for title, r in [("case 4 on the test rig", result["case4"]), ("two-stage rub case", result["two_stage"]),
+                     (stiff_title, result["stiff_contact"]), *shafts]:
+        print(f"{title}: {r['n_dof']} DOF, {r['blades']} blades on {r['stages']} stage(s), dt = {r['dt_s']:g} s")
         print(f"  compiled : {r['steps_per_s']:10,.0f} steps/s ({r['us_per_step']:.1f} µs per step, CPU time, "
               f"median of {r['pairs']} runs of {r['steps']:,} steps)")
         print(f"  reference: {r['reference_steps_per_s']:10,.0f} steps/s over {r['reference_steps']:,} steps")
         print(f"  speed-up : {r['speedup']:.1f}x (median of the pairs)")
         print(f"  work     : {r['flops_per_step']:,.0f} flops, {r['bytes_per_step']:,.0f} bytes per step; "
               f"{r['contact_step_fraction']:.0%} of steps in contact, {r['iterations_per_contact_step']:.2f} "
-              f"iterations each; {r['solves_per_step']:.2f} solves per step")
+              f"iterations each ({r['newton_step_fraction']:.1%} of steps by Newton's step); "
+              f"{r['solves_per_step']:.2f} solves per step")
         print(f"  ceiling  : {r['ceiling_steps_per_s']:10,.0f} steps/s ({r['ceiling_gflops']:.1f} GFLOP/s); the loop "
               f"runs at {r['fraction_of_ceiling']:.0%} of it ({r['gflops']:.1f} GFLOP/s)")
         print(f"  largest relative difference over {r['reference_steps']:,} steps: {r['max_rel_diff']:.2e}")

@@ -265,3 +265,65 @@ def rub_samples(theta: np.ndarray, speed: float, q: np.ndarray, geometry: tuple,
     for j in range(theta.size):
         rub_forces(theta[j], speed, q[j], geometry, force[j], diagnostics[j])
         rub_force_jacobian(theta[j], speed, q[j], geometry, position, jacobian[j])
+
+
+def rubbing_blades(geometry: tuple) -> np.ndarray:
+    """The blades that may rub a casing (rubbing, and on a stage with one), from the arrays of RubGeometry."""
+    blade_dofs, rubbing = geometry[0], geometry[3]
+    return np.flatnonzero((rubbing != 0) & (blade_dofs[:, 3] >= 0)).astype(np.int64)
+
+
+@njit(cache=True)
+def rub_directions(theta: float, q: np.ndarray, geometry: tuple, loads: np.ndarray, reads: np.ndarray) -> None:
+    """Each rubbing blade's rub force per newton of F_n and its penetration's gradient, into rows of loads and reads.
+
+    The force of :func:`rub_forces` is Σ_b F_n(δ_b) loads[b] and δ_b is linear in q along reads[b]
+    (∂δ/∂q at this q, the casing's with the opposite sign), so that ∂(force)/∂q ≈ Σ_b F_n'(δ_b)
+    loads[b] reads[b]ᵀ: the Jacobian of :func:`rub_force_jacobian` but for the turning of the
+    directions with θZ and the softening's own dependence on the bending coordinates. Rows of
+    blades that cannot rub are zero.
+    """
+    blade_dofs, blade_start, blade_modes, rubbing, real, tip, k_axial_force, ecc = geometry
+    loads[:, :] = 0.0
+    reads[:, :] = 0.0
+    for b in range(blade_start.size):
+        dofs = blade_dofs[b]
+        if dofs[3] < 0 or rubbing[b] == 0:
+            continue
+        twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
+        rel_x = q[dofs[0]] - q[dofs[3]] + ecc[b, 0]
+        rel_y = q[dofs[1]] - q[dofs[4]] + ecc[b, 1]
+        start, n = blade_start[b], blade_modes[b]
+        c, s, _ = _tip_penetration(theta, q, start, n, real[b], tip[b], twist, rel_x, rel_y)
+        mu = real[b, FRICTION]
+        load, read = loads[b], reads[b]
+        load[dofs[0]], load[dofs[1]] = -c + mu * s, -s - mu * c
+        load[dofs[3]], load[dofs[4]] = c - mu * s, s + mu * c
+        read[dofs[0]], read[dofs[1]], read[dofs[3]], read[dofs[4]] = c, s, -c, -s
+        if dofs[2] >= 0:
+            load[dofs[2]] = -(real[b, ROOT_RADIUS] + real[b, LENGTH]) * mu
+            read[dofs[2]] = -rel_x * s + rel_y * c
+        vs = start + n
+        for j in range(n):
+            load[start + j] = -tip[b, j]
+            read[start + j] = tip[b, j]
+            axial = 0.0
+            for k in range(n):
+                axial += k_axial_force[b, j, k] * q[vs + k]
+            load[vs + j] = -mu * real[b, COS_STAGGER] * tip[b, j] + axial
+
+
+@njit(cache=True)
+def rub_slopes(speed: float, geometry: tuple, diagnostics: np.ndarray, blades: np.ndarray, slopes: np.ndarray) -> None:
+    """dF_n/dδ of the given blades at their penetrations in ``diagnostics`` (of the last :func:`rub_forces`), into
+    ``slopes`` in that order: for a blade out of contact, the slope where contact starts (δ → 0⁺: k_c)."""
+    real = geometry[4]
+    for r in range(blades.size):
+        b = blades[r]
+        delta = diagnostics[PENETRATION, b]
+        if delta > 0.0:
+            slopes[r] = normal_force_derivative_scalar(delta, real[b, LENGTH], real[b, ROOT_RADIUS],
+                                                       real[b, BENDING_STIFFNESS], real[b, MASS_PER_LENGTH],
+                                                       real[b, CASING_STIFFNESS], real[b, FRICTION], speed)
+        else:
+            slopes[r] = real[b, CASING_STIFFNESS]

@@ -17,7 +17,8 @@ from ..model.system import System
 from ..errors import ConfigError
 from ..units import RPM
 from .law import (BENDING_STIFFNESS, CASING_STIFFNESS, FRICTION, GAP, LENGTH, MASS_PER_LENGTH, PENETRATION,
-                  ROOT_RADIUS, RubGeometry, RubLaw, law_limit, rub_forces)
+                  ROOT_RADIUS, RubGeometry, RubLaw, law_limit, rub_directions, rub_forces, rub_slopes,
+                  rubbing_blades)
 
 
 class RubbingRotor:
@@ -223,6 +224,22 @@ class RubbingRotor:
         if self.geometry.blade_start.size:
             rub_forces(self.theta(t), self.speed_at(t), q, self.geometry.arrays(), f, self.last_contact)
         return f
+
+    def contact_directions(self, t: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each rubbing blade's force per newton of F_n and ∂δ/∂q, (rubbing blades, n) each (for Newton's step)."""
+        n_b = self.geometry.blade_start.size
+        loads, reads = np.zeros((n_b, self.n_dof)), np.zeros((n_b, self.n_dof))
+        rub_directions(self.theta(t), q, self.geometry.arrays(), loads, reads)
+        blades = rubbing_blades(self.geometry.arrays())
+        return loads[blades], reads[blades]
+
+    def contact_slopes(self, t: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """δ and dF_n/dδ of each rubbing blade at q (out of contact, the slope where contact starts: k_c)."""
+        self.contact_force(t, q, q)
+        blades = rubbing_blades(self.geometry.arrays())
+        slopes = np.zeros(blades.size)
+        rub_slopes(self.speed_at(t), self.geometry.arrays(), self.last_contact, blades, slopes)
+        return self.last_contact[PENETRATION, blades], slopes
 
     def static_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Start from the centrifugal static deflection: the θ-mean stiffness against the mean force."""

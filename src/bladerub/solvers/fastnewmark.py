@@ -31,12 +31,15 @@ from .harmonicresidual import SparseHarmonicResidual, residual_into
 from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
 from ..contact.law import rub_forces
 from .contactsolve import contact_set, contact_workspace, solve_on_contact
+from .contactnewton import CONTRACTION, newton_setup, newton_update, newton_workspace
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 # what advance counts into its ``stats``: steps, steps with contact, contact iterations, full solves,
 # rub force evaluations, blades found touching over those evaluations, solves restricted to the contact
-STEPS, CONTACT_STEPS, ITERATIONS, SOLVES, RUB_CALLS, TOUCHING_BLADES, CONTACT_SOLVES = range(7)
-N_STATS = 7
+# (Z's included), steps that switched to Newton's step on the penetrations and the iterations that took it
+(STEPS, CONTACT_STEPS, ITERATIONS, SOLVES, RUB_CALLS, TOUCHING_BLADES, CONTACT_SOLVES, NEWTON_STEPS,
+ NEWTON_ITERATIONS) = range(9)
+N_STATS = 9
 
 
 @njit(cache=True)
@@ -94,14 +97,18 @@ def _count_touching(diagnostics, stats):
 
 @njit(cache=True, fastmath=FAST)
 def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnostics, geometry, n_blades, solver, work,
-                     contact, contact_work, c_q, tol, max_iter, touching, stats):
+                     contact, contact_work, c_q, tol, max_iter, touching, stats, newton, contraction, last_change):
     """The contact force iterated at a constant speed: a = x_base + A⁻¹g, q = q_pred + c_q a, g = g(q).
 
     Until the force settles, only the contact DOFs (what the rub reads and loads) are followed,
-    by restricted solves; the settled force takes one full solve. Returns (converged, in contact).
+    by restricted solves; the settled force takes one full solve. Where a change of the force
+    exceeds ``contraction`` times the last (``last_change``: the one before this call, if any),
+    the iteration takes Newton's step on the penetrations from there on
+    (:mod:`bladerub.solvers.contactnewton`). Returns (converged, in contact).
     """
     dofs = contact[0]
     in_contact = touching
+    use_newton = False
     if touching:
         solve_on_contact(g, x_g, solver, work, contact, contact_work)
         stats[CONTACT_SOLVES] += 1
@@ -133,20 +140,34 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
         if touching:
             solve_on_contact(g, x_g, solver, work, contact, contact_work)
             stats[CONTACT_SOLVES] += 1
-            for c in dofs:
-                a[c] = x_base[c] + x_g[c]
         else:
             for c in dofs:
-                a[c] = x_base[c]
+                x_g[c] = 0.0
+        if not use_newton and change > contraction * last_change:
+            use_newton = True
+            newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, newton, dofs, True)
+            stats[NEWTON_STEPS] += 1
+            stats[CONTACT_SOLVES] += newton[12].size
+        last_change = change
+        if use_newton:
+            newton_update(a, x_base, x_g, omega, geometry, diagnostics, c_q, dofs, newton)
+            stats[NEWTON_ITERATIONS] += 1
+        else:
+            for c in dofs:
+                a[c] = x_base[c] + x_g[c]
     return False, in_contact
 
 
 @njit(cache=True, fastmath=FAST)
 def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, geometry, n_blades,
-                     basis, corr, correction, solver, work, c_q, c_v, tol, max_iter, touching, stats):
-    """Contact force and acceleration iterated together where the speed varies: returns (converged, in contact)."""
+                     basis, corr, correction, solver, work, c_q, c_v, tol, max_iter, touching, stats, newton,
+                     contraction, contact, contact_work, every_dof):
+    """Contact force and acceleration iterated together where the speed varies: returns (converged, in contact).
+
+    Newton's step on the penetrations as in _iterate_contact, on all DOFs, its Z from the frozen matrix."""
     n = a.size
     in_contact = touching
+    use_newton, last_change = False, np.inf
     if touching:
         solve(g, x_g, solver, work)
         stats[SOLVES] += 1
@@ -177,24 +198,39 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
             new = x_base[i] + x_g[i]
             step_change = max(step_change, abs(new - a[i]))
             top = max(top, abs(new))
-            a[i] = new
         if change <= tol * max(1.0, size) and step_change <= tol * top:
+            for i in range(n):
+                a[i] = x_base[i] + x_g[i]
             return True, in_contact
+        if not use_newton and change > contraction * last_change:
+            use_newton = True
+            newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, newton, every_dof, False)
+            stats[NEWTON_STEPS] += 1
+            stats[SOLVES] += newton[12].size
+        last_change = change
+        if use_newton:
+            newton_update(a, x_base, x_g, omega, geometry, diagnostics, c_q, every_dof, newton)
+            stats[NEWTON_ITERATIONS] += 1
+        else:
+            for i in range(n):
+                a[i] = x_base[i] + x_g[i]
     return False, in_contact
 
 
 @njit(cache=True, fastmath=FAST)
 def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, correction, solver, work,
-            geometry, n_blades, contact, contact_work, first_step, every, channels, out, stats):
+            geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
 
-    params = (dt, γ, β, tol, max_iter, limit); the speed follows ``profile`` (see ramp_state). The
+    params = (dt, γ, β, tol, max_iter, limit, contraction) (contraction: see _iterate_contact); the
+    speed follows ``profile`` (see ramp_state). The
     solver holds the effective matrix at the frozen speed and acceleration ``frozen`` = (Ω*, Ω̇*);
     where the speed varies, ``correction`` gives −(A(t) − A*) x and the step iterates the
     acceleration to the exact A(t) together with the contact force. DIVERGED as soon as q or v
     is not finite or some |q_i| exceeds ``limit``. ``stats`` (int64, N_STATS entries) counts the work done.
     """
     dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
+    contraction = params[6]
     n = q.size
     basis, coeff, corr = np.zeros(5), np.zeros(4), np.zeros(4)
     q_pred, v_pred = np.zeros(n), np.zeros(n)
@@ -205,6 +241,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
     c_v = gamma * dt
     varying = correction[1].size + correction[8][1].size > 0
     contact_dofs = contact[0]
+    every_dof = np.arange(n)
     for _ in range(n_steps):
         t = clock[0] + dt
         theta, omega, omega_dot = ramp_state(profile, t)
@@ -228,9 +265,10 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
         if varying:
             converged, in_contact = _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new,
                                                      diagnostics, geometry, n_blades, basis, corr, correction, solver,
-                                                     work, c_q, c_v, tol, max_iter, touching, stats)
+                                                     work, c_q, c_v, tol, max_iter, touching, stats, newton,
+                                                     contraction, contact, contact_work, every_dof)
         else:
-            converged, in_contact, first = True, touching, 0
+            converged, in_contact, first, last_change = True, touching, 0, np.inf
             if not touching:
                 # the first iteration of a step that starts out of contact, written out here: most steps
                 # end with it, and as a call (its arguments, some sixty arrays) it cost 0.9 µs of a 6 µs step
@@ -251,10 +289,12 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
                         for i in range(n):
                             a[i] = x_base[i] + x_g[i]
                         touching = False
+                    last_change = size
             if touching:
                 converged, in_contact = _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new,
                                                          diagnostics, geometry, n_blades, solver, work, contact,
-                                                         contact_work, c_q, tol, max_iter - first, True, stats)
+                                                         contact_work, c_q, tol, max_iter - first, True, stats,
+                                                         newton, contraction, last_change)
         stats[STEPS] += 1
         if in_contact:
             stats[CONTACT_STEPS] += 1
@@ -292,15 +332,16 @@ class CompiledNewmark:
 
     ``terms``: (index into (1, Ω, Ω², Ω̇), D, K, f) each, D and K of shape (5, n, n) on the
     harmonic basis in θ (None for absent); ``profile``: (Ω₀, α, t_s, t_r) of :func:`ramp_state`;
-    ``hubs`` and ``leaves``: the structure for :func:`~bladerub.solvers.hubsolve.hub_leaf_solver`.
-    The solver is factorised at a frozen speed (:meth:`freeze`); with a varying speed each step
+    ``hubs`` and ``leaves``: the structure for :func:`~bladerub.solvers.hubsolve.hub_leaf_solver`;
+    ``contraction``: where the contact iteration turns to Newton's step (np.inf: never; see
+    :mod:`bladerub.solvers.contactnewton`). The solver is factorised at a frozen speed (:meth:`freeze`); with a varying speed each step
     iterates to the exact matrices. Raises :class:`bladerub.solvers.hubsolve.StructureError` if the
     matrices lack the hub-leaf structure.
     """
 
     def __init__(self, mass_h, terms, profile, hubs, leaves, geometry: tuple, n_blades: int, dt: float,
                  gamma: float = 0.5, beta: float = 0.25, tol: float = 1e-10, max_iter: int = 50,
-                 limit: float = np.inf):
+                 limit: float = np.inf, contraction: float = CONTRACTION):
         self.mass_h, self.terms, self.hubs, self.leaves = mass_h, terms, hubs, leaves
         self.profile = np.asarray(profile, dtype=float)
         self.residual = SparseHarmonicResidual.from_terms(terms)
@@ -308,7 +349,7 @@ class CompiledNewmark:
         varying = [(p, d, k, None) for p, d, k, _ in terms if p > 0] if self.profile[1] != 0.0 else []
         self.correction = SparseHarmonicResidual.from_terms(varying or [(0, None, None, np.zeros((5, mass_h.shape[1])))])
         self.geometry, self.n_blades = geometry, n_blades
-        self.params = np.array([dt, gamma, beta, tol, max_iter, limit], dtype=float)
+        self.params = np.array([dt, gamma, beta, tol, max_iter, limit, contraction], dtype=float)
         self.dt, self.gamma, self.beta = dt, gamma, beta
         self.stats = np.zeros(N_STATS, dtype=np.int64)
         self.freeze(self.profile[0], 0.0)
@@ -326,9 +367,11 @@ class CompiledNewmark:
         self.work = workspace(self.solver)
         self.contact = contact_set(self.solver, contact_dofs(self.geometry))
         self.contact_work = contact_workspace(self.contact)
+        self.newton = newton_workspace(self.geometry, self.mass_h.shape[1])
         self.frozen = np.array([speed, acceleration])
 
     def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray) -> int:
         return advance(q, v, a, clock, step, n_steps, self.params, self.profile, self.frozen, self.residual.arrays(),
                        self.correction.arrays(), self.solver.arrays(), self.work, self.geometry, self.n_blades,
-                       self.contact.arrays(), self.contact_work, recording.first_step, recording.every, recording.sparse_rows(), out, self.stats)
+                       self.contact.arrays(), self.contact_work, self.newton, recording.first_step, recording.every,
+                       recording.sparse_rows(), out, self.stats)

@@ -4,7 +4,8 @@ The integrator knows nothing of rotors: it asks a system for its matrices and it
 at a time, and for the state-dependent (contact) force g. Each step solves for the new
 acceleration with the matrices at t_{n+1}; g is iterated to convergence at fixed matrices
 (fixed-point iteration, which contracts whenever the contact stiffness is small beside the
-step's effective stiffness M/(β dt²)). γ = 1/2, β = 1/4 is the average-acceleration rule.
+step's effective stiffness M/(β dt²); where it does not, and the system gives the directions of
+its contact force, by Newton's step on the penetrations). γ = 1/2, β = 1/4 is the average-acceleration rule.
 """
 
 from __future__ import annotations
@@ -17,6 +18,10 @@ import scipy.linalg
 
 from ..errors import ContactIterationError, Diverged, IntegrationError  # noqa: F401  (raised here)
 
+# the fixed point's change of the contact force over its last change beyond which the iteration
+# takes Newton's step on the penetrations (the compiled loop's too: bladerub.solvers.contactnewton)
+CONTRACTION = 0.5
+
 
 class TimeVaryingSystem(Protocol):
     n_dof: int
@@ -26,6 +31,12 @@ class TimeVaryingSystem(Protocol):
     def force(self, t: float) -> np.ndarray: ...
 
     def contact_force(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray: ...
+
+    # optional, for Newton's step (see bladerub.solvers.contactnewton): the contact force is
+    # Σ_b F_b(δ_b) loads[b], δ_b linear in q along reads[b]; contact_slopes gives each δ_b and dF_b/dδ_b
+    # (out of contact, the slope where contact starts)
+    # def contact_directions(self, t, q) -> tuple[np.ndarray, np.ndarray]: (loads, reads), (blades, n) each
+    # def contact_slopes(self, t, q) -> tuple[np.ndarray, np.ndarray]: (penetrations, slopes), (blades,) each
 
     def step_operator(self, t: float, q: np.ndarray, v: np.ndarray, c_d: float, c_k: float):
         """(M + c_d D + c_k K, f - D v - K q) at t; a system may form these faster than from matrices()."""
@@ -56,22 +67,46 @@ def initial_state(system: TimeVaryingSystem, t0: float, q0: np.ndarray, v0: np.n
 
 
 def newmark_step(system: TimeVaryingSystem, state: NewmarkState, dt: float, gamma: float = 0.5,
-                 beta: float = 0.25, tol: float = 1e-10, max_iter: int = 50) -> NewmarkState:
+                 beta: float = 0.25, tol: float = 1e-10, max_iter: int = 50,
+                 contraction: float = CONTRACTION) -> NewmarkState:
+    """One step. Where a change of the contact force exceeds ``contraction`` times the one before and the
+    system gives its contact's directions, the iteration takes Newton's step on the penetrations from
+    there on (:mod:`bladerub.solvers.contactnewton`; np.inf: the fixed point throughout)."""
     t = state.t + dt
+    c_q, c_v = beta * dt**2, gamma * dt
     q_pred = state.q + dt * state.v + dt**2 * (0.5 - beta) * state.a
     v_pred = state.v + dt * (1.0 - gamma) * state.a
-    lhs, base = system.step_operator(t, q_pred, v_pred, gamma * dt, beta * dt**2)
+    lhs, base = system.step_operator(t, q_pred, v_pred, c_v, c_q)
     lu = scipy.linalg.lu_factor(lhs, check_finite=False)
     g = system.contact_force(t, q_pred, v_pred)
+    a = scipy.linalg.lu_solve(lu, base + g, check_finite=False)
+    last_change, newton = np.inf, None
     for _ in range(max_iter):
-        a = scipy.linalg.lu_solve(lu, base + g, check_finite=False)
-        q = q_pred + beta * dt**2 * a
-        v = v_pred + gamma * dt * a
+        q = q_pred + c_q * a
+        v = v_pred + c_v * a
         g_new = system.contact_force(t, q, v)
         change = np.abs(g_new - g).max()
         g = g_new
         if change <= tol * max(1.0, np.abs(g).max()):
             break
+        fixed_point = scipy.linalg.lu_solve(lu, base + g, check_finite=False)
+        if newton is None and change > contraction * last_change and hasattr(system, "contact_directions"):
+            loads, reads = system.contact_directions(t, q)          # (blades, n) each
+            z = scipy.linalg.lu_solve(lu, loads.T, check_finite=False)
+            newton = (z, reads, c_q * reads @ z)
+        last_change = change
+        if newton is None:
+            a = fixed_point
+        else:
+            z, reads, compliance = newton
+            change = c_q * reads @ (fixed_point - a)
+            penetrations, slopes = system.contact_slopes(t, q)
+            # a blade out of contact that the fixed point's step would take in: the law's start, F ≈ k_c δ'
+            active = (penetrations > 0.0) | (penetrations + change > 0.0)
+            offsets = np.where(active & (penetrations <= 0.0), slopes * penetrations, 0.0)
+            slopes = np.where(active, slopes, 0.0)
+            step = np.linalg.solve(np.eye(slopes.size) - compliance * slopes, change + compliance @ offsets)
+            a = fixed_point + z @ (slopes * step + offsets)
     else:
         raise ContactIterationError(f"the contact force did not converge in {max_iter} iterations at t = {t:.6g} s "
                                     f"(step {state.step + 1})", state.step + 1, t)

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fastnewmark import CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, RUB_CALLS, SOLVES, STEPS, TOUCHING_BLADES
+from .fastnewmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RUB_CALLS, SOLVES,
+                          STEPS, TOUCHING_BLADES)
 
 
 @dataclass(frozen=True)
@@ -132,6 +133,21 @@ def rub_cost(geometry: tuple, n_blades_touching: float) -> Cost:
     return Cost.of(penetration + force, 8.0 * values, n)
 
 
+def newton_cost(stepper, setups: float, iterations: float) -> Cost:
+    """Newton's step on the penetrations (its solves are counted with the others): the directions and C = c_q Wᵀ Z
+    at each switch, e, the slopes, (I − C D) s = e + C o and the update at each iteration, over the m rubbing blades
+    and the k contact DOFs."""
+    m = float(stepper.newton[12].size)
+    k = float(stepper.contact.dofs.size)
+    modes = stepper.geometry[2]
+    n = float(np.mean(modes)) if modes.size else 1.0
+    setup = (Cost.of(m * (2.0 * n * n + 12.0 * n + 30.0), 8.0 * m * n * n, n)
+             + Cost.of(2.0 * m * m * k, 16.0 * m * m * k, k))
+    iteration = (Cost.of(4.0 * m * k, 16.0 * m * k, k) + Cost.of(m * 40.0, 0.0, 1.0)
+                 + Cost.of(2.0 / 3.0 * m**3 + 4.0 * m * m, 0.0, max(m, 1.0)))
+    return setups * setup + iterations * iteration
+
+
 def step_cost(stepper, stats: np.ndarray) -> dict:
     """Flops and bytes per step, by part, over the steps that ``stats`` counted; ``lengths``: (flops,
     inner loop length) pairs of the whole step."""
@@ -147,6 +163,7 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
         "solves": (stats[SOLVES] / steps) * solve_cost(solver),
         "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact),
         "rub": rub_calls * rub_cost(stepper.geometry, touching),
+        "newton": newton_cost(stepper, stats[NEWTON_STEPS] / steps, stats[NEWTON_ITERATIONS] / steps),
         # predictor, the update and convergence test of each iteration (on the contact DOFs), the final update
         "updates": Cost.of(7.0 * n + 6.0 * n, 0.0, n) + Cost.of(iterations * 6.0 * stepper.contact.dofs.size, 0.0,
                                                                 max(stepper.contact.dofs.size, 1)),
@@ -161,6 +178,7 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
         "iterations_per_contact_step": (stats[ITERATIONS] - steps) / max(int(stats[CONTACT_STEPS]), 1) + 1.0,
         "solves_per_step": stats[SOLVES] / steps,
         "contact_solves_per_step": stats[CONTACT_SOLVES] / steps,
+        "newton_step_fraction": stats[NEWTON_STEPS] / steps,
         "solve_flops": solve_cost(solver).flops,
         "lengths": total.lengths,
     }
