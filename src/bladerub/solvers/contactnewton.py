@@ -21,8 +21,8 @@ the root, from where the tangents of a softening law climb to it without oversho
 U, W and so Z and C are taken once, where the iteration switches (the directions turn only with
 the disk's twist and the tip's motion, slowly); D is taken at every iterate. The fixed point is
 left for Newton where a change of the force is more than CONTRACTION times the one before it: at
-the rig's stiffness the fixed point contracts some thousandfold an iteration and Newton is never
-called; where it is, both iterations stop by the same test on the force. The reference integrator
+the rig's stiffness the fixed point contracts faster and Newton is never called; where it is, both iterations stop by the same test on the force, or where Newton's
+iterates have stalled at the force's rounding (STALLED). The reference integrator
 (:func:`bladerub.solvers.newmark.newmark_step`) takes the same steps in NumPy.
 """
 
@@ -34,7 +34,7 @@ from ..contact.law import PENETRATION, rub_directions, rub_slopes, rubbing_blade
 from ..jit import njit
 from .contactsolve import solve_on_contact
 from .hubsolve import FAST, solve
-from .newmark import CONTRACTION  # noqa: F401  (the switch is the reference integrator's)
+from .newmark import CONTRACTION, STALLED  # noqa: F401  (the reference integrator's switch and stall)
 
 
 def newton_workspace(geometry: tuple, n: int) -> tuple:

@@ -31,7 +31,7 @@ from .harmonicresidual import SparseHarmonicResidual, residual_into
 from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
 from ..contact.law import rub_forces
 from .contactsolve import contact_set, contact_workspace, solve_on_contact
-from .contactnewton import CONTRACTION, newton_setup, newton_update, newton_workspace
+from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 # what advance counts into its ``stats``: steps, steps with contact, contact iterations, full solves,
@@ -127,7 +127,8 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
             change = max(change, abs(g_new[c] - g[c]))
             size = max(size, abs(g_new[c]))
             g[c] = g_new[c]
-        if change <= tol * max(1.0, size):
+        if change <= tol * max(1.0, size) or (use_newton and STALLED * max(1.0, size) >= change
+                                               > contraction * last_change):
             if touching:
                 solve(g, x_g, solver, work)
                 stats[SOLVES] += 1
@@ -198,7 +199,9 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
             new = x_base[i] + x_g[i]
             step_change = max(step_change, abs(new - a[i]))
             top = max(top, abs(new))
-        if change <= tol * max(1.0, size) and step_change <= tol * top:
+        settled = change <= tol * max(1.0, size) or (use_newton and STALLED * max(1.0, size) >= change
+                                                     > contraction * last_change)
+        if settled and step_change <= tol * top:
             for i in range(n):
                 a[i] = x_base[i] + x_g[i]
             return True, in_contact
