@@ -115,14 +115,18 @@ class RubGeometry:
 
 
 @njit(cache=True)
-def _tip_penetration(theta, q, start, n, real, tip, twist, rel_x, rel_y):
-    """cos ϑ, sin ϑ and δ of one blade (Eqs. 21-22), ϑ = θ + α + θZ."""
+def _tip_penetration(theta, q, dofs, eccentricity, start, n, real, tip):
+    """cos ϑ, sin ϑ, δ and the disk's offset from its casing (rel_x, rel_y) of one blade (Eqs. 21-22),
+    ϑ = θ + α + θZ."""
+    twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
+    rel_x = q[dofs[0]] - q[dofs[3]] + eccentricity[0]
+    rel_y = q[dofs[1]] - q[dofs[4]] + eccentricity[1]
     u_tip = 0.0
     for j in range(n):
         u_tip += tip[j] * q[start + j]
     angle = theta + real[ANGLE] + twist
     c, s = np.cos(angle), np.sin(angle)
-    return c, s, rel_x * c + rel_y * s + u_tip - real[GAP]
+    return c, s, rel_x * c + rel_y * s + u_tip - real[GAP], rel_x, rel_y
 
 
 @njit(cache=True)
@@ -140,11 +144,8 @@ def rub_forces(theta: float, speed: float, q: np.ndarray, geometry: tuple, force
         dofs = blade_dofs[b]
         if dofs[3] < 0:   # a stage without a casing: nothing to touch
             continue
-        twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
-        rel_x = q[dofs[0]] - q[dofs[3]] + ecc[b, 0]
-        rel_y = q[dofs[1]] - q[dofs[4]] + ecc[b, 1]
         start, n = blade_start[b], blade_modes[b]
-        c, s, delta = _tip_penetration(theta, q, start, n, real[b], tip[b], twist, rel_x, rel_y)
+        c, s, delta, _, _ = _tip_penetration(theta, q, dofs, ecc[b], start, n, real[b], tip[b])
         diagnostics[PENETRATION, b] = delta
         if rubbing[b] == 0 or not delta > 0.0:
             continue
@@ -206,11 +207,8 @@ def rub_force_jacobian(theta: float, speed: float, q: np.ndarray, geometry: tupl
         dofs = blade_dofs[b]
         if dofs[3] < 0:
             continue
-        twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
-        rel_x = q[dofs[0]] - q[dofs[3]] + ecc[b, 0]
-        rel_y = q[dofs[1]] - q[dofs[4]] + ecc[b, 1]
         start, n = blade_start[b], blade_modes[b]
-        c, s, delta = _tip_penetration(theta, q, start, n, real[b], tip[b], twist, rel_x, rel_y)
+        c, s, delta, rel_x, rel_y = _tip_penetration(theta, q, dofs, ecc[b], start, n, real[b], tip[b])
         if rubbing[b] == 0 or not delta > 0.0:
             continue
         args = (real[b, LENGTH], real[b, ROOT_RADIUS], real[b, BENDING_STIFFNESS], real[b, MASS_PER_LENGTH],
@@ -290,11 +288,8 @@ def rub_directions(theta: float, q: np.ndarray, geometry: tuple, loads: np.ndarr
         dofs = blade_dofs[b]
         if dofs[3] < 0 or rubbing[b] == 0:
             continue
-        twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
-        rel_x = q[dofs[0]] - q[dofs[3]] + ecc[b, 0]
-        rel_y = q[dofs[1]] - q[dofs[4]] + ecc[b, 1]
         start, n = blade_start[b], blade_modes[b]
-        c, s, _ = _tip_penetration(theta, q, start, n, real[b], tip[b], twist, rel_x, rel_y)
+        c, s, _, rel_x, rel_y = _tip_penetration(theta, q, dofs, ecc[b], start, n, real[b], tip[b])
         mu = real[b, FRICTION]
         load, read = loads[b], reads[b]
         load[dofs[0]], load[dofs[1]] = -c + mu * s, -s - mu * c

@@ -33,7 +33,7 @@ import numpy as np
 from ..contact.law import PENETRATION, rub_directions, rub_slopes, rubbing_blades
 from ..jit import njit
 from .contactsolve import solve_on_contact
-from .hubsolve import FAST, solve
+from .hubsolve import FAST, lu_factor_in_place, lu_solve_in_place, solve
 from .newmark import CONTRACTION, STALLED  # noqa: F401  (the reference integrator's switch and stall)
 
 
@@ -112,30 +112,12 @@ def contact_model(delta, change, slope):
 
 @njit(cache=True, fastmath=FAST)
 def penetration_step(compliance, slopes, offsets, e, s, matrix, pivot, m):
-    """s = (I − C D)⁻¹ (e + C o) on the first m blades, D = diag(slopes), by Gaussian elimination with partial
-    pivoting."""
+    """s = (I − C D)⁻¹ (e + C o) on the first m blades, D = diag(slopes)."""
     for i in range(m):
         acc = e[i]
         for j in range(m):
             matrix[i, j] = (1.0 if i == j else 0.0) - compliance[i, j] * slopes[j]
             acc += compliance[i, j] * offsets[j]
         s[i] = acc
-    for k in range(m):
-        p = k
-        for i in range(k + 1, m):
-            if abs(matrix[i, k]) > abs(matrix[p, k]):
-                p = i
-        pivot[k] = p
-        if p != k:
-            for j in range(m):
-                matrix[k, j], matrix[p, j] = matrix[p, j], matrix[k, j]
-            s[k], s[p] = s[p], s[k]
-        for i in range(k + 1, m):
-            factor = matrix[i, k] / matrix[k, k]
-            for j in range(k + 1, m):
-                matrix[i, j] -= factor * matrix[k, j]
-            s[i] -= factor * s[k]
-    for i in range(m - 1, -1, -1):
-        for j in range(i + 1, m):
-            s[i] -= matrix[i, j] * s[j]
-        s[i] /= matrix[i, i]
+    lu_factor_in_place(matrix, pivot, m)
+    lu_solve_in_place(matrix, pivot, s, m)

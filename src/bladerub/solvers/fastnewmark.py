@@ -95,6 +95,27 @@ def _count_touching(diagnostics, stats):
             stats[TOUCHING_BLADES] += 1
 
 
+@njit(cache=True, inline="always")
+def _settled(change, size, tol, use_newton, last_change, contraction):
+    """The contact force has converged: its change within tol, or Newton's iterates stalled at its rounding."""
+    scale = max(1.0, size)
+    return change <= tol * scale or (use_newton and STALLED * scale >= change > contraction * last_change)
+
+
+@njit(cache=True, fastmath=FAST)
+def _newton_iterate(a, x_base, x_g, rows, restricted, first, theta, omega, q, geometry, diagnostics, c_q, solver,
+                    work, contact, contact_work, newton, stats):
+    """a on ``rows`` ← Newton's step from the fixed point's x_base + x_g, its Z first taken where ``first`` (by
+    solves restricted to the contact DOFs where ``restricted``). (A call of its own: the fixed point's steps,
+    almost all of them, stay in the loop.)"""
+    if first:
+        newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, newton, rows, restricted)
+        stats[NEWTON_STEPS] += 1
+        stats[CONTACT_SOLVES if restricted else SOLVES] += newton[12].size
+    newton_update(a, x_base, x_g, omega, geometry, diagnostics, c_q, rows, newton)
+    stats[NEWTON_ITERATIONS] += 1
+
+
 @njit(cache=True, fastmath=FAST)
 def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnostics, geometry, n_blades, solver, work,
                      contact, contact_work, c_q, tol, max_iter, touching, stats, newton, contraction, last_change):
@@ -127,8 +148,7 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
             change = max(change, abs(g_new[c] - g[c]))
             size = max(size, abs(g_new[c]))
             g[c] = g_new[c]
-        if change <= tol * max(1.0, size) or (use_newton and STALLED * max(1.0, size) >= change
-                                               > contraction * last_change):
+        if _settled(change, size, tol, use_newton, last_change, contraction):
             if touching:
                 solve(g, x_g, solver, work)
                 stats[SOLVES] += 1
@@ -144,18 +164,14 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
         else:
             for c in dofs:
                 x_g[c] = 0.0
-        if not use_newton and change > contraction * last_change:
+        if use_newton or change > contraction * last_change:
+            _newton_iterate(a, x_base, x_g, dofs, True, not use_newton, theta, omega, q, geometry, diagnostics, c_q,
+                            solver, work, contact, contact_work, newton, stats)
             use_newton = True
-            newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, newton, dofs, True)
-            stats[NEWTON_STEPS] += 1
-            stats[CONTACT_SOLVES] += newton[12].size
-        last_change = change
-        if use_newton:
-            newton_update(a, x_base, x_g, omega, geometry, diagnostics, c_q, dofs, newton)
-            stats[NEWTON_ITERATIONS] += 1
         else:
             for c in dofs:
                 a[c] = x_base[c] + x_g[c]
+        last_change = change
     return False, in_contact
 
 
@@ -199,24 +215,18 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
             new = x_base[i] + x_g[i]
             step_change = max(step_change, abs(new - a[i]))
             top = max(top, abs(new))
-        settled = change <= tol * max(1.0, size) or (use_newton and STALLED * max(1.0, size) >= change
-                                                     > contraction * last_change)
-        if settled and step_change <= tol * top:
+        if _settled(change, size, tol, use_newton, last_change, contraction) and step_change <= tol * top:
             for i in range(n):
                 a[i] = x_base[i] + x_g[i]
             return True, in_contact
-        if not use_newton and change > contraction * last_change:
+        if use_newton or change > contraction * last_change:
+            _newton_iterate(a, x_base, x_g, every_dof, False, not use_newton, theta, omega, q, geometry, diagnostics,
+                            c_q, solver, work, contact, contact_work, newton, stats)
             use_newton = True
-            newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, newton, every_dof, False)
-            stats[NEWTON_STEPS] += 1
-            stats[SOLVES] += newton[12].size
-        last_change = change
-        if use_newton:
-            newton_update(a, x_base, x_g, omega, geometry, diagnostics, c_q, every_dof, newton)
-            stats[NEWTON_ITERATIONS] += 1
         else:
             for i in range(n):
                 a[i] = x_base[i] + x_g[i]
+        last_change = change
     return False, in_contact
 
 

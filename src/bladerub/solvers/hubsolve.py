@@ -358,20 +358,41 @@ def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
                 for k in range(lo, hi):
                     s += delta[i, k] * hub_block[k, j]
                 lu[i, j] = s
-    # LU with partial pivoting, in place
-    for k in range(n_h):
+    lu_factor_in_place(lu, pivot, n_h)
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def lu_factor_in_place(lu, pivot, n):
+    """The LU factors of lu[:n, :n] with partial pivoting, in place (L's multipliers below the diagonal)."""
+    for k in range(n):
         p = k
-        for i in range(k + 1, n_h):
+        for i in range(k + 1, n):
             if abs(lu[i, k]) > abs(lu[p, k]):
                 p = i
         pivot[k] = p
         if p != k:
-            for j in range(n_h):
+            for j in range(n):
                 lu[k, j], lu[p, j] = lu[p, j], lu[k, j]
-        for i in range(k + 1, n_h):
+        for i in range(k + 1, n):
             lu[i, k] /= lu[k, k]
-            for j in range(k + 1, n_h):
+            for j in range(k + 1, n):
                 lu[i, j] -= lu[i, k] * lu[k, j]
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def lu_solve_in_place(lu, pivot, s, n):
+    """s = A⁻¹ s on the first n entries, for the factors of :func:`lu_factor_in_place`."""
+    for k in range(n):
+        p = pivot[k]
+        if p != k:
+            s[k], s[p] = s[p], s[k]
+    for i in range(n):
+        for j in range(i):
+            s[i] -= lu[i, j] * s[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            s[i] -= lu[i, j] * s[j]
+        s[i] /= lu[i, i]
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
@@ -385,17 +406,7 @@ def woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s):
             for j in range(lo, hi):
                 acc += delta[i, j] * x_hub[j]
             s[i] = acc
-    for k in range(n_h):
-        p = pivot[k]
-        if p != k:
-            s[k], s[p] = s[p], s[k]
-    for i in range(n_h):
-        for j in range(i):
-            s[i] -= lu[i, j] * s[j]
-    for i in range(n_h - 1, -1, -1):
-        for j in range(i + 1, n_h):
-            s[i] -= lu[i, j] * s[j]
-        s[i] /= lu[i, i]
+    lu_solve_in_place(lu, pivot, s, n_h)
 
 
 @njit(cache=True, fastmath=FAST)
