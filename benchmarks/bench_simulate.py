@@ -55,7 +55,7 @@ from numba import njit  # noqa: E402
 
 from bladerub.model.system import System, load_system, refined_shaft  # noqa: E402
 from bladerub.store import presets  # noqa: E402
-from bladerub.solvers.hubsolve import FAST, dense_matvec  # noqa: E402
+from bladerub.solvers.densekernels import FAST, dense_matvec  # noqa: E402
 from bladerub.solvers.newmark import initial_state  # noqa: E402
 from bladerub.solvers.stepcost import step_cost  # noqa: E402
 from bladerub.model.case import BUILTIN_CASES, RunOptions, load_case  # noqa: E402

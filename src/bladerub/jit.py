@@ -17,8 +17,9 @@ from pathlib import Path
 import numba
 from numba import njit  # noqa: F401  (re-exported: the kernel modules take it from here)
 
-KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/hubsolve.py", "solvers/contactsolve.py",
-                  "solvers/contactnewton.py", "solvers/harmonicresidual.py", "solvers/fastnewmark.py")
+KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/densekernels.py", "solvers/hubsolve.py",
+                  "solvers/contactsolve.py", "solvers/contactnewton.py", "solvers/harmonicresidual.py",
+                  "solvers/fastnewmark.py")
 
 
 def kernel_cache_dir() -> Path:

@@ -33,7 +33,8 @@ import numpy as np
 from ..contact.law import PENETRATION, rub_directions, rub_slopes, rubbing_blades
 from ..jit import njit
 from .contactsolve import solve_on_contact
-from .hubsolve import FAST, lu_factor_in_place, lu_solve_in_place, solve
+from .densekernels import FAST, lu_factor_in_place, lu_solve_in_place
+from .hubsolve import solve
 from .newmark import CONTRACTION, STALLED  # noqa: F401  (the reference integrator's switch and stall)
 
 

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..jit import njit
-from .hubsolve import FAST, HubLeafSolver, core_solve, dense_matvec, woodbury_weights
+from .densekernels import FAST, core_solve, dense_matvec
+from .hubsolve import HubLeafSolver, woodbury_weights
 
 
 @dataclass(frozen=True)

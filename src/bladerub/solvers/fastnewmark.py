@@ -28,7 +28,8 @@ import scipy.sparse
 from ..jit import njit
 
 from .harmonicresidual import SparseHarmonicResidual, residual_into
-from .hubsolve import FAST, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
+from .densekernels import FAST
+from .hubsolve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
 from ..contact.law import rub_forces
 from .contactsolve import contact_set, contact_workspace, solve_on_contact
 from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace

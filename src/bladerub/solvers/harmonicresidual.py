@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..jit import njit
-from .hubsolve import FAST
+from .densekernels import FAST
 
 
 def _runs(indices: np.ndarray, max_gap: int) -> list[tuple[int, int]]:
