@@ -88,12 +88,34 @@ def _record(row, q, v, a, channels, diagnostics):
             k += 1
 
 
+@njit(cache=True, inline="always")
+def _rub_counted(theta, omega, q, geometry, force, diagnostics, n_blades, stats):
+    """The rub force at q into ``force`` (left alone without blades), its touching blades counted: whether any
+    touches."""
+    if n_blades == 0:
+        return False
+    touching = rub_forces(theta, omega, q, geometry, force, diagnostics)
+    _count_touching(diagnostics, stats)
+    return touching
+
+
 @njit(cache=True)
 def _count_touching(diagnostics, stats):
     stats[RUB_CALLS] += 1
     for b in range(diagnostics.shape[1]):
         if diagnostics[1, b] > 0.0:
             stats[TOUCHING_BLADES] += 1
+
+
+@njit(cache=True, inline="always")
+def _take_force(g, g_new, rows):
+    """g ← g_new on ``rows``; returns the force's largest change and largest value there."""
+    change, size = 0.0, 0.0
+    for c in rows:
+        change = max(change, abs(g_new[c] - g[c]))
+        size = max(size, abs(g_new[c]))
+        g[c] = g_new[c]
+    return change, size
 
 
 @njit(cache=True, inline="always")
@@ -139,16 +161,10 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     for _it in range(max_iter):
         for c in dofs:
             q[c] = q_pred[c] + c_q * a[c]
-        touching = rub_forces(theta, omega, q, geometry, g_new, diagnostics) if n_blades > 0 else False
-        if n_blades > 0:
-            _count_touching(diagnostics, stats)
+        touching = _rub_counted(theta, omega, q, geometry, g_new, diagnostics, n_blades, stats)
         in_contact = in_contact or touching
         stats[ITERATIONS] += 1
-        change, size = 0.0, 0.0
-        for c in dofs:
-            change = max(change, abs(g_new[c] - g[c]))
-            size = max(size, abs(g_new[c]))
-            g[c] = g_new[c]
+        change, size = _take_force(g, g_new, dofs)
         if _settled(change, size, tol, use_newton, last_change, contraction):
             if touching:
                 solve(g, x_g, solver, work)
@@ -195,16 +211,10 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
         for i in range(n):
             q[i] = q_pred[i] + c_q * a[i]
             v[i] = v_pred[i] + c_v * a[i]
-        touching = rub_forces(theta, omega, q, geometry, g_new, diagnostics) if n_blades > 0 else False
-        if n_blades > 0:
-            _count_touching(diagnostics, stats)
+        touching = _rub_counted(theta, omega, q, geometry, g_new, diagnostics, n_blades, stats)
         in_contact = in_contact or touching
         stats[ITERATIONS] += 1
-        change, size = 0.0, 0.0
-        for i in range(n):
-            change = max(change, abs(g_new[i] - g[i]))
-            size = max(size, abs(g_new[i]))
-            g[i] = g_new[i]
+        change, size = _take_force(g, g_new, every_dof)
         # a = A*⁻¹ (rhs + g − (A(t) − A*) a): contact and speed mismatch in one fixed point
         residual_into(basis, corr, a, a, correction, e)
         for i in range(n):
