@@ -24,11 +24,10 @@ import numpy as np
 import scipy.sparse
 
 from ..model.assembly import RotorModel
-from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices,
-                               rotating_frame_variation, turned_modes, vibrating_modes)
-from ..solvers.modal import ModalBasis, nearest_eigenpairs, quadratic_eigenproblem
-from .mode_content import CONSTANT_SAMPLES, lateral_pairs
-from .modes import describe_modes
+from ..solvers.floquet import ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices, rotating_frame_variation
+from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, nearest_eigenpairs, quadratic_eigenproblem
+from .mode_content import CONSTANT_SAMPLES, fixed_frame_exponents, lateral_pairs, rotating_frame_content
+from .modes import describe_modes, mode_fields
 
 # the polynomial must give the assembled matrices at a fourth speed to this (relative to their largest entry)
 POLYNOMIAL_TOLERANCE = 1e-12
@@ -112,38 +111,45 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         # one of each conjugate pair: the other's turned mode is the conjugate of this one's
         upper = lam.imag >= 0.0
         found.append((i, speed, lam[upper], vectors[:, upper]))
-    turned = _turned_at_speeds(found, pairs, poly.mass_harmonics[0], count) if found else []
     frames = [None] * len(speeds)
-    for group, method, frozen_mass in ((turned, "rotating-frame", None), (frozen, "frozen", model.mass(0.0))):
-        if not group:
-            continue
-        batch = PeriodicModes(np.concatenate([g.exponent for _, g in group]),
-                              np.concatenate([g.periodic for _, g in group]),
-                              np.concatenate([np.full(len(g.exponent), g.speed) for _, g in group]))
-        table = describe_modes(model, batch, poly.mass_harmonics, frozen_mass)
-        ends = np.cumsum([len(g.exponent) for _, g in group])
-        for (i, _), stop, start in zip(group, ends, np.concatenate([[0], ends[:-1]])):
-            frames[i] = {"method": method, **{name: (values[:, start:stop] if name == "shapes" else values[start:stop])
-                                              for name, values in table.items()}}
+    if frozen:
+        batch = PeriodicModes(np.concatenate([g.exponent for _, g in frozen]),
+                              np.concatenate([g.periodic for _, g in frozen]),
+                              np.concatenate([np.full(len(g.exponent), g.speed) for _, g in frozen]))
+        _spread(frames, [i for i, _ in frozen], [len(g.exponent) for _, g in frozen], "frozen",
+                describe_modes(model, batch, poly.mass_harmonics, model.mass(0.0)))
+    if found:
+        _spread(frames, [f[0] for f in found], *_rotating_frame_table(model, poly, found, pairs, count))
     return frames
 
 
-def _turned_at_speeds(found: list, pairs: np.ndarray, mean_mass, count: int) -> list:
-    """(speed index, the ``count`` lowest vibrating modes in the model's coordinates) for each (index, speed,
-    λ, φ) found in the rotating frame with Im λ ≥ 0, all speeds turned at once (floquet.turned_modes).
+def _spread(frames: list, indices: list, sizes: list, method: str, table: dict) -> None:
+    """A table of many speeds' modes cut into each speed's frame."""
+    ends = np.cumsum(sizes)
+    for i, stop, start in zip(indices, ends, np.concatenate([[0], ends[:-1]]).astype(int)):
+        frames[i] = {"method": method, **{name: (values[:, start:stop] if name == "shapes" else values[start:stop])
+                                          for name, values in table.items()}}
 
-    A mode whose frequency in the fixed frame turns out negative is replaced by its conjugate, which
-    is what the conjugate eigenpair gives (its harmonics mirror): an eigenvalue with Im λ = 0 has none."""
+
+def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list, pairs: np.ndarray, count: int):
+    """For the (index, speed, λ, φ) found in the rotating frame with Im λ ≥ 0 at each speed: how many modes
+    each speed keeps, its ``count`` lowest vibrating ones as the model's coordinates see them
+    (mode_content.fixed_frame_exponents: a mode whose frequency comes out negative there is the
+    conjugate pair's, an eigenvalue with Im λ = 0 has none), and mode_table's arrays for all of them,
+    in closed form (no samples of P(θ))."""
     lam = np.concatenate([f[2] for f in found])
     speed = np.concatenate([np.full(len(f[2]), f[1]) for f in found])
     where = np.concatenate([np.full(len(f[2]), n) for n, f in enumerate(found)])
-    modes = turned_modes(lam, np.hstack([f[3] for f in found]), speed, pairs, CONSTANT_SAMPLES, mean_mass)
-    flip = (modes.exponent.imag < 0.0) & (lam.imag > 0.0)
-    exponent = np.where(flip, np.conj(modes.exponent), modes.exponent)
-    periodic = np.where(flip[:, None, None], np.conj(modes.periodic), modes.periodic)
-    out = []
-    for n, (i, s, _, _) in enumerate(found):
-        mine = where == n
-        kept = vibrating_modes(PeriodicModes(exponent[mine], periodic[mine], s))
-        out.append((i, PeriodicModes(kept.exponent[:count], kept.periodic[:count], s)))
-    return out
+    vectors = np.hstack([f[3] for f in found])
+    mean_mass = poly.mass_harmonics[0]
+    exponent, conjugated, harmonics, energies = fixed_frame_exponents(lam, vectors, speed, pairs, mean_mass)
+    keep = (exponent.imag > 0.0) & (-exponent.real < OVERDAMPED_RATIO * np.abs(exponent))
+    chosen = []
+    for n in range(len(found)):
+        mine = np.flatnonzero(keep & (where == n))
+        chosen.append(mine[np.argsort(np.abs(exponent[mine]), kind="stable")][:count])
+    take = np.concatenate(chosen)
+    content = rotating_frame_content(lam[take], vectors[:, take], speed[take], harmonics[:, :, take],
+                                     energies[:, take], model, poly.mass, mean_mass)
+    shapes = np.where(conjugated[take], np.conj(vectors[:, take]), vectors[:, take])
+    return [len(c) for c in chosen], "rotating-frame", mode_fields(model, exponent[take], speed[take], content, shapes)

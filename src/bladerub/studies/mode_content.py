@@ -195,3 +195,84 @@ def nodal_diameters(modes: PeriodicModes, model: RotorModel) -> np.ndarray:
         larger = total > energy
         best[larger], energy[larger] = np.argmax(strength, axis=0)[larger], total[larger]
     return best
+
+
+# ----------------------------------------------------------------------------- rotating frame, closed form
+def pair_harmonics(vectors: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """P(θ) = R(θ)φ's three harmonics (c₋₁, c₀, c₁), (3, n, m), for rotating-frame vectors φ (n, m).
+
+    A pair (a, b) turned by θ is e^{iθ}(a + ib)/2 (1, -i) + e^{-iθ}(a - ib)/2 (1, i); the DOFs
+    outside the pairs (axial, torsional, blades) keep harmonic 0."""
+    a, b = vectors[pairs[:, 0]], vectors[pairs[:, 1]]
+    out = np.zeros((3,) + vectors.shape, dtype=complex)
+    out[1] = vectors
+    out[1][pairs.ravel()] = 0.0
+    for h, sign in ((0, -1.0), (2, 1.0)):
+        z = 0.5 * (a + sign * 1j * b)
+        out[h][pairs[:, 0]] = z
+        out[h][pairs[:, 1]] = -sign * 1j * z
+    return out
+
+
+def harmonic_energies(harmonics: np.ndarray, weight) -> np.ndarray:
+    """Re(c_hᴴ W c_h) for each harmonic h and column (3, m), W sparse."""
+    n, m = harmonics.shape[1:]
+    flat = np.ascontiguousarray(harmonics.transpose(1, 0, 2).reshape(n, 3 * m))
+    weighted = (weight @ flat).reshape(n, 3, m).transpose(1, 0, 2)
+    return np.real(np.sum(np.conj(harmonics) * weighted, axis=1))
+
+
+def fixed_frame_exponents(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, pairs: np.ndarray, mean_mass):
+    """Rotating-frame eigenpairs (λ, φ) with Im λ ≥ 0 as exponents in the model's coordinates: λ + idΩ with
+    d the dominant (θ-mean-mass weighted) harmonic of R(θ)φ, conjugated where its frequency comes out
+    negative (what the conjugate eigenpair gives). Returns (exponent, conjugated, harmonics, their energies)."""
+    harmonics = pair_harmonics(vectors, pairs)
+    energies = harmonic_energies(harmonics, mean_mass)
+    # ties go to harmonic 0 first, then 1, then -1: the order of the sampled FFT's harmonics
+    dominant = np.array([0, 1, -1])[np.argmax(energies[[1, 2, 0]], axis=0)]
+    exponent = lam + 1j * dominant * speed
+    conjugated = (exponent.imag < 0.0) & (lam.imag > 0.0)
+    return np.where(conjugated, np.conj(exponent), exponent), conjugated, harmonics, energies
+
+
+def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, harmonics: np.ndarray,
+                           total: np.ndarray, model: RotorModel, rotating_mass, mean_mass) -> dict:
+    """What describe_modes takes from the samples of P(θ) = R(θ)φ, in closed form from φ and P's three
+    harmonics (rotating-frame eigenpairs (λ, φ), Im λ ≥ 0; ``harmonics`` and their θ-mean-mass energies
+    ``total`` from fixed_frame_exponents).
+
+    - the energy of a group of DOFs made of whole pairs (all that the shares sum) is the same at
+      every angle, φ_Gᴴ(M̃φ)_G with M̃ = RᵀM(θ)R the rotating-frame mass: Re(φ̄ ⊙ M̃φ) stands for
+      the per-DOF energy;
+    - rotating_hz is |λ|/2π (P seen in the rotating frame is φ, one harmonic); the frequencies the
+      shaft shows are |λ + ihΩ| of its harmonics h = -1, 0, 1;
+    - a pair's harmonic 1 whirls forward as a + ib, its harmonic -1 backward as a - ib;
+    - the blades (harmonic 0) move as φ at every angle: one sample tells their nodal diameters.
+    Conjugating a mode (fixed_frame_exponents) changes none of these; its shape is conjugated by the caller.
+    """
+    pairs = lateral_pairs(model)
+    shaft = model.dofs.part == "shaft"
+    energy = np.real(np.conj(vectors) * (rotating_mass @ vectors)).T
+    on_shaft = total
+    if not shaft.all():
+        on_shaft_only = scipy.sparse.diags(shaft.astype(float))
+        on_shaft = harmonic_energies(harmonics, on_shaft_only @ mean_mass @ on_shaft_only)
+    share = on_shaft.sum(axis=0) / total.sum(axis=0)
+    seen = np.abs(lam[None, :] + 1j * np.array([-1, 0, 1])[:, None] * speed[None, :]) / (2 * np.pi)   # (3, m)
+    strength = np.where(on_shaft >= STATIONARY_SHARE * on_shaft.sum(axis=0), on_shaft, -np.inf)
+    order = np.argsort(-strength, axis=0)
+    stationary = np.full((3, len(lam)), np.nan)
+    for i in range(len(lam)):
+        found = [float(f) for f in seen[order[:, i], i][np.isfinite(strength[order[:, i], i])]]
+        kept = [f for j, f in enumerate(found) if all(abs(f - g) > 1e-9 * f for g in found[:j])]
+        stationary[:len(kept), i] = kept
+    width = max(1, int(np.isfinite(stationary).sum(axis=0).max(initial=0)))
+    xy = pairs[0::2]   # the rows alternate the nodes' (X, Y) and (θX, θY)
+    forward = np.sum(np.abs(vectors[xy[:, 0]] + 1j * vectors[xy[:, 1]]) ** 2, axis=0)
+    backward = np.sum(np.abs(vectors[xy[:, 0]] - 1j * vectors[xy[:, 1]]) ** 2, axis=0)
+    net = np.sign(lam.imag + speed) * forward - np.sign(lam.imag - speed) * backward
+    norm = forward + backward
+    one_sample = PeriodicModes(lam, vectors.T[:, None, :], 0.0)
+    return {"energy": energy, "whirl_ratio": np.divide(net, norm, out=np.zeros_like(net), where=norm > 0),
+            "rotating_hz": np.abs(lam) / (2 * np.pi), "stationary_hz": stationary[:width].T, "shaft_share": share,
+            "nodal_diameter": nodal_diameters(one_sample, model)}

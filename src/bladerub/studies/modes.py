@@ -196,27 +196,36 @@ def mode_table(model: RotorModel, speed_rpm: float, theta: float = 0.0, count: i
 def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.ndarray,
                    frozen_mass: np.ndarray | None = None) -> dict:
     """mode_table's arrays (less the method) of modes found at one speed or, with ``modes.speed`` one per
-    mode, at many: what their energy, frame and blade content say. ``mass_harmonics``: M's θ-harmonics
-    (5, n, n), dense or a list of sparse matrices; ``frozen_mass``: M at the frozen angle (frozen modes)."""
-    lam = modes.exponent
-    speed = np.broadcast_to(modes.speed, lam.shape)
-    energy = per_dof_energy(modes, mass_harmonics, frozen_mass)
-    shares = energy_shares(model, energy)
-    families = classify(shares)
-    n_stages = len(model.system.stages)
-    ratios = whirl_ratios(modes, model)
+    mode, at many: what their energy, frame and blade content say, from P(θ)'s samples.
+    ``mass_harmonics``: M's θ-harmonics (5, n, n), dense or a list of sparse matrices; ``frozen_mass``:
+    M at the frozen angle (frozen modes)."""
     rotating_hz, stationary_hz, shaft_share = frame_frequencies(
         modes, model, frozen_mass if frozen_mass is not None else mass_harmonics[0])
-    stationary_hz[shaft_share < BLADE_ONLY_ROTOR_SHARE] = np.nan  # the shaft stays at rest
+    content = {"energy": per_dof_energy(modes, mass_harmonics, frozen_mass), "whirl_ratio": whirl_ratios(modes, model),
+               "rotating_hz": rotating_hz, "stationary_hz": stationary_hz, "shaft_share": shaft_share,
+               "nodal_diameter": nodal_diameters(modes, model)}
+    return mode_fields(model, modes.exponent, np.broadcast_to(modes.speed, modes.exponent.shape), content,
+                       modes.periodic[:, 0, :].T)
+
+
+def mode_fields(model: RotorModel, lam: np.ndarray, speed: np.ndarray, content: dict, shapes: np.ndarray) -> dict:
+    """mode_table's arrays (less the method) from each mode's exponent, speed, shape at θ = 0 (dof, mode) and
+    ``content``: its per-DOF energy (mode, DOF), whirl ratio, frame frequencies, the shaft's share and the
+    blades' nodal diameter (describe_modes from samples, mode_content.rotating_frame_content in closed form)."""
+    shares = energy_shares(model, content["energy"])
+    families = classify(shares)
+    n_stages = len(model.system.stages)
+    ratios = content["whirl_ratio"]
+    stationary_hz = np.array(content["stationary_hz"], dtype=float)
+    stationary_hz[content["shaft_share"] < BLADE_ONLY_ROTOR_SHARE] = np.nan  # the shaft stays at rest
     stationary_hz = stationary_hz[:, :max(1, int(np.isfinite(stationary_hz).sum(axis=1).max(initial=0)))]
-    diameters = nodal_diameters(modes, model)
     lateral = np.isin(families, LATERAL_FAMILIES) & (speed != 0.0)
     return {
         "exponent": lam,
         "frequency_hz": natural_frequency_hz(lam),
-        "rotating_hz": rotating_hz,
+        "rotating_hz": content["rotating_hz"],
         "stationary_hz": stationary_hz,
-        "nodal_diameter": np.where(["blade" in f for f in families], diameters, -1),
+        "nodal_diameter": np.where(["blade" in f for f in families], content["nodal_diameter"], -1),
         "damping_ratio": damping_ratio(lam),
         "stable": lam.real <= MARGINAL_GROWTH * np.abs(lam),
         "family": families,
@@ -226,7 +235,7 @@ def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.n
         "mode_stage": blade_stage(shares, families),
         "stage_blade_energy_share": np.array([shares[f"blade_stage_{k}"] for k in range(1, n_stages + 1)],
                                              dtype=float).reshape(n_stages, len(lam)).T,
-        "shapes": _normalised(modes.periodic[:, 0, :].T),
+        "shapes": _normalised(shapes),
     }
 
 
