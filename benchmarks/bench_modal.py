@@ -7,7 +7,8 @@ and disks with every element split into 4 to 6, 293 DOF), built here. For each, 
 ``--speeds`` speeds from 0 to ``--max-rpm`` with the ``--count`` lowest modes (method ``auto``)
 by ``solver="sparse"`` (campbell's default: shift-invert Arnoldi, only the modes asked for; the
 top-level figures), by ``solver="reduced"`` (a basis of the modes at rest, each speed checked, under
-``"reduced"``) and by ``solver="dense"`` (the whole eigenproblem at every speed, the reference),
+``"reduced"``), by ``solver="tracked"`` (each speed's modes followed from the last speed's, checked
+and counted, under ``"tracked"``) and by ``solver="dense"`` (the whole eigenproblem at every speed, the reference),
 measured in the same run, alternately (the fast ones twice in a row each time), best of ``--repeat``
 rounds by CPU time;
 ``max_frequency_difference`` is the largest relative difference of their sorted frequencies at
@@ -60,7 +61,7 @@ def sorted_frequencies(ds) -> np.ndarray:
 def solver_comparison(system: System, speeds: np.ndarray, count: int, repeat: int) -> dict:
     model = build_model(system)
     campbell(model, speeds[:3], count=count)   # warm caches
-    best = {"sparse": (np.inf, np.inf, None), "reduced": (np.inf, np.inf, None), "dense": (np.inf, np.inf, None)}
+    best = {solver: (np.inf, np.inf, None) for solver in ("sparse", "reduced", "tracked", "dense")}
     for _ in range(repeat):
         for solver in best:
             # the fast solvers twice in a row: the first diagram after another solver's was measured up
@@ -81,8 +82,8 @@ def solver_comparison(system: System, speeds: np.ndarray, count: int, repeat: in
                 "same_branches": bool(all(np.all(ds[v].values == ref[v].values) for v in ("family", "whirl", "nodal_diameter"))),
                 "methods_used": sorted(set(ds.method.values))}
 
-    # campbell's default (sparse) at the top level, the reduced solver beside it
-    return {**entry("sparse"), "dof": model.n_dof, "reduced": entry("reduced")}
+    # campbell's default (sparse) at the top level, the reduced and the tracked solvers beside it
+    return {**entry("sparse"), "dof": model.n_dof, "reduced": entry("reduced"), "tracked": entry("tracked")}
 def method_comparison(rig: System, speeds: np.ndarray, count: int) -> dict:
     anisotropic = dataclasses.replace(rig, bearings=tuple(dataclasses.replace(b, kyy=0.6 * b.kxx) for b in rig.bearings))
     runs = {"frozen": (rig, "frozen"), "rotating-frame": (rig, "rotating-frame"), "floquet": (rig, "floquet"),
@@ -121,7 +122,7 @@ def main(argv=None) -> int:
           f"(load average {result['load_average']:.2f}):")
     for name in ("rig", "bladeless_48"):
         e = result[name]
-        for solver in (e, e["reduced"]):
+        for solver in (e, e["reduced"], e["tracked"]):
             print(f"  {name:<14} {e['dof']:4d} DOF  {solver['solver']:<8} {solver['speeds_per_s']:7.1f} speeds/s, dense "
                   f"{solver['reference_speeds_per_s']:6.1f}:  {solver['speedup_wall']:5.1f}× wall, {solver['speedup_cpu']:5.1f}× CPU;"
                   f"  frequencies within {solver['max_frequency_difference']:.1e}, same branches: {solver['same_branches']}")

@@ -17,7 +17,7 @@ import pytest
 from bladerub.model.assembly import build_model
 from bladerub.model.serialise import system_to_dict
 from bladerub.model.system import System, load_system
-from bladerub.solvers import modal
+from bladerub.solvers import modal, tracking
 from bladerub.solvers.floquet import rotating_frame_variation
 from bladerub.solvers.modal import natural_frequency_hz, quadratic_eigenproblem
 from bladerub.studies.campbell import campbell
@@ -146,27 +146,35 @@ def dense_diagram(request):
     return model, campbell(model, BENCH_SPEEDS, count=14, solver="dense")
 
 
-@pytest.mark.parametrize("solver", ["sparse", "reduced"])
-def test_campbell_by_either_fast_solver_is_the_dense_one_branch_by_branch(dense_diagram, solver, monkeypatch):
-    """At the benchmark's 50 speeds (benchmarks/bench_modal.py), the default (sparse) and the reduced
-    solver: each branch's frequency within 1e-6 of the dense solve's, the same families, whirl and
-    nodal diameters in the same branches; the reduction answers every speed itself."""
+@pytest.mark.parametrize("solver", ["sparse", "reduced", "tracked"])
+def test_campbell_by_each_fast_solver_is_the_dense_one_branch_by_branch(dense_diagram, solver, monkeypatch):
+    """At the benchmark's 50 speeds (benchmarks/bench_modal.py), the default (sparse), the reduced and the
+    tracked solver: each branch's frequency within 1e-6 of the dense solve's (the sparse and reduced ones
+    within 1e-6 of the lowest frequency; the tracked one, whose check bounds each frequency relative to
+    itself, within 1e-6 of its own), the same families, whirl and nodal diameters in the same branches;
+    the reduction answers every speed itself, the tracked solver all but a few (the first, and where its
+    check sends one to the sparse solve)."""
     model, dense = dense_diagram
     answered = []
-    checked = modal.reduced_eigenpairs
+    checked, followed = modal.reduced_eigenpairs, tracking.followed_eigenpairs
 
-    def counting(*args, **kwargs):
-        found = checked(*args, **kwargs)
-        answered.append(found is not None)
-        return found
+    def counting(function):
+        def counted(*args, **kwargs):
+            found = function(*args, **kwargs)
+            answered.append(found is not None)
+            return found
+        return counted
 
-    monkeypatch.setattr(modal, "reduced_eigenpairs", counting)
+    monkeypatch.setattr(modal, "reduced_eigenpairs", counting(checked))
+    monkeypatch.setattr(tracking, "followed_eigenpairs", counting(followed))
     fast = campbell(model, BENCH_SPEEDS, count=14, **({} if solver == "sparse" else {"solver": solver}))
     assert fast.attrs["solver"] == solver
     if solver == "reduced":
         assert len(answered) == len(BENCH_SPEEDS) and all(answered)   # the reduction, not its fallback, answered
+    if solver == "tracked":
+        assert len(answered) == len(BENCH_SPEEDS) - 2 and sum(answered) >= len(BENCH_SPEEDS) - 5
     a, b = fast.frequency_hz.values, dense.frequency_hz.values
     assert np.all(np.isfinite(a))
-    assert np.abs(a - b).max() < 1e-6 * b.min()   # branch by branch
+    assert np.all(np.abs(a - b) < 1e-6 * (b if solver == "tracked" else b.min()))   # branch by branch
     for name in ("family", "whirl", "nodal_diameter"):   # the same branches, in the same order
         assert np.all(fast[name].values == dense[name].values), name

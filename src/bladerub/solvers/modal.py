@@ -5,7 +5,8 @@ reference), ``sparse`` (shift-invert Arnoldi, ARPACK through scipy.sparse.linalg
 sparse first-order pencil: only the eigenvalues nearest 0, as many as the question needs) and
 ``reduced`` (on a basis made once for many speeds, see below; the sparse solve takes over at a
 speed where a mode fails the check). The sparse one falls back to the dense one where it would
-cost more or does not converge.
+cost more or does not converge. A fourth, ``tracked`` (tracking.py), follows a Campbell diagram's
+modes from speed to speed; asked for one speed on its own, it is the sparse one.
 
 The reduction (ModalBasis). Once per model: the lowest ``size`` undamped modes at rest (K₀, M)
 and the static responses K₀⁻¹F to what the speed-dependent and non-proportional terms do to the
@@ -36,7 +37,7 @@ import scipy.sparse.linalg
 
 
 OVERDAMPED_RATIO = 0.99
-SOLVERS = ("sparse", "dense", "reduced")
+SOLVERS = ("sparse", "dense", "reduced", "tracked")
 # past this share of the 2n eigenvalues the dense solve is the cheaper one
 SPARSE_SHARE = 0.4
 # the shift used where K is singular (a free rigid-body motion): a point on the negative real axis,
@@ -85,7 +86,7 @@ def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndar
         if found is not None:
             lam, x = found
             return np.concatenate([lam, np.conj(lam)]), np.hstack([x, np.conj(x)])
-    if solver in ("sparse", "reduced") and (np.isfinite(radius) or count is not None):
+    if solver in ("sparse", "reduced", "tracked") and (np.isfinite(radius) or count is not None):
         found = _shift_invert(mass, damping, stiffness, radius, count, margin)
         if found is not None:
             return found
@@ -216,23 +217,37 @@ def modal_basis(mass: np.ndarray, stiffness: np.ndarray, size: int, loads: list[
     _, phi = scipy.linalg.eigh(k_sym, m_sym, subset_by_index=(0, min(size, n) - 1))
     columns = [phi]
     if len(loads):
-        try:
-            factor = scipy.linalg.cho_factor(k_sym)
-        except np.linalg.LinAlgError:   # a free rigid-body motion: shift by the mass
-            factor = scipy.linalg.cho_factor(k_sym + m_sym * max(1.0, np.trace(k_sym) / np.trace(m_sym)) * 1e-6)
-        static = scipy.linalg.cho_solve(factor, np.hstack(loads))
+        static = scipy.linalg.cho_solve(scipy.linalg.cho_factor(static_stiffness(k_sym, m_sym)), np.hstack(loads))
         # what the modes already hold is removed (M-orthogonally), the rest compressed by its SVD
         static = static - phi @ (phi.T @ (m_sym @ static))
         weight = np.sqrt(np.einsum("ij,ij->j", static, m_sym @ static))
         weight[weight == 0] = 1.0
         u, s, _ = np.linalg.svd(static / weight, full_matrices=False)
         columns.append(u[:, s > DIRECTION_CUTOFF * s.max(initial=0.0)] if s.size and s.max() > 0 else u[:, :0])
-    basis = np.hstack(columns)
-    gram = basis.T @ m_sym @ basis
-    w, v = np.linalg.eigh(gram)
+    return ModalBasis(m_orthonormal(np.hstack(columns), m_sym), scipy.linalg.cho_factor(m_sym))
+
+
+def static_stiffness(k_sym, m_sym):
+    """The symmetric stiffness (dense or sparse) for static responses, shifted by a little mass where it is
+    singular (a free rigid-body motion)."""
+    dense_k, dense_m = (x.toarray() if scipy.sparse.issparse(x) else x for x in (k_sym, m_sym))
+    try:
+        np.linalg.cholesky(dense_k)
+        return k_sym
+    except np.linalg.LinAlgError:
+        return k_sym + m_sym * max(1.0, np.trace(dense_k) / np.trace(dense_m)) * 1e-6
+
+
+def m_orthonormal(vectors: np.ndarray, mass) -> np.ndarray:
+    """An M-orthonormal basis (real or complex) of the columns' span (M symmetric, dense or sparse), directions
+    adding less than DIRECTION_CUTOFF (relative, the columns scaled to unit M-norm first) dropped."""
+    weighted = mass @ vectors
+    norm = np.real(np.einsum("ij,ij->j", np.conj(vectors), weighted))
+    scale = 1.0 / np.sqrt(np.maximum(norm, np.finfo(float).tiny))
+    vectors = vectors * scale
+    w, v = np.linalg.eigh((np.conj(vectors.T) @ weighted) * scale)
     keep = w > DIRECTION_CUTOFF * w.max()
-    basis = basis @ (v[:, keep] / np.sqrt(w[keep]))
-    return ModalBasis(basis, scipy.linalg.cho_factor(m_sym))
+    return vectors @ (v[:, keep] / np.sqrt(w[keep]))
 
 
 def modal_loads(modes: np.ndarray, *terms: np.ndarray) -> list[np.ndarray]:
@@ -277,9 +292,14 @@ def error_bound(lam, x, mass, damping, stiffness, mass_factor, ritz) -> np.ndarr
     inverse_mass_residual = scipy.linalg.cho_solve(mass_factor, residual)
     top = np.sqrt(np.abs(np.einsum("ij,ij->j", np.conj(residual), inverse_mass_residual)))
     energy = np.real(np.einsum("ij,ij->j", np.conj(x), kx) + np.abs(lam) ** 2 * np.einsum("ij,ij->j", np.conj(x), mx))
-    rho = top / np.sqrt(np.abs(energy))
-    # a cluster (Ritz values within CLUSTER of each other): its block residual, the root sum of its
-    # members' squared residuals, over its gap to the Ritz values outside
+    return gap_bound(lam, top / np.sqrt(np.abs(energy)), ritz)
+
+
+def gap_bound(lam: np.ndarray, rho: np.ndarray, ritz: np.ndarray) -> np.ndarray:
+    """min(ρ, ρ²/δ) for approximate eigenvalues λ̃ with energy-norm residuals ρ (module docstring), the gap δ
+    measured to the values ``ritz`` (every other approximate eigenvalue, both of each conjugate pair)."""
+    # a cluster (values within CLUSTER of each other): its block residual, the root sum of its members'
+    # squared residuals, over its gap to the values outside
     inside = np.abs(lam[:, None] - lam[None, :]) <= CLUSTER * np.abs(lam)[:, None]
     rho_cluster = np.sqrt(inside.astype(float) @ rho**2)
     distance = np.abs(lam[:, None] - ritz[None, :])

@@ -91,10 +91,13 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     ``reduced`` (a basis of the modes at rest made once, each speed's modes checked on the full
     matrices against an error bound of 1e-6, the sparse solve at a speed that fails it:
     solvers/modal.py; for the rotating frame's modes, method ``frozen`` is solved the sparse way
-    under it) or ``dense`` (the whole eigenproblem at every speed, the reference, repeatable to the
-    last digit, solved and described speed by speed). The other two take the whole diagram at once
-    where the rotating frame makes the equations constant and the bearings do not depend on the
-    speed (campbell_modes.py).
+    under it), ``tracked`` (each speed's modes followed from the last speed's: Rayleigh-Ritz on them,
+    two static corrections, the same error bound and an inertia count of the modes below a gap above
+    those asked, the sparse solve at the first speed and wherever a check fails: solvers/tracking.py)
+    or ``dense`` (the whole eigenproblem at every speed, the reference, repeatable to the last digit,
+    solved and described speed by speed). The fast ones take the whole diagram at once where the
+    rotating frame makes the equations constant and the bearings do not depend on the speed
+    (campbell_modes.py; elsewhere ``tracked`` is the sparse solver).
     """
     model = at_speed(system, 0.0)
     speeds = np.asarray(speeds_rpm, float)

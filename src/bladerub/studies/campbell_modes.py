@@ -26,6 +26,7 @@ import scipy.sparse
 from ..model.assembly import RotorModel
 from ..solvers.floquet import ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices, rotating_frame_variation
 from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, nearest_eigenpairs, quadratic_eigenproblem
+from ..solvers.tracking import Follower
 from .mode_content import CONSTANT_SAMPLES, fixed_frame_exponents, lateral_pairs, rotating_frame_content
 from .modes import describe_modes, mode_fields
 
@@ -97,8 +98,15 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
     in the rotating frame, or frozen at rest (``frozen_at_rest``: what method "auto" does there)."""
     pairs = lateral_pairs(model)
     projected = poly.projected(basis) if basis is not None else None
+    follow = None
+    if solver == "tracked":
+        follow = Follower(poly.mass, poly.damping, poly.stiffness, count, 2.0 * np.abs(speeds).max(initial=0.0))
     found, frozen = [], []
     for i, speed in enumerate(speeds):
+        # a mode's |λ| changes by at most Ω between the frames: 2Ω more make the count lowest in the fixed one
+        if follow is not None and not (frozen_at_rest and speed == 0.0):
+            found.append((i, speed) + follow(speed, 2.0 * speed))
+            continue
         m, d, k = poly.at(speed)
         reduced = projected.at(speed) if projected is not None else None
         if frozen_at_rest and speed == 0.0:

@@ -91,7 +91,7 @@ def periodic_modes(model: RotorModel, speed: float, method: str, theta: float, c
                                              model.stiffness(speed), count=count, solver=solver, basis=basis)
         periodic = np.repeat(shapes.T[:, None, :], CONSTANT_SAMPLES, axis=1).astype(complex)
         return PeriodicModes(lam, periodic, speed)
-    if method == "rotating-frame" and count and solver in ("sparse", "reduced"):
+    if method == "rotating-frame" and count and solver in ("sparse", "reduced", "tracked"):
         return vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES, solver=solver,
                                                     count=count, basis=basis))
     frozen = undamped_frequencies(model.mass(theta), model.stiffness(speed))

@@ -1,0 +1,125 @@
+"""The tracked solver (modes followed from speed to speed, solvers/tracking.py) against independent references.
+
+References: the full dense eigenproblem (LAPACK's QR algorithm) of the same matrices at every speed;
+for the inertia count, the eigenfrequencies of the undamped gyroscopic system (K_s, G, M) by the
+same dense solve; and a system built so that a mode comes down from far above into the modes asked
+(a grounded mass on a spring softened by the speed, Ω² as a spin's, beside a spring-mass chain
+whose closed-form frequencies lie below it at rest and above it at the top speed, and not coupled
+to it, as modes of different symmetry are not, e.g. a blade-blade mode and the shaft's: no
+followed vector holds any of it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.sparse
+
+from bladerub.model.assembly import build_model
+from bladerub.model.system import load_system
+from bladerub.solvers import tracking
+from bladerub.solvers.modal import state_matrix, vibrating
+from bladerub.solvers.tracking import Follower, Pencil, undamped_count
+from bladerub.studies.campbell_modes import speed_polynomial
+from bladerub.units import RPM
+
+TOP = 3000.0 * RPM
+
+
+@pytest.fixture(scope="module")
+def rig_polynomial():
+    return speed_polynomial(build_model(load_system("test-rig")), TOP)
+
+
+def test_pencil_gives_the_polynomial_matrices_their_products_and_the_hermitian_part(rig_polynomial):
+    poly = rig_polynomial
+    pencil = Pencil(poly.mass, poly.damping, poly.stiffness)
+    x = np.random.default_rng(1).standard_normal((poly.mass.shape[0], 3))
+    for speed in (0.0, 0.37 * TOP, TOP):
+        want = [a.toarray() for a in poly.at(speed)]
+        for got, expected in zip(pencil.at(speed), want):
+            np.testing.assert_array_equal(got.toarray(), expected)
+        m, d, k = want
+        for got, expected in zip(pencil.products(x, speed), (m @ x, d @ x, k @ x, k.T @ x)):
+            np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+        omega = 2 * np.pi * 700.0
+        hermitian = 0.5 * (k + k.T) - omega**2 * m + 0.5j * omega * (d - d.T)
+        np.testing.assert_allclose(pencil.hermitian(omega, speed).toarray(), hermitian, rtol=0, atol=1e-12 * np.abs(hermitian).max())
+
+
+@pytest.mark.parametrize("share", [0.0, 1.0])
+def test_inertia_count_is_the_number_of_undamped_gyroscopic_frequencies_below(rig_polynomial, share):
+    poly = rig_polynomial
+    pencil = Pencil(poly.mass, poly.damping, poly.stiffness)
+    m, d, k = (a.toarray() for a in pencil.at(share * TOP))
+    lam = scipy.linalg.eigvals(state_matrix(m, 0.5 * (d - d.T), 0.5 * (k + k.T)))
+    frequencies = np.sort(np.abs(lam[lam.imag > 0]))
+    for f_hz in (50.0, 300.0, 1000.0, 2400.0, 4500.0):
+        omega = 2 * np.pi * f_hz
+        assert undamped_count(pencil.hermitian(omega, share * TOP)) == np.sum(frequencies < omega)
+
+
+N_CHAIN, K_CHAIN, M_CHAIN = 30, 1.0e6, 0.5
+# the extra mass's frequency √(k_e(Ω)/m_e): 2400 rad/s at rest (above the chain's modes that ARPACK
+# returns for the count, 143 … 1290 rad/s), 100 rad/s at the top speed (below the chain's lowest)
+M_EXTRA, OMEGA_REST, OMEGA_TOP, TOP_SPEED = 0.1, 2400.0, 100.0, 100.0
+COUNT = 5
+
+
+def crossing_system():
+    """M, (D,), (K₀, 0, K₂) of the chain (fixed-fixed) and the extra mass on its own spring."""
+    n = N_CHAIN + 1
+    k0 = np.zeros((n, n))
+    for i in range(N_CHAIN - 1):
+        k0[i:i + 2, i:i + 2] += K_CHAIN * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    k0[0, 0] += K_CHAIN
+    k0[N_CHAIN - 1, N_CHAIN - 1] += K_CHAIN
+    k0[N_CHAIN, N_CHAIN] = M_EXTRA * OMEGA_REST**2
+    k2 = np.zeros((n, n))
+    k2[N_CHAIN, N_CHAIN] = -M_EXTRA * (OMEGA_REST**2 - OMEGA_TOP**2) / TOP_SPEED**2
+    mass = np.diag(np.r_[np.full(N_CHAIN, M_CHAIN), M_EXTRA])
+    damping = 1e-6 * k0 + 1.0 * mass
+    csr = scipy.sparse.csr_matrix
+    return csr(mass), (csr(damping),), (csr(k0), csr(np.zeros((n, n))), csr(k2))
+
+
+def dense_lowest(mass, damping, stiffness, speed, count):
+    m, d = mass.toarray(), damping[0].toarray()
+    k = sum(speed**p * c.toarray() for p, c in enumerate(stiffness))
+    lam = scipy.linalg.eigvals(state_matrix(m, d, k))
+    return np.sort(np.abs(lam[vibrating(lam)]))[:count]
+
+
+def follow(speeds):
+    mass, damping, stiffness = crossing_system()
+    follower = Follower(mass, damping, stiffness, COUNT, 0.0)
+    got, want = [], []
+    for speed in speeds:
+        lam, _ = follower(speed, 0.0)
+        got.append(np.sort(np.abs(lam))[:COUNT])
+        want.append(dense_lowest(mass, damping, stiffness, speed, COUNT))
+    return np.array(got), np.array(want), follower
+
+
+SPEEDS = np.linspace(0.0, TOP_SPEED, 40)
+
+
+def test_a_mode_coming_down_from_above_is_found_at_every_speed():
+    """The extra mass's mode starts above every followed mode and ends below the modes asked: at every
+    speed the COUNT lowest frequencies are the dense solve's, to 1e-6 each, and the count sent a speed
+    after the first to the sparse solve (the mode was in no basis when it came within the followed ones)."""
+    got, want, follower = follow(SPEEDS)
+    chain_lowest = 2.0 * np.sqrt(K_CHAIN / M_CHAIN) * np.sin(np.pi / (2 * (N_CHAIN + 1)))
+    assert want[-1, 0] < 0.9 * chain_lowest < want[0, 0]   # the mode came down below the chain's lowest
+    assert np.all(np.abs(got - want) <= 1e-6 * want)
+    assert 1 < follower.sparse_solves <= 3    # followed at the other speeds
+
+
+def test_without_the_count_the_mode_coming_down_is_missed(monkeypatch):
+    """The same speeds with the inertia count taken as agreeing: the followed modes miss the mode that came
+    down (the dense solve has it), so that the count is what finds it above."""
+    monkeypatch.setattr(tracking, "count_agrees", lambda *args: True)
+    got, want, follower = follow(SPEEDS)
+    assert follower.sparse_solves == 1
+    assert np.any(np.abs(got - want) > 1e-3 * want)
