@@ -172,7 +172,7 @@ def test_campbell_by_each_fast_solver_is_the_dense_one_branch_by_branch(dense_di
     if solver == "reduced":
         assert len(answered) == len(BENCH_SPEEDS) and all(answered)   # the reduction, not its fallback, answered
     if solver == "tracked":
-        assert len(answered) == len(BENCH_SPEEDS) - 2 and sum(answered) >= len(BENCH_SPEEDS) - 5
+        assert len(answered) == len(BENCH_SPEEDS) - 1 and sum(answered) >= len(BENCH_SPEEDS) - 5
     a, b = fast.frequency_hz.values, dense.frequency_hz.values
     assert np.all(np.isfinite(a))
     assert np.all(np.abs(a - b) < 1e-6 * (b if solver == "tracked" else b.min()))   # branch by branch

@@ -165,11 +165,14 @@ def quadratic_eigenproblem(mass: np.ndarray, damping: np.ndarray, stiffness: np.
     keep = vibrating(lam)
     lam, vec = lam[keep], vec[:, keep]
     order = np.argsort(np.abs(lam))
-    lam, vec = lam[order], vec[:, order]
-    vec = vec / np.linalg.norm(vec, axis=0)
-    peak = vec[np.abs(vec).argmax(axis=0), np.arange(vec.shape[1])]
-    vec = vec * (np.abs(peak) / peak)
-    return lam, vec
+    return lam[order], normalised(vec[:, order])
+
+
+def normalised(vectors: np.ndarray) -> np.ndarray:
+    """The columns at unit length, each one's largest entry real and positive."""
+    vectors = vectors / np.linalg.norm(vectors, axis=0)
+    peak = vectors[np.abs(vectors).argmax(axis=0), np.arange(vectors.shape[1])]
+    return vectors * (np.abs(peak) / peak)
 
 
 def natural_frequency_hz(lam: np.ndarray) -> np.ndarray:

@@ -25,7 +25,7 @@ import scipy.sparse
 
 from ..model.assembly import RotorModel
 from ..solvers.floquet import ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices, rotating_frame_variation
-from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, nearest_eigenpairs, quadratic_eigenproblem
+from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, nearest_eigenpairs, normalised, quadratic_eigenproblem
 from ..solvers.tracking import Follower
 from .mode_content import CONSTANT_SAMPLES, fixed_frame_exponents, lateral_pairs, rotating_frame_content
 from .modes import describe_modes, mode_fields
@@ -104,8 +104,13 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
     found, frozen = [], []
     for i, speed in enumerate(speeds):
         # a mode's |λ| changes by at most Ω between the frames: 2Ω more make the count lowest in the fixed one
-        if follow is not None and not (frozen_at_rest and speed == 0.0):
-            found.append((i, speed) + follow(speed, 2.0 * speed))
+        if follow is not None:
+            lam, vectors = follow(speed, 2.0 * speed)
+            if frozen_at_rest and speed == 0.0:   # the rotating frame at rest is the frozen one: the same modes
+                periodic = np.repeat(normalised(vectors[:, :count]).T[:, None, :], CONSTANT_SAMPLES, axis=1)
+                frozen.append((i, PeriodicModes(lam[:count], periodic, 0.0)))
+            else:
+                found.append((i, speed, lam, vectors))
             continue
         m, d, k = poly.at(speed)
         reduced = projected.at(speed) if projected is not None else None

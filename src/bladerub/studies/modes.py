@@ -16,7 +16,7 @@ from ..model.assembly import RotorModel, build_model
 from ..model.blade import shape_functions
 from ..model.system import System, load_system
 from ..solvers.floquet import PeriodicModes, growth_rate, onset_speed
-from ..solvers.modal import damped_frequency_hz, damping_ratio, natural_frequency_hz
+from ..solvers.modal import damped_frequency_hz, damping_ratio, natural_frequency_hz, normalised
 from .mode_content import choose_method, frame_frequencies, nodal_diameters, per_dof_energy, periodic_modes, whirl_ratios
 from ..units import RPM
 
@@ -235,7 +235,7 @@ def mode_fields(model: RotorModel, lam: np.ndarray, speed: np.ndarray, content: 
         "mode_stage": blade_stage(shares, families),
         "stage_blade_energy_share": np.array([shares[f"blade_stage_{k}"] for k in range(1, n_stages + 1)],
                                              dtype=float).reshape(n_stages, len(lam)).T,
-        "shapes": _normalised(shapes),
+        "shapes": normalised(shapes),
     }
 
 
@@ -246,13 +246,6 @@ ANALYSIS_TEXT = {
 }
 # a mode counts as stable while Re(λ) stays below this share of |λ| (round-off of undamped modes)
 MARGINAL_GROWTH = 1e-7
-
-
-def _normalised(vectors: np.ndarray) -> np.ndarray:
-    """Unit length, largest entry real and positive."""
-    vectors = vectors / np.linalg.norm(vectors, axis=0)
-    peak = vectors[np.abs(vectors).argmax(axis=0), np.arange(vectors.shape[1])]
-    return vectors * (np.abs(peak) / peak)
 
 
 def at_speed(system_or_model: System | RotorModel | str | Path, speed_rpm: float) -> RotorModel:
