@@ -39,7 +39,7 @@ def test_pencil_gives_the_polynomial_matrices_their_products_and_the_hermitian_p
     for speed in (0.0, 0.37 * TOP, TOP):
         want = [a.toarray() for a in poly.at(speed)]
         for got, expected in zip(pencil.at(speed), want):
-            np.testing.assert_array_equal(got.toarray(), expected)
+            np.testing.assert_allclose(got.toarray(), expected, rtol=0, atol=1e-14 * np.abs(expected).max())
         m, d, k = want
         for got, expected in zip(pencil.products(x, speed), (m @ x, d @ x, k @ x, k.T @ x)):
             np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())

@@ -76,31 +76,33 @@ class Pencil:
             np.add.at(out, np.searchsorted(keys, c.row * n + c.col), c.data)
             return out
 
-        self.entries = [entries(c) for c in coefficients]
+        self.entries = np.array([entries(c) for c in coefficients])
+        self.transposed_entries = self.entries[:, self.transpose]
 
-    def _sum(self, terms, speed: float):
-        return sum(speed**p * t for p, t in enumerate(terms))
+    def _weights(self, speed: float) -> np.ndarray:
+        """Rows: M, D, K as combinations of the coefficients (M, D_0 …, K_0 …), and Kᵀ of the transposed K_p."""
+        nd, nk = self.powers
+        weights = np.zeros((4, 1 + nd + 2 * nk))
+        weights[0, 0] = 1.0
+        weights[1, 1:1 + nd] = speed ** np.arange(nd)
+        weights[2, 1 + nd:1 + nd + nk] = weights[3, 1 + nd + nk:] = speed ** np.arange(nk)
+        return weights
 
     def products(self, x: np.ndarray, speed: float):
         """M x, D x, K x and Kᵀx at the speed."""
-        n, (nd, nk) = self.n, self.powers
-        blocks = (self.stacked @ x).reshape(-1, n, x.shape[1])
-        return (blocks[0], self._sum(blocks[1:1 + nd], speed), self._sum(blocks[1 + nd:1 + nd + nk], speed),
-                self._sum(blocks[1 + nd + nk:], speed))
-
-    def _entries_at(self, speed: float):
-        nd = self.powers[0]
-        return self.entries[0], self._sum(self.entries[1:1 + nd], speed), self._sum(self.entries[1 + nd:], speed)
+        blocks = (self.stacked @ x).reshape(-1, self.n * x.shape[1])
+        return tuple((self._weights(speed) @ blocks).reshape(4, self.n, x.shape[1]))
 
     def at(self, speed: float):
         """M, D, K at the speed (CSR, on the common pattern)."""
-        shape = (self.n, self.n)
-        return tuple(scipy.sparse.csr_matrix((e, self.indices, self.indptr), shape=shape) for e in self._entries_at(speed))
+        entries = self._weights(speed)[:3, :len(self.entries)] @ self.entries
+        return tuple(scipy.sparse.csr_matrix((e, self.indices, self.indptr), shape=(self.n, self.n)) for e in entries)
 
     def hermitian(self, omega: float, speed: float) -> scipy.sparse.csc_matrix:
         """K_s − ω²M + iωG at the speed (module docstring), CSC."""
-        m, d, k = self._entries_at(speed)
-        h = 0.5 * (k + k[self.transpose]) - omega**2 * m + 0.5j * omega * (d - d[self.transpose])
+        weights = self._weights(speed)[:3, :len(self.entries)]
+        (m, d, k), (_, d_t, k_t) = weights @ self.entries, weights @ self.transposed_entries
+        h = 0.5 * (k + k_t) - omega**2 * m + 0.5j * omega * (d - d_t)
         # a Hermitian matrix's columns are its conjugated rows
         return scipy.sparse.csc_matrix((np.conj(h), self.indices, self.indptr), shape=(self.n, self.n))
 
