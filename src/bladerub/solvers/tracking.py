@@ -151,25 +151,27 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     mass = pencil.mass
     basis = m_orthonormal(np.hstack([previous.real, previous.imag]), mass)
     p = basis.shape[1]
-    _, d_basis, k_basis, _ = pencil.products(basis, speed)
+    on_basis = pencil.products(basis, speed)
     state = np.zeros((2 * p, 2 * p))
     state[:p, p:] = np.eye(p)
-    state[p:, :p] = -(basis.T @ k_basis)
-    state[p:, p:] = -(basis.T @ d_basis)
+    state[p:, :p] = -(basis.T @ on_basis[2])
+    state[p:, p:] = -(basis.T @ on_basis[1])
     ritz, vectors = scipy.linalg.eig(state, overwrite_a=True, check_finite=False)
     keep = np.flatnonzero(vibrating(ritz))
     keep = keep[np.argsort(np.abs(ritz[keep]))]
     if len(keep) < count + 1:
         return None
-    lam, x = ritz[keep], basis @ vectors[:p, keep]
-    for step in range(CORRECTIONS + 1):
-        products = pencil.products(np.hstack([x.real, x.imag]), speed)
-        mx, dx, kx, ktx = (y[:, :x.shape[1]] + 1j * y[:, x.shape[1]:] for y in products)
-        if step == CORRECTIONS:
-            break
+    lam, coordinates = ritz[keep], vectors[:p, keep]
+    # the Ritz vectors' products from the basis's; then each correction's own
+    x, (mx, dx, kx, ktx) = basis @ coordinates, (y @ coordinates for y in on_basis)
+    for _ in range(CORRECTIONS):
         x = x - _solve(static_factor, lam**2 * mx + lam * dx + kx)
+        mx, dx, kx, ktx = (y[:, :x.shape[1]] + 1j * y[:, x.shape[1]:]
+                           for y in pencil.products(np.hstack([x.real, x.imag]), speed))
     lam, rho = energy_quotient(lam, x, mx, dx, kx, ktx, mass_factor)
-    others = np.concatenate([lam, np.conj(lam), ritz[np.setdiff1d(np.arange(len(ritz)), keep)]])
+    rest = np.ones(len(ritz), dtype=bool)
+    rest[keep] = False
+    others = np.concatenate([lam, np.conj(lam), ritz[rest]])
     passing = gap_bound(lam, rho, others) <= tolerance * np.abs(lam)
     followed = int(np.argmin(passing)) if not passing.all() else len(lam)   # the passing ones from the lowest up
     order = np.argsort(np.abs(lam[:followed]))
