@@ -1,12 +1,15 @@
 """Modes followed from one speed to the next (the ``tracked`` solver of a Campbell diagram).
 
-At each speed the basis is the previous speed's T followed modes, M-orthonormalised, and
-1. Rayleigh-Ritz on it: the 2T × 2T complex first-order projected problem (M projects to I; the
-   conjugate modes are not wanted, so the basis is the complex vectors themselves);
-2. two static-correction steps on the full matrices, x ← x − K̂⁻¹(λ²M + λD + K)x with K̂ the
-   symmetric stiffness at rest (a sparse LU made once per diagram), λ ← the energy Rayleigh quotient of
-   (x, λx): the residual's content in the modes above, which so few vectors cannot hold, falls by
-   about (|λ|/ω_k)² a step (measured: a third step grows the content of the modes below again);
+At each speed the basis is the real and imaginary parts of the previous speed's T followed modes,
+M-orthonormalised (m ≤ 2T real vectors), and
+1. Rayleigh-Ritz on it: the 2m × 2m first-order projected problem (M projects to I), dense; the
+   Ritz vectors' products with M, D, K come from the basis's;
+2. two static-correction steps on the full matrices, x ← x − K̂⁻¹(λ²M + λD + K)x with λ the Ritz
+   value and K̂ the symmetric stiffness at rest (a sparse LU made once per diagram), then λ ← the
+   energy Rayleigh quotient of (x, λx): the residual's content in the modes above, which so few
+   vectors cannot hold, falls by about (|λ|/ω_k)² a step (measured: one step leaves 2-11 modes
+   failing the check at every speed of the rig, a third grows the content of the modes below
+   again);
 3. the check of modal.py on each mode, from the lowest up past those asked: ρ the energy-norm
    residual of (x, λx) against its Rayleigh quotient λ, min(ρ, ρ²/δ) ≤ 1e-6|λ| (Bauer-Fike and
    Kato-Temple for a normal operator, δ the gap to the other modes' values); and the corrected
@@ -45,7 +48,7 @@ GUARD = 2
 # static-correction steps at each speed (module docstring)
 CORRECTIONS = 2
 # the smallest eigenvalue the corrected vectors' normalised M-Gram matrix may have (two vectors drawn to one
-# mode make it 0; measured on the rig: 0.4 or more)
+# mode make it 0; measured over the benchmark's 50 speeds: 0.67 or more on the rig, 0.65 on the 48-element rotor)
 INDEPENDENCE = 0.05
 # the count is taken in a gap between followed modes at least this wide (relative), above those asked
 SEPARATION = 0.02
