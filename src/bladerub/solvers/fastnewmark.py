@@ -70,7 +70,7 @@ class Recording:
         return rows.indptr.astype(np.int64), rows.indices.astype(np.int64), rows.data.astype(float)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, _nrt=False, fastmath=FAST)
 def _record(row, q, v, a, channels, diagnostics):
     indptr, indices, data = channels
     n = q.size
@@ -99,7 +99,7 @@ def _rub_counted(theta, omega, q, geometry, force, diagnostics, n_blades, stats)
     return touching
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _count_touching(diagnostics, stats):
     stats[RUB_CALLS] += 1
     for b in range(diagnostics.shape[1]):
@@ -125,7 +125,7 @@ def _settled(change, size, tol, use_newton, last_change, contraction):
     return change <= tol * scale or (use_newton and STALLED * scale >= change > contraction * last_change)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, _nrt=False, fastmath=FAST)
 def _newton_iterate(a, x_base, x_g, rows, restricted, first, theta, omega, q, geometry, diagnostics, c_q, solver,
                     work, contact, contact_work, newton, stats):
     """a on ``rows`` ← Newton's step from the fixed point's x_base + x_g, its Z first taken where ``first`` (by
@@ -139,7 +139,7 @@ def _newton_iterate(a, x_base, x_g, rows, restricted, first, theta, omega, q, ge
     stats[NEWTON_ITERATIONS] += 1
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, _nrt=False, fastmath=FAST)
 def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnostics, geometry, n_blades, solver, work,
                      contact, contact_work, c_q, tol, max_iter, touching, stats, newton, contraction, last_change):
     """The contact force iterated at a constant speed: a = x_base + A⁻¹g, q = q_pred + c_q a, g = g(q).
@@ -192,7 +192,7 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     return False, in_contact
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, _nrt=False, fastmath=FAST)
 def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, geometry, n_blades,
                      basis, corr, correction, solver, work, c_q, c_v, tol, max_iter, touching, stats, newton,
                      contraction, contact, contact_work, every_dof):
@@ -241,9 +241,16 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
     return False, in_contact
 
 
-@njit(cache=True, fastmath=FAST)
+def step_workspace(n: int, n_blades: int) -> tuple:
+    """advance's scratch: the harmonic basis, the speed's coefficients and their correction, q and v predicted,
+    the right-hand side, x_base, x_g, e, g, g_new (n each), the rub diagnostics, every DOF's index."""
+    return (np.zeros(5), np.zeros(4), np.zeros(4), *(np.zeros(n) for _ in range(8)), np.zeros((3, n_blades)),
+            np.arange(n, dtype=np.int64))
+
+
+@njit(cache=True, fastmath=FAST, _nrt=False)
 def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, correction, solver, work,
-            geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats):
+            geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats, scratch):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
 
     params = (dt, γ, β, tol, max_iter, limit, contraction) (contraction: see _iterate_contact); the
@@ -251,21 +258,21 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
     solver holds the effective matrix at the frozen speed and acceleration ``frozen`` = (Ω*, Ω̇*);
     where the speed varies, ``correction`` gives −(A(t) − A*) x and the step iterates the
     acceleration to the exact A(t) together with the contact force. DIVERGED as soon as q or v
-    is not finite or some |q_i| exceeds ``limit``. ``stats`` (int64, N_STATS entries) counts the work done.
+    is not finite or some |q_i| exceeds ``limit``. ``stats`` (int64, N_STATS entries) counts the work done;
+    ``scratch``: :func:`step_workspace`'s arrays.
+
+    Compiled without numba's reference counting (``_nrt=False``), as are the kernels it calls: they allocate
+    nothing, and the caller holds every array for the call, so the counts, two atomic operations per array taken
+    out of an argument tuple or sliced, per call, did nothing but cost (measured: 6.6 against 5.4–5.9 µs a step).
     """
     dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
     contraction = params[6]
     n = q.size
-    basis, coeff, corr = np.zeros(5), np.zeros(4), np.zeros(4)
-    q_pred, v_pred = np.zeros(n), np.zeros(n)
-    rhs, x_base, x_g, e = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    g, g_new = np.zeros(n), np.zeros(n)
-    diagnostics = np.zeros((3, n_blades))
+    basis, coeff, corr, q_pred, v_pred, rhs, x_base, x_g, e, g, g_new, diagnostics, every_dof = scratch
     c_q = beta * dt * dt
     c_v = gamma * dt
     varying = correction[1].size + correction[8][1].size > 0
     contact_dofs = contact[0]
-    every_dof = np.arange(n)
     for _ in range(n_steps):
         t = clock[0] + dt
         theta, omega, omega_dot = ramp_state(profile, t)
@@ -393,9 +400,10 @@ class CompiledNewmark:
         self.contact_work = contact_workspace(self.contact)
         self.newton = newton_workspace(self.geometry, self.mass_h.shape[1])
         self.frozen = np.array([speed, acceleration])
+        self.scratch = step_workspace(self.mass_h.shape[1], self.n_blades)
 
     def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray) -> int:
         return advance(q, v, a, clock, step, n_steps, self.params, self.profile, self.frozen, self.residual.arrays(),
                        self.correction.arrays(), self.solver.arrays(), self.work, self.geometry, self.n_blades,
                        self.contact.arrays(), self.contact_work, self.newton, recording.first_step, recording.every,
-                       recording.sparse_rows(), out, self.stats)
+                       recording.sparse_rows(), out, self.stats, self.scratch)

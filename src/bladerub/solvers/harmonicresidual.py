@@ -101,7 +101,7 @@ class SparseHarmonicResidual:
                 self.force, self.interleaved)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, _nrt=False, fastmath=FAST)
 def residual_into(basis, coeff, q, v, arrays, out):
     """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q)."""
     term, harmonic, row, col, length, offset, values, column, force, z = arrays
