@@ -87,14 +87,14 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
                      contact_work: tuple) -> None:
     """x = A(θ)⁻¹ rhs on the contact DOFs for an rhs zero off them (x elsewhere is left as it was)."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
-     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block, hub_span) = arrays
+     delta_series, active, coupled, series_harmonics, base_band, hub_columns, woodbury_series, hub_span) = arrays
     w_theta, delta, lu, pivot = work[1], work[2], work[3], work[4]
     s, x_hub = work[8], work[10]
     (_, leaves, leaf_hub_group, leaf_dofs, leaf_local, leaf_counts, inverse, hub_gain, core_dofs, core_inverse,
      core_hub_columns) = contact
     r_c, x_c, g_r, y = contact_work
     n_h, k = hub.size, core_dofs.size
-    basis = work[11]      # factor_at's weights: the first five are the harmonic basis
+    basis = work[11]      # factor_at's trigonometric functions: the first five are the harmonic basis
     for i in range(k):
         r_c[i] = rhs[core_dofs[i]]
     # each contact leaf on its contact DOFs: y = A_LL⁻¹ g, and the hub's share −B(θ) A_LL⁻¹ g

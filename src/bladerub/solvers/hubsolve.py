@@ -54,23 +54,24 @@ class HubLeafSolver:
     harmonics: np.ndarray   # int64: the harmonics h whose coupling blocks B_h, C_h are not zero
     coupling_hl: np.ndarray  # (n_harm, n_h, n_l): B_h = A_h[hub, leaf]
     leaf_coupling: np.ndarray  # (n_harm, n_h, n_l): W_hᵀ, W_h = A_LL⁻¹ C_h, C_h = A_h[leaf, hub]
-    # Δ(θ) = Σ_m weight_m(θ) delta_terms[m]: first the hub block's own series b_h (with P_00 added
-    # to h = 0, as the base holds the constant hub), then -P_hk = -B_h A_LL⁻¹ C_k with weight b_h b_k
-    delta_terms: np.ndarray  # (5 + n_harm², n_h, n_h)
-    # which of those are not zero: harmonic a's coupling rows of hub DOF i (B_h or W_h), each Δ term
+    # Δ(θ) = Σ_m e_m(θ) delta_series[m], a trigonometric polynomial: the hub block's own series b_h (with
+    # P_00 added to h = 0, as the base holds the constant hub) less P_hk = B_h A_LL⁻¹ C_k times b_h b_k,
+    # the products expanded on e = (1, cos θ, sin θ, …, cos 4θ, sin 4θ); only the terms that are not zero
+    delta_series: np.ndarray  # (n_terms, n_h²): each term's matrix, row by row
+    # which of harmonic a's coupling rows of hub DOF i (B_h or W_h) are not zero
     active: np.ndarray      # int64 (n_harm, n_h)
     coupled: np.ndarray     # int64 (n_h,): hub DOFs with some coupling to the leaves
-    active_terms: np.ndarray  # int64 (5 + n_harm²,)
+    series_harmonics: np.ndarray  # int64 (n_terms,): each term's function e_m
     base_band: tuple          # the constant condensed core matrix's band LU or inverse (see band_lu)
     hub_columns: np.ndarray   # (n_h, n_c): base⁻¹ E, column by column
-    hub_block: np.ndarray     # (n_h, n_h): Eᵀ base⁻¹ E
+    woodbury_series: np.ndarray  # (n_terms, n_h²): delta_series[m] Eᵀ base⁻¹ E, so that I + Δ Eᵀbase⁻¹E is a sum
     hub_span: np.ndarray      # int64 (n_h, 2): the block of the core each hub DOF's column of base⁻¹E lies in
 
     def arrays(self) -> tuple:
         return (self.core, self.leaf, self.hub, self.hub_groups, self.leaf_groups, self.leaf_start,
-                self.leaf_inverse, self.harmonics, self.coupling_hl, self.leaf_coupling, self.delta_terms,
-                self.active, self.coupled, self.active_terms, self.base_band, self.hub_columns, self.hub_block,
-                self.hub_span)
+                self.leaf_inverse, self.harmonics, self.coupling_hl, self.leaf_coupling, self.delta_series,
+                self.active, self.coupled, self.series_harmonics, self.base_band, self.hub_columns,
+                self.woodbury_series, self.hub_span)
 
 
 def hub_leaf_solver(matrix_h: np.ndarray, hubs: list[np.ndarray], leaves: list[list[np.ndarray]]) -> HubLeafSolver:
@@ -154,18 +155,61 @@ def hub_leaf_solver(matrix_h: np.ndarray, hubs: list[np.ndarray], leaves: list[l
     hub_span = np.stack([blocks[block_of], blocks[block_of + 1]], axis=1).astype(np.int64)
     hub_terms = matrix_h[:, hub][:, :, hub].copy()
     hub_terms[0] = condensed[0, 0]       # the constant hub part already sits in the base
-    delta_terms = np.concatenate([hub_terms, -condensed.reshape(harmonics.size**2, hub.size, hub.size)])
+    series = np.zeros((SERIES, hub.size, hub.size))
+    series[:5] = hub_terms
+    for a, h in enumerate(harmonics):
+        for c, k in enumerate(harmonics):
+            series -= _product_series(h, k)[:, None, None] * condensed[a, c]
+    kept = np.flatnonzero(np.any(series != 0.0, axis=(1, 2)))
     hub_columns = np.ascontiguousarray(np.linalg.solve(base, np.eye(core.size)[:, hub_core]).T)
+    hub_block = hub_columns[:, hub_core].T        # Eᵀ base⁻¹ E
     active = (np.any(coupling_hl != 0.0, axis=2) | np.any(leaf_coupling != 0.0, axis=1)).astype(np.int64)
     return HubLeafSolver(core=core, leaf=leaf, hub=hub_core.astype(np.int64), hub_groups=hub_groups,
                          leaf_groups=leaf_groups, leaf_start=leaf_start,
                          leaf_inverse=leaf_inverse, harmonics=harmonics, coupling_hl=coupling_hl,
                          leaf_coupling=np.ascontiguousarray(leaf_coupling.transpose(0, 2, 1)),
-                         delta_terms=np.ascontiguousarray(delta_terms), active=active,
-                         coupled=active.any(axis=0).astype(np.int64),
-                         active_terms=np.any(delta_terms != 0.0, axis=(1, 2)).astype(np.int64),
+                         delta_series=np.ascontiguousarray(series[kept].reshape(kept.size, -1)), active=active,
+                         coupled=active.any(axis=0).astype(np.int64), series_harmonics=kept.astype(np.int64),
                          base_band=band_lu(base, blocks), hub_columns=hub_columns,
-                         hub_block=np.ascontiguousarray(hub_columns[:, hub_core].T), hub_span=hub_span)
+                         woodbury_series=np.ascontiguousarray((series[kept] @ hub_block).reshape(kept.size, -1)),
+                         hub_span=hub_span)
+
+
+# e = (1, cos θ, sin θ, cos 2θ, sin 2θ, cos 3θ, sin 3θ, cos 4θ, sin 4θ): the products of two harmonics of the
+# basis b (its first five) expand on these
+SERIES = 9
+
+
+def _product_series(i: int, j: int) -> np.ndarray:
+    """b_i b_j on e: cos a cos b = (cos(a−b) + cos(a+b))/2, sin a sin b = (cos(a−b) − cos(a+b))/2,
+    sin a cos b = (sin(a+b) + sin(a−b))/2 (the constant as cos 0)."""
+    out = np.zeros(SERIES)
+
+    def add(kind: str, k: int, weight: float) -> None:
+        if kind == "sin" and k < 0:
+            k, weight = -k, -weight
+        k = abs(k)
+        if k == 0:
+            if kind == "cos":
+                out[0] += weight
+            return
+        out[2 * k - 1 if kind == "cos" else 2 * k] += weight
+
+    (ki, fi), (kj, fj) = _harmonic(i), _harmonic(j)
+    if ki == kj == "cos":
+        add("cos", fi - fj, 0.5), add("cos", fi + fj, 0.5)
+    elif ki == kj == "sin":
+        add("cos", fi - fj, 0.5), add("cos", fi + fj, -0.5)
+    elif ki == "sin":
+        add("sin", fi + fj, 0.5), add("sin", fi - fj, 0.5)
+    else:
+        add("sin", fi + fj, 0.5), add("sin", fj - fi, 0.5)
+    return out
+
+
+def _harmonic(i: int) -> tuple[str, int]:
+    """(cos or sin, k) of basis function b_i = 1, cos θ, sin θ, cos 2θ, sin 2θ."""
+    return ("cos", 0) if i == 0 else ("cos" if i % 2 else "sin", (i + 1) // 2)
 
 
 @njit(cache=True)
@@ -180,14 +224,14 @@ def workspace(solver: HubLeafSolver) -> tuple:
     n_h, n_l, n_c = solver.hub.size, solver.leaf.size, solver.core.size
     return (np.zeros((n_h, n_l)), np.zeros((n_h, n_l)), np.zeros((n_h, n_h)), np.zeros((n_h, n_h)),
             np.zeros(n_h, dtype=np.int64), np.zeros(n_c), np.zeros(n_l), np.zeros(n_c), np.zeros(n_h), np.zeros(n_l),
-            np.zeros(n_h), np.zeros(5 + solver.harmonics.size ** 2))
+            np.zeros(n_h), np.zeros(SERIES))
 
 
 @njit(cache=True, _nrt=False, fastmath=FAST)
 def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
     """Form the angle's hub-leaf couplings and factorise the Woodbury matrix I + Δ Eᵀbase⁻¹E (6S × 6S)."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
-     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block, hub_span) = arrays
+     delta_series, active, coupled, series_harmonics, base_band, hub_columns, woodbury_series, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot = work[0], work[1], work[2], work[3], work[4]
     n_h = b_theta.shape[0]
     n_harm = harmonics.size
@@ -210,32 +254,24 @@ def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
                 for l in range(last - first):
                     b_row[l] += bh * c_row[l]
                     w_row[l] += bh * l_row[l]
-    weights = work[11]
+    # Δ(θ) and I + Δ Eᵀbase⁻¹E as sums of their precomputed trigonometric terms
+    series = work[11]
     for h in range(5):
-        weights[h] = basis[h]
-    for a in range(n_harm):
-        for c in range(n_harm):
-            weights[5 + a * n_harm + c] = basis[harmonics[a]] * basis[harmonics[c]]
-    for g in range(hub_groups.size - 1):
-        lo, hi = hub_groups[g], hub_groups[g + 1]
-        for i in range(lo, hi):
-            d_row = delta[i, lo:hi]
-            d_row[:] = 0.0
-            for m in range(weights.size):
-                if active_terms[m] == 0:
-                    continue
-                wm = weights[m]
-                t_row = delta_terms[m, i, lo:hi]
-                for j in range(hi - lo):
-                    d_row[j] += wm * t_row[j]
-    for g in range(hub_groups.size - 1):
-        lo, hi = hub_groups[g], hub_groups[g + 1]
-        for i in range(lo, hi):
-            for j in range(n_h):
-                s = 1.0 if i == j else 0.0
-                for k in range(lo, hi):
-                    s += delta[i, k] * hub_block[k, j]
-                lu[i, j] = s
+        series[h] = basis[h]
+    c1, s1, c2, s2 = basis[1], basis[2], basis[3], basis[4]
+    series[5], series[6] = c2 * c1 - s2 * s1, s2 * c1 + c2 * s1
+    series[7], series[8] = c2 * c2 - s2 * s2, 2.0 * s2 * c2
+    flat_delta, flat_lu = delta.reshape(n_h * n_h), lu.reshape(n_h * n_h)
+    flat_delta[:] = 0.0
+    flat_lu[:] = 0.0
+    for m in range(series_harmonics.size):
+        e = series[series_harmonics[m]]
+        d_term, w_term = delta_series[m], woodbury_series[m]
+        for p in range(n_h * n_h):
+            flat_delta[p] += e * d_term[p]
+            flat_lu[p] += e * w_term[p]
+    for i in range(n_h):
+        lu[i, i] += 1.0
     lu_factor_in_place(lu, pivot, n_h)
 
 
@@ -257,7 +293,7 @@ def woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s):
 def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
-     delta_terms, active, coupled, active_terms, base_band, hub_columns, hub_block, hub_span) = arrays
+     delta_series, active, coupled, series_harmonics, base_band, hub_columns, woodbury_series, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
     r_leaf = work[9]
     # A helper called as a function cost case 4 about a quarter of its steps per second (90k against

@@ -64,18 +64,16 @@ def _hub_sizes(solver):
 
 
 def factor_cost(solver) -> Cost:
-    """The hub-leaf couplings at the angle, Δ(θ), I + Δ Eᵀbase⁻¹E and its LU (6S × 6S)."""
+    """The hub-leaf couplings at the angle; Δ(θ) and I + Δ Eᵀbase⁻¹E as sums of their trigonometric terms
+    (n_h² values each), and the LU (6S × 6S)."""
     groups, leaves = _hub_sizes(solver)
     n_h = solver.hub.size
-    width = float(np.mean(groups)) if groups.size else 1.0
     # the coupled hub rows of each group, for each harmonic that is not zero there
     rows_of = np.repeat(np.arange(groups.size), groups)
     coupling = float(np.sum(solver.active * leaves[rows_of][None, :])) if groups.size else 0.0
-    square = float(np.sum(groups * groups))
-    terms = float(solver.active_terms.sum())
+    terms = float(solver.series_harmonics.size)
     return (Cost.of(4.0 * coupling, 16.0 * coupling, float(np.mean(leaves)) if leaves.size else 1.0)
-            + Cost.of(2.0 * square * terms, 8.0 * square * terms, width)
-            + Cost.of(2.0 * square * n_h, 8.0 * n_h * n_h, width)
+            + Cost.of(4.0 * terms * n_h * n_h + 10.0, 16.0 * terms * n_h * n_h, max(n_h * n_h, 1))
             + Cost.of(2.0 / 3.0 * n_h**3, 0.0, n_h))
 
 
