@@ -93,7 +93,7 @@ def dense_lowest(mass, damping, stiffness, speed, count):
 
 def follow(speeds):
     mass, damping, stiffness = crossing_system()
-    follower = Follower(mass, damping, stiffness, COUNT, 0.0)
+    follower = Follower(Pencil(mass, damping, stiffness), COUNT, 0.0)
     got, want = [], []
     for speed in speeds:
         lam, _ = follower(speed, 0.0)

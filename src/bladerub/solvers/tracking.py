@@ -111,19 +111,18 @@ class Pencil:
 
 
 class Follower:
-    """The modes of a pencil (M, D(Ω), K(Ω): Pencil's coefficients) followed along increasing speeds: each
+    """The modes of a Pencil (M, D(Ω), K(Ω)) followed along the speeds: each
     speed's from the last one's (followed_eigenpairs), or solved the sparse way (ARPACK, with its proof
     that none below those asked is missing) at the first speed and wherever the check or the count fails.
     ``top_margin``: the largest margin any speed will ask (the sparse solves reach past it, so that the
     followed modes keep reaching past those asked as the margin grows); ``sparse_solves`` counts them."""
 
-    def __init__(self, mass, damping: tuple, stiffness: tuple, count: int, top_margin: float):
-        self.pencil = Pencil(mass, damping, stiffness)
+    def __init__(self, pencil: "Pencil", count: int, top_margin: float):
+        self.pencil = pencil
         self.count, self.top_margin = count, top_margin
-        self.mass_factor = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(mass))
-        at_rest = scipy.sparse.csr_matrix(stiffness[0])
-        self.static_factor = scipy.sparse.linalg.splu(
-            scipy.sparse.csc_matrix(static_stiffness(0.5 * (at_rest + at_rest.T), scipy.sparse.csr_matrix(mass))))
+        mass, _, at_rest = pencil.at(0.0)
+        self.mass_factor = scipy.sparse.linalg.splu(mass.tocsc())
+        self.static_factor = scipy.sparse.linalg.splu(static_stiffness(0.5 * (at_rest + at_rest.T), mass).tocsc())
         self.previous = None
         self.sparse_solves = 0
 

@@ -19,6 +19,7 @@ instead (modes.mode_table).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse
@@ -26,7 +27,7 @@ import scipy.sparse
 from ..model.assembly import RotorModel
 from ..solvers.floquet import ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices, rotating_frame_variation
 from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, nearest_eigenpairs, normalised, quadratic_eigenproblem
-from ..solvers.tracking import Follower
+from ..solvers.tracking import Follower, Pencil
 from .mode_content import CONSTANT_SAMPLES, fixed_frame_exponents, lateral_pairs, rotating_frame_content
 from .modes import describe_modes, mode_fields
 
@@ -45,9 +46,17 @@ class SpeedPolynomial:
     stiffness: tuple[scipy.sparse.csr_matrix, ...]
     mass_harmonics: tuple[scipy.sparse.csr_matrix, ...]
 
+    @cached_property
+    def pencil(self) -> Pencil:
+        """The coefficients on one sparsity pattern, for the matrices and products at a speed (tracking.Pencil)."""
+        return Pencil(self.mass, self.damping, self.stiffness)
+
     def at(self, speed: float):
-        """M̃, D̃, K̃ at the speed (rad/s)."""
-        return self.mass, _combine(self.damping, speed), _combine(self.stiffness, speed)
+        """M̃, D̃, K̃ at the speed (rad/s): CSR, or dense for a projected polynomial."""
+        if scipy.sparse.issparse(self.mass):
+            return self.pencil.at(speed)
+        return self.mass, sum(speed**p * c for p, c in enumerate(self.damping)), \
+            sum(speed**p * c for p, c in enumerate(self.stiffness))
 
     def projected(self, basis: ModalBasis) -> "SpeedPolynomial":
         """The same polynomial on the basis, Bᵀ X B for each coefficient (dense)."""
@@ -58,13 +67,6 @@ class SpeedPolynomial:
 
         return SpeedPolynomial(project(self.mass), tuple(map(project, self.damping)),
                                tuple(map(project, self.stiffness)), ())
-
-
-def _combine(coefficients, speed: float):
-    out = coefficients[0]
-    for power, c in enumerate(coefficients[1:], 1):
-        out = out + speed**power * c
-    return out
 
 
 def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | None:
@@ -100,7 +102,7 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
     projected = poly.projected(basis) if basis is not None else None
     follow = None
     if solver == "tracked":
-        follow = Follower(poly.mass, poly.damping, poly.stiffness, count, 2.0 * np.abs(speeds).max(initial=0.0))
+        follow = Follower(poly.pencil, count, 2.0 * np.abs(speeds).max(initial=0.0))
     found, frozen = [], []
     for i, speed in enumerate(speeds):
         # a mode's |λ| changes by at most Ω between the frames: 2Ω more make the count lowest in the fixed one
