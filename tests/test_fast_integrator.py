@@ -123,18 +123,56 @@ def test_several_hubs_solve_equals_a_dense_solve(seed):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_banded_core_solve_equals_a_dense_solve(seed):
-    # a long shaft's core: 60 DOFs in a band of 4 each side, hubs inside it, pivots forced by a
-    # weak diagonal where the diagonal dominance is taken away
+    # a long shaft's core: 160 DOFs in a band of 10 each side (wider than a block tridiagonal solve
+    # takes), hubs inside it, pivots forced by a weak diagonal where the diagonal dominance is taken away
     rng = np.random.default_rng(200 + seed)
-    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=60, hubs=((10, 11, 12), (40, 41)),
-                                              leaf_sizes=((4, 5), (3,)), band=4)
-    weak = rng.choice(60, 6, replace=False)
+    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=160, hubs=((10, 11, 12), (80, 81)),
+                                              leaf_sizes=((4, 5), (3,)), band=10)
+    weak = rng.choice(160, 16, replace=False)
     a[0, weak, weak] = 0.1
     solver = hub_leaf_solver(a, hubs, leaves)
-    lower, upper = solver.base_band[:2]
-    assert lower.shape[1] == 4 and 4 <= upper.shape[1] <= 8    # the band, widened only by pivoting
-    assert solver.base_band[4].size == 0                           # and solved as a band
+    lower, upper, widths = solver.base_band[0], solver.base_band[1], solver.base_band[5]
+    assert lower.shape[1] == 10 and 10 <= upper.shape[1] <= 20   # the band, widened only by pivoting
+    assert solver.base_band[4].size == 0 and np.all(widths >= 0)   # and solved as a band
     assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-10, atol=1e-12)
+
+
+def shaft_like_matrix(rng, hubs):
+    """A harmonic series whose core is a shaft's: 32 nodes of six DOFs, the lateral four coupled to the neighbouring
+    nodes' (a band of 7 in their own order), axial and torsional each to the neighbours' (tridiagonal), the
+    last torsional DOF on its own."""
+    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=192, hubs=hubs, leaf_sizes=((4, 5), (3,)))
+    node, kind = np.arange(192) // 6, np.arange(192) % 6
+    part = np.select([kind < 4, kind == 4], [0, 1], 2)      # 128 lateral, 32 axial, 32 torsional DOFs
+    core = np.arange(192)
+    a[0][np.ix_(core, core)] *= (part[:, None] == part[None, :]) & (np.abs(np.subtract.outer(node, node)) <= 1)
+    a[0, 191, :191] = a[0, :191, 191] = 0.0
+    return a, hubs, leaves
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_long_core_block_of_a_narrow_band_is_solved_block_tridiagonal_like_a_dense_solve(seed):
+    rng = np.random.default_rng(500 + seed)
+    a, hubs, leaves = shaft_like_matrix(rng, hubs=((6, 7, 8), (36, 37)))        # hubs on lateral DOFs
+    solver = hub_leaf_solver(a, hubs, leaves)
+    widths, sizes = solver.base_band[5], np.diff(solver.base_band[6])
+    assert list(sizes) == [128, 32, 31, 1]
+    assert list(widths[0]) == [-2, -2] and np.all(widths[1:] == -1)   # block tridiagonal; the short ones inverted
+    assert solver.base_band[7].shape == (16, 8, 8)
+    assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-10, atol=1e-12)
+
+
+def test_block_tridiagonal_solve_gives_way_to_the_band_where_a_diagonal_block_is_singular():
+    # the first 8 lateral DOFs' own block singular (two of its rows alike; the matrix is not, their couplings
+    # to the next nodes differ): eliminating block by block without pivoting cannot start
+    rng = np.random.default_rng(600)
+    a, hubs, leaves = shaft_like_matrix(rng, hubs=((60, 61), (96, 97)))
+    first = np.array([0, 1, 2, 3, 6, 7, 8, 9])
+    a[0][9, first] = a[0][8, first]
+    solver = hub_leaf_solver(a, hubs, leaves)
+    widths = solver.base_band[5]
+    assert widths[0, 0] >= 7                                     # the lateral block as a band, with pivoting
+    assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -148,7 +186,7 @@ def test_core_of_uncoupled_parts_is_solved_block_by_block_like_a_dense_solve(see
     core = np.arange(15)
     a[0][np.ix_(core, core)] *= part[:15, None] == part[None, :15]
     solver = hub_leaf_solver(a, hubs, leaves)
-    blocks = solver.base_band[5]
+    blocks = solver.base_band[6]
     assert list(np.diff(blocks)) == [5, 5, 5]
     assert set(part[solver.core[blocks[1]:blocks[2]]]) == {1}       # each block one set of DOFs
     assert_solves_like_dense(solver, a, rng, n_angles=4, rtol=1e-11, atol=1e-13)

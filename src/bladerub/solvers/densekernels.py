@@ -53,9 +53,14 @@ def dense_matvec(matrix, x, y, rows: int, cols: int) -> None:
 
 # A dense product with the inverse (2n² flops) runs about four times as fast per flop as the band's
 # substitutions (2n(k + u) flops, in n short loops each waiting for the last: measured on the rig's
-# 67-DOF core, 0.47 against 0.9 µs): the inverse's diagonal blocks of sizes n_b are kept where
-# Σ n_b² <= DENSE_BELOW_BAND n (k + u + 1).
+# 67-DOF core, 0.47 against 0.9 µs): a diagonal block of size n_b is kept as its inverse where
+# n_b <= DENSE_BELOW_BAND (k_b + u_b + 1), its own band's widths k_b, u_b, or where n_b <= DENSE_UP_TO.
+# Longer blocks whose band is at most TRIDIAGONAL wide each side are solved as block tridiagonal (blocks of
+# that size, see tridiagonal_solve): measured on a 164-DOF block of bands 7 and 11 (the 40-element
+# shaft's lateral DOFs), 0.8 µs against the band's 2.8; on 44 DOFs, 0.20 against the inverse's 0.20.
 DENSE_BELOW_BAND = 4
+DENSE_UP_TO = 48
+TRIDIAGONAL = 8      # tridiagonal_solve keeps a block's rows in eight sums
 
 
 def coupled_blocks(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -75,18 +80,98 @@ def coupled_blocks(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def band_lu(matrix: np.ndarray, blocks: np.ndarray | None = None) -> tuple:
-    """The LU factors of a banded matrix with partial pivoting: (lower, upper, inverse diagonal, pivots, inverse,
-    blocks).
+    """The constant core's factors, block by block: (lower, upper, inverse diagonal, pivots, inverse rows, widths,
+    blocks, G, F, H, first block).
 
-    lower[j, :k] holds column j's multipliers below the diagonal (rows j+1 …), upper[j, :u] column
-    j's entries of U above it (rows j−u …, u the band of U, which pivoting may widen from the
-    matrix's own; it is cut to what the factors fill), each row contiguous for :func:`core_solve`.
-    ``blocks`` (starts, with the end; default one block) says where the matrix is block diagonal:
-    ``inverse`` is then its inverse on those diagonal blocks, where that is the faster to apply
-    (DENSE_BELOW_BAND), else empty. (Pivoting stays within a block: its columns are zero outside it.)
+    ``blocks`` (starts, with the end; default one block) says where the matrix is block diagonal. Each
+    block is inverted (``inverse_rows[i, :n_b]``: row i of its block's inverse), solved as block
+    tridiagonal (G, F, H from ``first_block[b]`` on: see :func:`block_tridiagonal`) or factorised as a band
+    with partial pivoting (LAPACK's dgbtrf), whichever applies fastest (DENSE_BELOW_BAND, DENSE_UP_TO,
+    TRIDIAGONAL): ``lower[j, :k_b]`` holds column j's multipliers below the diagonal (rows j+1 …),
+    ``upper[j, -u_b:]`` column j's entries of U above it (rows j−u_b …, u_b the band of U, which pivoting may
+    widen from the matrix's own; it is cut to what the factors fill), each row contiguous for
+    :func:`core_solve`; ``widths[b]`` = (k_b, u_b), (−1, −1) for an inverted block, (−2, −2) for a block
+    tridiagonal one; pivots are global indices.
     """
     n = matrix.shape[0]
     blocks = np.array([0, n], dtype=np.int64) if blocks is None else np.asarray(blocks, dtype=np.int64)
+    spans = list(zip(blocks[:-1], blocks[1:]))
+    factors, widths, tridiagonal = [], np.zeros((len(spans), 2), dtype=np.int64), []
+    for b, (lo, hi) in enumerate(spans):
+        block = matrix[lo:hi, lo:hi]
+        factors.append(_band_factors(block))
+        kl, u = factors[-1][0].shape[1], factors[-1][1].shape[1]
+        tridiagonal.append(None)
+        if hi - lo <= max(DENSE_UP_TO, DENSE_BELOW_BAND * (kl + u + 1)):
+            widths[b] = (-1, -1)
+            continue
+        widths[b] = (kl, u)
+        rows, cols = np.nonzero(block)
+        if np.abs(rows - cols).max(initial=0) <= TRIDIAGONAL:
+            tridiagonal[-1] = block_tridiagonal(block, factors[-1])
+            if tridiagonal[-1] is not None:
+                widths[b] = (-2, -2)
+    kl = max([w[0] for w in widths] + [0])
+    u = max([w[1] for w in widths] + [0])
+    dense = max([hi - lo for (lo, hi), w in zip(spans, widths) if w[0] == -1] + [0])
+    lower, upper, inverse_rows = np.zeros((n, kl)), np.zeros((n, u)), np.zeros((n, dense))
+    inverse_diagonal, pivots = np.ones(n), np.arange(n, dtype=np.int64)
+    first_block = np.zeros(len(spans), dtype=np.int64)
+    for b, ((lo, hi), w, (low, up, diagonal, piv)) in enumerate(zip(spans, widths, factors)):
+        first_block[b] = sum(t[0].shape[0] for t in tridiagonal[:b] if t is not None)
+        if w[0] == -1:
+            inverse_rows[lo:hi, :hi - lo] = np.linalg.inv(matrix[lo:hi, lo:hi])
+        elif w[0] >= 0:
+            lower[lo:hi, :w[0]], upper[lo:hi, u - w[1]:] = low, up
+            inverse_diagonal[lo:hi], pivots[lo:hi] = diagonal, piv + lo
+    kept = [t for t in tridiagonal if t is not None]
+    g, f, h = (np.concatenate([t[k] for t in kept]) if kept else np.zeros((0, TRIDIAGONAL, TRIDIAGONAL))
+               for k in range(3))
+    return lower, upper, inverse_diagonal, pivots, inverse_rows, widths, blocks, g, f, h, first_block
+
+
+def block_tridiagonal(matrix: np.ndarray, band_factors: tuple) -> tuple | None:
+    """The block LU of a matrix whose band is at most TRIDIAGONAL = t wide, in blocks of t (the last may be shorter):
+    (G, F, H), each (m, t, t) and transposed (G[i, q] is column q of G_i), G_i = S_i⁻¹, F_i = S_i⁻¹ A_{i,i−1},
+    H_i = S_i⁻¹ A_{i,i+1}, S_i = A_ii − A_{i,i−1} H_{i−1}; zero-padded. None where eliminating without pivoting
+    between the blocks loses accuracy: its solutions of random right-hand sides differ from the band LU's
+    (``band_factors``, with partial pivoting) by more than 1e-11 of their size.
+    """
+    t, n = TRIDIAGONAL, matrix.shape[0]
+    starts = list(range(0, n, t)) + [n]
+    m = len(starts) - 1
+    g, f, h = np.zeros((m, t, t)), np.zeros((m, t, t)), np.zeros((m, t, t))
+    before = None
+    try:
+        for i in range(m):
+            s, e = starts[i], starts[i + 1]
+            schur = matrix[s:e, s:e] - (matrix[s:e, starts[i - 1]:s] @ before if i > 0 else 0.0)
+            inverse = np.linalg.inv(schur)
+            g[i, :e - s, :e - s] = inverse.T
+            if i > 0:
+                f[i, :s - starts[i - 1], :e - s] = (inverse @ matrix[s:e, starts[i - 1]:s]).T
+            if i < m - 1:
+                before = inverse @ matrix[s:e, e:starts[i + 2]]
+                h[i, :starts[i + 2] - e, :e - s] = before.T
+    except np.linalg.LinAlgError:
+        return None
+    lower, upper, diagonal, pivots = band_factors
+    band = (lower, upper, diagonal, pivots, np.zeros((n, 0)), np.array([[lower.shape[1], upper.shape[1]]]),
+            np.array([0, n]), g, f, h, np.zeros(1, dtype=np.int64))
+    tridiagonal = band[:5] + (np.array([[-2, -2]]),) + band[6:]
+    rhs = np.random.default_rng(0).standard_normal((2, n))
+    for r in rhs:
+        x_band, x_tri = np.zeros(n), np.zeros(n)
+        core_solve(band, r, x_band)
+        core_solve(tridiagonal, r, x_tri)
+        if not np.abs(x_tri - x_band).max() <= 1e-11 * np.abs(x_band).max():
+            return None
+    return g, f, h
+
+
+def _band_factors(matrix: np.ndarray) -> tuple:
+    """dgbtrf's factors of one block: (lower (n, k), upper (n, u), inverse diagonal, pivots), as band_lu stores them."""
+    n = matrix.shape[0]
     rows, cols = np.nonzero(matrix)
     kl = int(max((rows - cols).max(initial=0), 0))
     ku = int(max((cols - rows).max(initial=0), 0))
@@ -103,43 +188,100 @@ def band_lu(matrix: np.ndarray, blocks: np.ndarray | None = None) -> tuple:
     u = int(filled[-1]) + 1 if filled.size else 0
     upper = np.ascontiguousarray(above[:u][::-1].T)   # upper[j, r] = U[j − u + r, j]
     lower = np.ascontiguousarray(lu[kv + 1:].T)
-    sizes = np.diff(blocks)
-    inverse = np.zeros((0, 0))
-    if np.sum(sizes**2) <= DENSE_BELOW_BAND * n * (kl + u + 1):
-        inverse = np.zeros((n, n))
-        for lo, hi in zip(blocks[:-1], blocks[1:]):
-            inverse[lo:hi, lo:hi] = np.linalg.inv(matrix[lo:hi, lo:hi])
-    return lower, upper, 1.0 / lu[kv], pivots.astype(np.int64), inverse, blocks
+    return lower, upper, 1.0 / lu[kv], pivots.astype(np.int64)
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
 def core_solve(band: tuple, r: np.ndarray, x: np.ndarray) -> None:
-    """x = A⁻¹ r for the factors of :func:`band_lu`: the inverse's product block by block, or LAPACK's dgbtrs on one
-    right-hand side."""
-    lower, upper, inverse_diagonal, pivots, inverse, blocks = band
-    n, kl = lower.shape
-    if inverse.shape[0] > 0:
-        for b in range(blocks.size - 1):
-            lo, hi = blocks[b], blocks[b + 1]
-            dense_matvec(inverse[lo:hi, lo:hi], r[lo:hi], x[lo:hi], hi - lo, hi - lo)
-        return
-    for i in range(n):
-        x[i] = r[i]
-    u = upper.shape[1]
-    for j in range(n):
-        p = pivots[j]
-        if p != j:
-            x[j], x[p] = x[p], x[j]
-        m = min(kl, n - 1 - j)
-        xj, column, below = x[j], lower[j, :m], x[j + 1:j + 1 + m]
-        for k in range(m):
-            below[k] -= column[k] * xj
-    for j in range(n - 1, -1, -1):
-        x[j] *= inverse_diagonal[j]
-        m = min(u, j)
-        xj, column, above = x[j], upper[j, u - m:], x[j - m:j]
-        for k in range(m):
-            above[k] -= column[k] * xj
+    """x = A⁻¹ r for the factors of :func:`band_lu`, block by block: an inverse's product, the block tridiagonal
+    substitutions, or LAPACK's dgbtrs on one right-hand side (within the block, over its own band)."""
+    lower, upper, inverse_diagonal, pivots, inverse_rows, widths, blocks, g, f, h, first_block = band
+    u_all = upper.shape[1]
+    for b in range(blocks.size - 1):
+        lo, hi = blocks[b], blocks[b + 1]
+        kl, u = widths[b, 0], widths[b, 1]
+        if kl == -1:
+            dense_matvec(inverse_rows[lo:hi], r[lo:hi], x[lo:hi], hi - lo, hi - lo)
+            continue
+        if kl == -2:
+            tridiagonal_solve(g, f, h, first_block[b], lo, hi, r, x)
+            continue
+        for i in range(lo, hi):
+            x[i] = r[i]
+        for j in range(lo, hi):
+            p = pivots[j]
+            if p != j:
+                x[j], x[p] = x[p], x[j]
+            m = min(kl, hi - 1 - j)
+            xj, column, below = x[j], lower[j, :m], x[j + 1:j + 1 + m]
+            for k in range(m):
+                below[k] -= column[k] * xj
+        for j in range(hi - 1, lo - 1, -1):
+            x[j] *= inverse_diagonal[j]
+            m = min(u, j - lo)
+            xj, column, above = x[j], upper[j, u_all - m:], x[j - m:j]
+            for k in range(m):
+                above[k] -= column[k] * xj
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def tridiagonal_solve(g, f, h, first, lo, hi, r, x):
+    """x[lo:hi] = A⁻¹ r[lo:hi] for the block LU of :func:`block_tridiagonal` (blocks of TRIDIAGONAL = 8, from
+    g[first] on): y_i = G_i r_i − F_i y_{i−1}, then x_i = y_i − H_i x_{i+1}.
+
+    Each block's eight rows are kept in eight sums updated a column at a time, which the compiler turns
+    into two vector operations a column: the substitutions wait on one short product a block, not on
+    one a row as the band's do."""
+    m = (hi - lo + 7) // 8
+    for i in range(m):
+        s = lo + 8 * i
+        w = min(8, hi - s)
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+        gi = g[first + i]
+        for q in range(w):
+            rq, c = r[s + q], gi[q]
+            a0 += c[0] * rq
+            a1 += c[1] * rq
+            a2 += c[2] * rq
+            a3 += c[3] * rq
+            a4 += c[4] * rq
+            a5 += c[5] * rq
+            a6 += c[6] * rq
+            a7 += c[7] * rq
+        if i > 0:
+            fi = f[first + i]
+            for q in range(8):
+                xq, c = x[s - 8 + q], fi[q]
+                a0 -= c[0] * xq
+                a1 -= c[1] * xq
+                a2 -= c[2] * xq
+                a3 -= c[3] * xq
+                a4 -= c[4] * xq
+                a5 -= c[5] * xq
+                a6 -= c[6] * xq
+                a7 -= c[7] * xq
+        if w == 8:
+            x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7] = a0, a1, a2, a3, a4, a5, a6, a7
+        else:
+            sums = (a0, a1, a2, a3, a4, a5, a6, a7)
+            for p in range(w):
+                x[s + p] = sums[p]
+    for i in range(m - 2, -1, -1):
+        s = lo + 8 * i
+        e = s + 8
+        a0, a1, a2, a3, a4, a5, a6, a7 = x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7]
+        hb = h[first + i]
+        for q in range(min(8, hi - e)):
+            xq, c = x[e + q], hb[q]
+            a0 -= c[0] * xq
+            a1 -= c[1] * xq
+            a2 -= c[2] * xq
+            a3 -= c[3] * xq
+            a4 -= c[4] * xq
+            a5 -= c[5] * xq
+            a6 -= c[6] * xq
+            a7 -= c[7] * xq
+        x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7] = a0, a1, a2, a3, a4, a5, a6, a7
 
 
 @njit(cache=True, fastmath=FAST, inline="always")

@@ -78,7 +78,8 @@ def factor_cost(solver) -> Cost:
 
 
 def solve_cost(solver) -> Cost:
-    """One x = A(θ)⁻¹ r: leaf blocks, their coupling to the hub, the banded core, Woodbury's correction, the leaves back."""
+    """One x = A(θ)⁻¹ r: leaf blocks, their coupling to the hub, the core's blocks (inverted or banded), Woodbury's
+    correction, the leaves back."""
     groups, leaves = _hub_sizes(solver)
     n_h, n_c = solver.hub.size, solver.core.size
     leaf_sizes = np.diff(solver.leaf_start).astype(float)
@@ -88,14 +89,18 @@ def solve_cost(solver) -> Cost:
     square = float(np.sum(groups * groups))
     cost = Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
     cost += Cost.of(4.0 * coupling, 16.0 * coupling, float(np.mean(leaves)) if leaves.size else 1.0)
-    lower, upper, inverse, blocks = solver.base_band[0], solver.base_band[1], solver.base_band[4], solver.base_band[5]
-    kl, ku = lower.shape[1], upper.shape[1]
-    if inverse.size:
-        sizes = np.diff(blocks).astype(float)
-        cost += Cost.of(2.0 * float(np.sum(sizes**2)), 8.0 * float(np.sum(sizes**2)), _weighted_mean(sizes))
-    else:
-        cost += Cost.of(2.0 * n_c * kl, 8.0 * n_c * kl, max(kl, 1)) + Cost.of(2.0 * n_c * ku + n_c,
-                                                                             8.0 * n_c * (ku + 1), max(ku, 1))
+    widths, blocks = solver.base_band[5], solver.base_band[6]
+    sizes = np.diff(blocks).astype(float)
+    inverted = sizes[widths[:, 0] == -1]
+    cost += Cost.of(2.0 * float(np.sum(inverted**2)), 8.0 * float(np.sum(inverted**2)), _weighted_mean(inverted))
+    for size, (kl, ku) in zip(sizes, widths):
+        if kl == -2:    # block tridiagonal in blocks of 8: G_i r_i and F_i y_{i-1} forward, H_i x_{i+1} back
+            blocks_of_8 = np.ceil(size / 8.0)
+            cost += Cost.of(2.0 * 8.0 * (size + 8.0 * (blocks_of_8 - 1) + size - 8.0),
+                            8.0 * 8.0 * (size + 16.0 * (blocks_of_8 - 1)), 8)
+        if kl >= 0:     # a band: the forward and the back substitution
+            cost += Cost.of(2.0 * size * kl, 8.0 * size * kl, max(kl, 1)) + Cost.of(2.0 * size * ku + size,
+                                                                                    8.0 * size * (ku + 1), max(ku, 1))
     cost += Cost.of(2.0 * (square + n_h * n_h), 8.0 * (square + n_h * n_h), max(n_h, 1))
     spans = np.diff(solver.hub_span, axis=1).ravel().astype(float)
     cost += Cost.of(2.0 * float(spans.sum()), 8.0 * float(spans.sum()), _weighted_mean(spans))
