@@ -13,10 +13,12 @@ Eliminating the leaves gives a core matrix that differs from a constant one only
 blocks: S(θ) = base + E Δ(θ) Eᵀ, with E the columns of all the hub DOFs and Δ a block-diagonal
 harmonic polynomial, one 6 × 6 block per hub. So everything large is factorised once, and each
 angle costs one factorisation of the 6S × 6S matrix I + Δ Eᵀbase⁻¹E of S hubs (Woodbury's
-identity; the shaft couples the hubs, so that matrix is full). The base (shaft and casings) is
-banded: it is factorised as a band (LAPACK's dgbtrf, partial pivoting), so that a solve with it
-costs in proportion to the shaft's length, not to its square; a short core is inverted instead,
-where the dense product runs faster than the band's substitutions (see :func:`band_lu`). The leaf condensation
+identity; the shaft couples the hubs, so that matrix is full; Δ and that matrix are trigonometric
+polynomials in θ whose terms are precomputed). The base (shaft and casings) falls into uncoupled
+banded blocks (the shaft's lateral, axial and torsional DOFs, each casing's): a long block is
+solved block tridiagonal or as a band (LAPACK's dgbtrf, partial pivoting), so that a solve with it
+costs in proportion to the shaft's length, not to its square; a short one is inverted, where the
+dense product runs faster than the substitutions (see :func:`band_lu`). The leaf condensation
 B(θ) A_LL⁻¹ C(θ) is a product of two harmonic series; its terms B_h A_LL⁻¹ C_k are precomputed,
 and the products that form and apply it run over each hub's own leaves only.
 
