@@ -236,52 +236,42 @@ def tridiagonal_solve(g, f, h, first, lo, hi, r, x):
     for i in range(m):
         s = lo + 8 * i
         w = min(8, hi - s)
-        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
-        gi = g[first + i]
+        sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        gi, fi = g[first + i], f[first + i]
         for q in range(w):
-            rq, c = r[s + q], gi[q]
-            a0 += c[0] * rq
-            a1 += c[1] * rq
-            a2 += c[2] * rq
-            a3 += c[3] * rq
-            a4 += c[4] * rq
-            a5 += c[5] * rq
-            a6 += c[6] * rq
-            a7 += c[7] * rq
+            sums = _add_column(sums, gi[q], r[s + q])
         if i > 0:
-            fi = f[first + i]
             for q in range(8):
-                xq, c = x[s - 8 + q], fi[q]
-                a0 -= c[0] * xq
-                a1 -= c[1] * xq
-                a2 -= c[2] * xq
-                a3 -= c[3] * xq
-                a4 -= c[4] * xq
-                a5 -= c[5] * xq
-                a6 -= c[6] * xq
-                a7 -= c[7] * xq
+                sums = _take_column(sums, fi[q], x[s - 8 + q])
         if w == 8:
-            x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7] = a0, a1, a2, a3, a4, a5, a6, a7
+            x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7] = sums
         else:
-            sums = (a0, a1, a2, a3, a4, a5, a6, a7)
             for p in range(w):
                 x[s + p] = sums[p]
     for i in range(m - 2, -1, -1):
         s = lo + 8 * i
         e = s + 8
-        a0, a1, a2, a3, a4, a5, a6, a7 = x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7]
+        sums = (x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7])
         hb = h[first + i]
         for q in range(min(8, hi - e)):
-            xq, c = x[e + q], hb[q]
-            a0 -= c[0] * xq
-            a1 -= c[1] * xq
-            a2 -= c[2] * xq
-            a3 -= c[3] * xq
-            a4 -= c[4] * xq
-            a5 -= c[5] * xq
-            a6 -= c[6] * xq
-            a7 -= c[7] * xq
-        x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7] = a0, a1, a2, a3, a4, a5, a6, a7
+            sums = _take_column(sums, hb[q], x[e + q])
+        x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4], x[s + 5], x[s + 6], x[s + 7] = sums
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def _add_column(sums, column, value):
+    """The eight sums + column[:8] × value (eight scalars, so that they stay in registers)."""
+    a0, a1, a2, a3, a4, a5, a6, a7 = sums
+    return (a0 + column[0] * value, a1 + column[1] * value, a2 + column[2] * value, a3 + column[3] * value,
+            a4 + column[4] * value, a5 + column[5] * value, a6 + column[6] * value, a7 + column[7] * value)
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def _take_column(sums, column, value):
+    """The eight sums − column[:8] × value."""
+    a0, a1, a2, a3, a4, a5, a6, a7 = sums
+    return (a0 - column[0] * value, a1 - column[1] * value, a2 - column[2] * value, a3 - column[3] * value,
+            a4 - column[4] * value, a5 - column[5] * value, a6 - column[6] * value, a7 - column[7] * value)
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
