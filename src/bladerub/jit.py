@@ -16,6 +16,13 @@ from pathlib import Path
 
 import numba
 from numba import njit  # noqa: F401  (re-exported: the kernel modules take it from here)
+from numba.core.cpu import CPUTargetOptions
+
+# The step loop's kernels allocate nothing (numba refuses to compile an allocation without its runtime)
+# and their callers hold every array for the call, so the atomic incref and decref numba emits for each
+# array taken out of a tuple or sliced only cost time: 1.2 of a 6.5 µs step (docs/performance.md).
+# ``_nrt`` is numba's own, unadvertised switch for them; a numba without it compiles them counted.
+NO_REFCOUNT = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
 
 KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/densekernels.py", "solvers/hubsolve.py",
                   "solvers/contactsolve.py", "solvers/contactnewton.py", "solvers/harmonicresidual.py",

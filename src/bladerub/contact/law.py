@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from ..jit import njit
+from ..jit import NO_REFCOUNT, njit
 
 
 @dataclass(frozen=True)
@@ -114,7 +114,7 @@ class RubGeometry:
                 self.k_axial_force, self.eccentricity)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, **NO_REFCOUNT)
 def _tip_penetration(theta, q, dofs, eccentricity, start, n, real, tip):
     """cos ϑ, sin ϑ, δ and the disk's offset from its casing (rel_x, rel_y) of one blade (Eqs. 21-22),
     ϑ = θ + α + θZ."""
@@ -129,7 +129,7 @@ def _tip_penetration(theta, q, dofs, eccentricity, start, n, real, tip):
     return c, s, rel_x * c + rel_y * s + u_tip - real[GAP], rel_x, rel_y
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, **NO_REFCOUNT)
 def rub_forces(theta: float, speed: float, q: np.ndarray, geometry: tuple, force: np.ndarray,
                diagnostics: np.ndarray) -> bool:
     """The rub forces on the global vector at disk angle θ, into ``force``; True if any blade touches.

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contact.law import PENETRATION, rub_directions, rub_slopes, rubbing_blades
-from ..jit import njit
+from ..jit import NO_REFCOUNT, njit
 from .contactsolve import solve_on_contact
 from .densekernels import FAST, lu_factor_in_place, lu_solve_in_place
 from .hubsolve import solve
@@ -49,7 +49,7 @@ def newton_workspace(geometry: tuple, n: int) -> tuple:
             np.zeros(n), blades)
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, newton, rows, restricted):
     """Z = A⁻¹ U and W on the DOFs ``rows`` that the iteration follows, and C = c_q Wᵀ Z, at this angle and
     iterate: one solve a rubbing blade, restricted to the contact DOFs where ``restricted`` (rows: those)."""
@@ -74,7 +74,7 @@ def newton_setup(theta, q, geometry, c_q, solver, work, contact, contact_work, n
             compliance[r, p] = c_q * acc
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def newton_update(a, x_base, x_g, speed, geometry, diagnostics, c_q, rows, newton):
     """a ← T(a) + Z (D s + o) on the DOFs ``rows``, T(a) = x_base + x_g there (see the module's docstring)."""
     _, _, z, w, compliance, matrix, slopes, offsets, e, s, pivot, _, blades = newton

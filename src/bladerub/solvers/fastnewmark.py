@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse
 
-from ..jit import njit
+from ..jit import NO_REFCOUNT, njit
 
 from .harmonicresidual import SparseHarmonicResidual, residual_into
 from .densekernels import FAST
@@ -70,7 +70,7 @@ class Recording:
         return rows.indptr.astype(np.int64), rows.indices.astype(np.int64), rows.data.astype(float)
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def _record(row, q, v, a, channels, diagnostics):
     indptr, indices, data = channels
     n = q.size
@@ -99,7 +99,7 @@ def _rub_counted(theta, omega, q, geometry, force, diagnostics, n_blades, stats)
     return touching
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, **NO_REFCOUNT)
 def _count_touching(diagnostics, stats):
     stats[RUB_CALLS] += 1
     for b in range(diagnostics.shape[1]):
@@ -125,7 +125,7 @@ def _settled(change, size, tol, use_newton, last_change, contraction):
     return change <= tol * scale or (use_newton and STALLED * scale >= change > contraction * last_change)
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def _newton_iterate(a, x_base, x_g, rows, restricted, first, theta, omega, q, geometry, diagnostics, c_q, solver,
                     work, contact, contact_work, newton, stats):
     """a on ``rows`` ← Newton's step from the fixed point's x_base + x_g, its Z first taken where ``first`` (by
@@ -139,7 +139,7 @@ def _newton_iterate(a, x_base, x_g, rows, restricted, first, theta, omega, q, ge
     stats[NEWTON_ITERATIONS] += 1
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnostics, geometry, n_blades, solver, work,
                      contact, contact_work, c_q, tol, max_iter, touching, stats, newton, contraction, last_change):
     """The contact force iterated at a constant speed: a = x_base + A⁻¹g, q = q_pred + c_q a, g = g(q).
@@ -192,7 +192,7 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     return False, in_contact
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, geometry, n_blades,
                      basis, corr, correction, solver, work, c_q, c_v, tol, max_iter, touching, stats, newton,
                      contraction, contact, contact_work, every_dof):
@@ -248,7 +248,7 @@ def step_workspace(n: int, n_blades: int) -> tuple:
             np.arange(n, dtype=np.int64))
 
 
-@njit(cache=True, fastmath=FAST, _nrt=False)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, correction, solver, work,
             geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats, scratch):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
@@ -261,7 +261,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
     is not finite or some |q_i| exceeds ``limit``. ``stats`` (int64, N_STATS entries) counts the work done;
     ``scratch``: :func:`step_workspace`'s arrays.
 
-    Compiled without numba's reference counting (``_nrt=False``), as are the kernels it calls: they allocate
+    Compiled without numba's reference counting (``jit.NO_REFCOUNT``), as are the kernels it calls: they allocate
     nothing, and the caller holds every array for the call, so the counts, two atomic operations per array taken
     out of an argument tuple or sliced, per call, did nothing but cost (measured: 6.6 against 5.4–5.9 µs a step).
     """

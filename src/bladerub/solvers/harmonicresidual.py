@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import njit
+from ..jit import NO_REFCOUNT, njit
 from .densekernels import FAST
 
 
@@ -101,7 +101,7 @@ class SparseHarmonicResidual:
                 self.force, self.interleaved)
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def residual_into(basis, coeff, q, v, arrays, out):
     """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q)."""
     term, harmonic, row, col, length, offset, values, column, force, z = arrays

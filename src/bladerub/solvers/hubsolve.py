@@ -25,7 +25,7 @@ and the products that form and apply it run over each hub's own leaves only.
 The numbers a solve works with are plain arrays in a tuple (:meth:`HubLeafSolver.arrays`) so that
 compiled step loops can call :func:`factor_at` and :func:`solve` directly. Like the step loop's other
 kernels, these two allocate nothing and are compiled without numba's reference counting
-(``_nrt=False``; see :func:`bladerub.solvers.fastnewmark.advance`).
+(``jit.NO_REFCOUNT``; see :func:`bladerub.solvers.fastnewmark.advance`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import njit
+from ..jit import NO_REFCOUNT, njit
 from .densekernels import FAST, band_lu, core_solve, coupled_blocks, dense_matvec, lu_factor_in_place, lu_solve_in_place
 
 
@@ -229,7 +229,7 @@ def workspace(solver: HubLeafSolver) -> tuple:
             np.zeros(n_h), np.zeros(SERIES))
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
     """Form the angle's hub-leaf couplings and factorise the Woodbury matrix I + Δ Eᵀbase⁻¹E (6S × 6S)."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
@@ -291,7 +291,7 @@ def woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s):
     lu_solve_in_place(lu, pivot, s, n_h)
 
 
-@njit(cache=True, _nrt=False, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
