@@ -41,7 +41,7 @@ def test_pencil_gives_the_polynomial_matrices_their_products_and_the_hermitian_p
         for got, expected in zip(pencil.at(speed), want):
             np.testing.assert_allclose(got.toarray(), expected, rtol=0, atol=1e-14 * np.abs(expected).max())
         m, d, k = want
-        for got, expected in zip(pencil.products(x, speed), (m @ x, d @ x, k @ x, k.T @ x)):
+        for got, expected in zip(pencil.products(x, speed), (m @ x, d @ x, k @ x)):
             np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
         omega = 2 * np.pi * 700.0
         hermitian = 0.5 * (k + k.T) - omega**2 * m + 0.5j * omega * (d - d.T)

@@ -52,19 +52,26 @@ CORRECTIONS = 2
 INDEPENDENCE = 0.05
 # the count is taken in a gap between followed modes at least this wide (relative), above those asked
 SEPARATION = 0.02
+# up to this many DOFs the constant M and stiffness at rest are solved with by a product with their dense
+# inverses (measured, 34 right-hand sides, one thread: 0.02 ms against SuperLU's 0.07-0.11 ms at 137 DOF, 0.13
+# against 0.14 at 293), beyond it by their sparse LU factors
+DENSE_INVERSE_LIMIT = 300
 
 
 class Pencil:
-    """M, D(Ω) = Σ Ω^p D_p, K(Ω) = Σ Ω^p K_p (scipy.sparse coefficients), for following modes along Ω: the
-    products a speed needs from one sparse product of all coefficients, stacked, per block of vectors, and
-    the matrices at a speed on one symmetric sparsity pattern (the Hermitian Q(iω) from its entries)."""
+    """M, D(Ω) = Σ Ω^p D_p, K(Ω) = Σ Ω^p K_p (real scipy.sparse coefficients), for following modes along Ω:
+    the products a speed needs from one sparse product of all coefficients, stacked, per block of vectors,
+    and the matrices at a speed on one symmetric sparsity pattern (the Hermitian Q(iω) from its entries,
+    the coefficients' symmetric and skew parts made once)."""
 
     def __init__(self, mass, damping: tuple, stiffness: tuple):
         self.n = n = mass.shape[0]
         coefficients = (mass,) + tuple(damping) + tuple(stiffness)
         self.powers = (len(damping), len(stiffness))
         self.mass = scipy.sparse.csr_matrix(mass)
-        self.stacked = scipy.sparse.vstack(coefficients + tuple(k.T for k in stiffness)).tocsr()
+        self.stacked = scipy.sparse.vstack(coefficients).tocsr()
+        if np.iscomplexobj(self.stacked.data):   # energy_quotient and the corrections' real products rely on it
+            raise TypeError("Pencil: the coefficients must be real")
         pattern = sum(abs(scipy.sparse.csr_matrix(c)) + abs(scipy.sparse.csr_matrix(c)).T for c in coefficients).tocsr()
         pattern.sum_duplicates()
         pattern.sort_indices()
@@ -80,32 +87,35 @@ class Pencil:
             return out
 
         self.entries = np.array([entries(c) for c in coefficients])
-        self.transposed_entries = self.entries[:, self.transpose]
+        # Q(iω)'s coefficients: the symmetric parts of M and the K_p, the skew parts of the D_p
+        transposed = self.entries[:, self.transpose]
+        sign = np.ones((len(coefficients), 1))
+        sign[1:1 + len(damping)] = -1.0
+        self.hermitian_entries = 0.5 * (self.entries + sign * transposed)
 
     def _weights(self, speed: float) -> np.ndarray:
-        """Rows: M, D, K as combinations of the coefficients (M, D_0 …, K_0 …), and Kᵀ of the transposed K_p."""
+        """Rows: M, D, K as combinations of the coefficients (M, D_0 …, K_0 …)."""
         nd, nk = self.powers
-        weights = np.zeros((4, 1 + nd + 2 * nk))
+        weights = np.zeros((3, 1 + nd + nk))
         weights[0, 0] = 1.0
         weights[1, 1:1 + nd] = speed ** np.arange(nd)
-        weights[2, 1 + nd:1 + nd + nk] = weights[3, 1 + nd + nk:] = speed ** np.arange(nk)
+        weights[2, 1 + nd:] = speed ** np.arange(nk)
         return weights
 
-    def products(self, x: np.ndarray, speed: float):
-        """M x, D x, K x and Kᵀx at the speed."""
+    def products(self, x: np.ndarray, speed: float) -> np.ndarray:
+        """M x, D x, K x at the speed, stacked: (3, n, columns)."""
         blocks = (self.stacked @ x).reshape(-1, self.n * x.shape[1])
-        return tuple((self._weights(speed) @ blocks).reshape(4, self.n, x.shape[1]))
+        return (self._weights(speed) @ blocks).reshape(3, self.n, x.shape[1])
 
     def at(self, speed: float):
         """M, D, K at the speed (CSR, on the common pattern)."""
-        entries = self._weights(speed)[:3, :len(self.entries)] @ self.entries
+        entries = self._weights(speed) @ self.entries
         return tuple(scipy.sparse.csr_matrix((e, self.indices, self.indptr), shape=(self.n, self.n)) for e in entries)
 
     def hermitian(self, omega: float, speed: float) -> scipy.sparse.csc_matrix:
         """K_s − ω²M + iωG at the speed (module docstring), CSC."""
-        weights = self._weights(speed)[:3, :len(self.entries)]
-        (m, d, k), (_, d_t, k_t) = weights @ self.entries, weights @ self.transposed_entries
-        h = 0.5 * (k + k_t) - omega**2 * m + 0.5j * omega * (d - d_t)
+        m, g, k_s = self._weights(speed) @ self.hermitian_entries
+        h = k_s - omega**2 * m + 1j * omega * g
         # a Hermitian matrix's columns are its conjugated rows
         return scipy.sparse.csc_matrix((np.conj(h), self.indices, self.indptr), shape=(self.n, self.n))
 
@@ -121,8 +131,8 @@ class Follower:
         self.pencil = pencil
         self.count, self.top_margin = count, top_margin
         mass, _, at_rest = pencil.at(0.0)
-        self.mass_factor = scipy.sparse.linalg.splu(mass.tocsc())
-        self.static_factor = scipy.sparse.linalg.splu(static_stiffness(0.5 * (at_rest + at_rest.T), mass).tocsc())
+        self.mass_solve = constant_solve(mass)
+        self.static_solve = constant_solve(static_stiffness(0.5 * (at_rest + at_rest.T), mass))
         self.previous = None
         self.sparse_solves = 0
 
@@ -131,8 +141,8 @@ class Follower:
         beyond; displacement vectors (n, m)."""
         followed = None
         if self.previous is not None:
-            followed = followed_eigenpairs(self.pencil, speed, self.previous, self.count, margin, self.mass_factor,
-                                           self.static_factor)
+            followed = followed_eigenpairs(self.pencil, speed, self.previous, self.count, margin, self.mass_solve,
+                                           self.static_solve)
         if followed is None:
             self.sparse_solves += 1
             lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD, margin=self.top_margin,
@@ -145,32 +155,31 @@ class Follower:
 
 
 def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, count: int, margin: float,
-                        mass_factor, static_factor, tolerance: float = TOLERANCE):
+                        mass_solve, static_solve, tolerance: float = TOLERANCE):
     """(λ, x) of the modes followed from ``previous`` (n, T complex, the last speed's), Im λ > 0, by |λ|: every
     mode up to the ``count``-th smallest |λ| plus ``margin``, and those above it that pass the check, or None
-    where the check or the count fails (module docstring). ``mass_factor`` and ``static_factor``: sparse LU
-    factors (splu) of M and of the symmetric stiffness at rest."""
-    mass = pencil.mass
-    basis = m_orthonormal(np.hstack([previous.real, previous.imag]), mass)
-    p = basis.shape[1]
+    where the check or the count fails (module docstring). ``mass_solve`` and ``static_solve``: b ↦ A⁻¹b
+    for M and for the symmetric stiffness at rest (constant_solve)."""
+    basis = m_orthonormal(np.hstack([previous.real, previous.imag]), pencil.mass)
+    n, p = basis.shape
     on_basis = pencil.products(basis, speed)
     state = np.zeros((2 * p, 2 * p))
     state[:p, p:] = np.eye(p)
     state[p:, :p] = -(basis.T @ on_basis[2])
     state[p:, p:] = -(basis.T @ on_basis[1])
-    ritz, vectors = scipy.linalg.eig(state, overwrite_a=True, check_finite=False)
-    keep = np.flatnonzero(vibrating(ritz))
-    keep = keep[np.argsort(np.abs(ritz[keep]))]
-    if len(keep) < count + 1:
+    ritz = _ritz_pairs(state, p)
+    if ritz is None or len(ritz[1]) < count + 1:
         return None
-    lam, coordinates = ritz[keep], vectors[:p, keep]
-    # the Ritz vectors' products from the basis's; then each correction's own
-    x, (mx, dx, kx, ktx) = basis @ coordinates, (y @ coordinates for y in on_basis)
+    ritz, keep, coordinates = ritz
+    lam, m = ritz[keep], len(keep)
+    # the Ritz vectors and their products from the basis's, in one real product; then each correction's own
+    both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ np.hstack([coordinates.real, coordinates.imag])
+    x, mx, dx, kx = (both[:, :m] + 1j * both[:, m:]).reshape(4, n, m)
     for _ in range(CORRECTIONS):
-        x = x - _solve(static_factor, lam**2 * mx + lam * dx + kx)
-        mx, dx, kx, ktx = (y[:, :x.shape[1]] + 1j * y[:, x.shape[1]:]
-                           for y in pencil.products(np.hstack([x.real, x.imag]), speed))
-    lam, rho = energy_quotient(lam, x, mx, dx, kx, ktx, mass_factor)
+        x = x - _solve(static_solve, lam**2 * mx + lam * dx + kx)
+        products = pencil.products(np.hstack([x.real, x.imag]), speed)
+        mx, dx, kx = products[..., :m] + 1j * products[..., m:]
+    lam, rho = energy_quotient(lam, x, mx, dx, kx, mass_solve)
     rest = np.ones(len(ritz), dtype=bool)
     rest[keep] = False
     others = np.concatenate([lam, np.conj(lam), ritz[rest]])
@@ -192,6 +201,20 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     return lam, x
 
 
+def _ritz_pairs(state: np.ndarray, p: int):
+    """Every eigenvalue of the real 2p × 2p state matrix, the vibrating ones' indices by |λ| and their
+    eigenvectors' first p entries, or None where LAPACK's QR iteration did not converge. dgeev directly:
+    a complex pair's eigenvector is columns j + i·(j + 1), j the one with Im λ > 0, so that only the
+    vibrating ones are made complex."""
+    real, imaginary, _, vectors, info = scipy.linalg.lapack.dgeev(state, compute_vl=0, overwrite_a=1)
+    if info != 0:
+        return None
+    ritz = real + 1j * imaginary
+    keep = np.flatnonzero(vibrating(ritz))
+    keep = keep[np.argsort(np.abs(ritz[keep]))]
+    return ritz, keep, vectors[:p, keep] + 1j * vectors[:p, keep + 1]
+
+
 def count_agrees(pencil: Pencil, speed: float, omega: float, below: int) -> bool:
     """Whether the undamped gyroscopic system has ``below`` eigenfrequencies below ω at the speed (the count)."""
     return undamped_count(pencil.hermitian(omega, speed)) == below
@@ -199,28 +222,41 @@ def count_agrees(pencil: Pencil, speed: float, omega: float, below: int) -> bool
 
 def _independent(x: np.ndarray, mx: np.ndarray) -> bool:
     """Whether no two of the corrected vectors were drawn to one mode: the smallest eigenvalue of their
-    normalised M-Gram matrix above INDEPENDENCE (the modes of a lightly damped rotor are nearly M-orthogonal)."""
+    normalised M-Gram matrix above INDEPENDENCE (the modes of a lightly damped rotor are nearly M-orthogonal):
+    that matrix less INDEPENDENCE·I has a Cholesky factor."""
     gram = np.conj(x.T) @ mx
     scale = 1.0 / np.sqrt(np.real(np.diag(gram)))
-    return bool(np.linalg.eigvalsh(gram * scale[:, None] * scale[None, :]).min() > INDEPENDENCE)
+    shifted = gram * scale[:, None] * scale[None, :] - INDEPENDENCE * np.eye(len(scale))
+    return scipy.linalg.lapack.zpotrf(shifted, lower=1)[1] == 0
 
 
-def _solve(factor, b: np.ndarray) -> np.ndarray:
-    """A real sparse LU factor (splu) applied to complex right-hand sides."""
-    both = factor.solve(np.ascontiguousarray(np.hstack([b.real, b.imag])))
+def constant_solve(matrix):
+    """b ↦ A⁻¹b for a constant real sparse A: a product with the dense inverse up to DENSE_INVERSE_LIMIT
+    DOFs, the sparse LU's solve beyond."""
+    if matrix.shape[0] <= DENSE_INVERSE_LIMIT:
+        inverse = np.linalg.inv(matrix.toarray())
+        return inverse.__matmul__
+    return scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(matrix)).solve
+
+
+def _solve(solve, b: np.ndarray) -> np.ndarray:
+    """A real solve (constant_solve) applied to complex right-hand sides."""
+    both = solve(np.hstack([b.real, b.imag]))
     return both[:, :b.shape[1]] + 1j * both[:, b.shape[1]:]
 
 
-def energy_quotient(lam, x, mx, dx, kx, ktx, mass_factor):
+def energy_quotient(lam, x, mx, dx, kx, mass_solve):
     """The Rayleigh quotient μ of z = (x, λx) for the first-order operator in the energy inner product
     ⟨(u, v), (u', v')⟩ = u'ᴴK_s u + v'ᴴMv (K_s = (K + Kᵀ)/2), and the relative residual ‖Az − μz‖/‖z‖,
-    for each column, from the products M x, D x, K x, Kᵀx."""
-    xkx = np.real(np.einsum("ij,ij->j", np.conj(x), 0.5 * (kx + ktx)))
+    for each column, from the products M x, D x, K x (M, D, K real: xᴴK_s x = Re xᴴK x, as xᴴKᵀx is
+    the conjugate of xᴴK x)."""
+    xkx_full = np.einsum("ij,ij->j", np.conj(x), kx)
+    xkx = np.real(xkx_full)
     xmx = np.real(np.einsum("ij,ij->j", np.conj(x), mx))
     norm = xkx + np.abs(lam) ** 2 * xmx
-    mu = (lam * xkx - np.conj(lam) * np.einsum("ij,ij->j", np.conj(x), kx + lam * dx)) / norm
+    mu = (lam * xkx - np.conj(lam) * (xkx_full + lam * np.einsum("ij,ij->j", np.conj(x), dx))) / norm
     g = kx + lam * dx + mu * lam * mx
-    residual = np.abs(lam - mu) ** 2 * xkx + np.real(np.einsum("ij,ij->j", np.conj(g), _solve(mass_factor, g)))
+    residual = np.abs(lam - mu) ** 2 * xkx + np.real(np.einsum("ij,ij->j", np.conj(g), _solve(mass_solve, g)))
     return mu, np.sqrt(np.abs(residual) / norm)
 
 
