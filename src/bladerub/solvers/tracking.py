@@ -5,7 +5,7 @@ M-orthonormalised (m ≤ 2T real vectors), and
 1. Rayleigh-Ritz on it: the 2m × 2m first-order projected problem (M projects to I), dense; the
    Ritz vectors' products with M, D, K come from the basis's;
 2. two static-correction steps on the full matrices, x ← x − K̂⁻¹(λ²M + λD + K)x with λ the Ritz
-   value and K̂ the symmetric stiffness at rest (a sparse LU made once per diagram), then λ ← the
+   value and K̂ the symmetric stiffness at rest (constant_solve: made once per diagram), then λ ← the
    energy Rayleigh quotient of (x, λx): the residual's content in the modes above, which so few
    vectors cannot hold, falls by about (|λ|/ω_k)² a step (measured: one step leaves 2-11 modes
    failing the check at every speed of the rig, a third grows the content of the modes below
