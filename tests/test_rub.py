@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bladerub.model.system import load_system
-from bladerub.contact.law import RubLaw, normal_force
+from bladerub.contact.law import PENETRATION, RubLaw, normal_force, rub_forces, stays_clear
 from bladerub.model.case import BUILTIN_CASES
 from bladerub.contact.rubbing_rotor import RubbingRotor
 
@@ -55,3 +55,26 @@ def test_single_blade_case_limits_contact_to_blade_1():
     f = rotor.contact_force(0.0, q, q)
     assert rotor.last_contact[1, 0] > 0
     assert f[rotor.casing_dofs[0]] > 0
+
+
+def test_a_blade_bound_clear_of_the_casing_is_found_out_of_contact_by_the_rub_law():
+    # stays_clear lets the compiled loop skip a rub evaluation: wherever it says no blade can touch at
+    # q + c·s, the rub law itself (sines, cosines) must find every penetration there negative
+    rotor = RubbingRotor(load_system(BUILTIN_CASES["case4"].system), BUILTIN_CASES["case4"])
+    geometry, n = rotor.geometry.arrays(), rotor.mass_h.shape[1]
+    rng = np.random.default_rng(7)
+    q0 = rotor.static_state()[0]
+    force, at_q, there = np.zeros(n), np.zeros((3, 4)), np.zeros((3, 4))
+    verdicts = []
+    for _ in range(400):
+        q = q0 + rng.standard_normal(n) * 10.0 ** rng.uniform(-6, -4)
+        step = rng.standard_normal(n) * 10.0 ** rng.uniform(-7, -3)
+        rub_forces(0.3, 100.0, q, geometry, force, at_q)
+        if (at_q[PENETRATION] > 0).any():
+            continue
+        clear = stays_clear(q, step, 1.0, geometry, at_q)
+        touching = rub_forces(0.3, 100.0, q + step, geometry, force, there)
+        verdicts.append(clear)
+        if clear:
+            assert not touching and (there[PENETRATION] < 0).all()
+    assert any(verdicts) and not all(verdicts)   # both outcomes met: the bound is neither vacuous nor always off

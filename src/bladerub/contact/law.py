@@ -172,6 +172,34 @@ def rub_forces(theta: float, speed: float, q: np.ndarray, geometry: tuple, force
     return touching
 
 
+@njit(cache=True, **NO_REFCOUNT)
+def stays_clear(q: np.ndarray, step: np.ndarray, scale: float, geometry: tuple, diagnostics: np.ndarray) -> bool:
+    """Whether no rubbing blade can touch at q + scale·step, from ``diagnostics``' penetrations at q (those of
+    :func:`rub_forces` at q): a bound on the change of δ, without its sine and cosine.
+
+    With ϑ = θ + α + θZ and r the disk's offset from its casing, δ' − δ = Δr·e(ϑ') + r·(e(ϑ') − e(ϑ)) + φ(L)·Δu,
+    and |e(ϑ') − e(ϑ)| ≤ |Δθ_Z|, so |δ' − δ| ≤ |Δr_x| + |Δr_y| + (|r_x| + |r_y|)|Δθ_Z| + Σ|φ_j(L) Δu_j|. Twice that
+    bound, and a margin far above the rounding of δ (1e-12 of its terms), must leave δ' below zero.
+    """
+    blade_dofs, blade_start, blade_modes, rubbing, real, tip, k_axial_force, ecc = geometry
+    for b in range(blade_start.size):
+        dofs = blade_dofs[b]
+        if dofs[3] < 0 or rubbing[b] == 0:
+            continue
+        start, n = blade_start[b], blade_modes[b]
+        rel_x = q[dofs[0]] - q[dofs[3]] + ecc[b, 0]
+        rel_y = q[dofs[1]] - q[dofs[4]] + ecc[b, 1]
+        change = abs(step[dofs[0]] - step[dofs[3]]) + abs(step[dofs[1]] - step[dofs[4]])
+        if dofs[2] >= 0:
+            change += (abs(rel_x) + abs(rel_y)) * abs(step[dofs[2]])
+        for j in range(n):
+            change += abs(tip[b, j] * step[start + j])
+        rounding = 1e-12 * (abs(rel_x) + abs(rel_y) + abs(real[b, GAP]))
+        if not diagnostics[PENETRATION, b] + 2.0 * abs(scale) * change + rounding < 0.0:
+            return False
+    return True
+
+
 @njit(cache=True)
 def normal_force_derivative_scalar(delta: float, length: float, root_radius: float, bending_stiffness: float,
                                    mass_per_length: float, casing_stiffness: float, friction: float,

@@ -30,7 +30,7 @@ from ..jit import NO_REFCOUNT, njit
 from .harmonicresidual import SparseHarmonicResidual, residual_into
 from .densekernels import FAST
 from .hubsolve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
-from ..contact.law import rub_forces
+from ..contact.law import rub_forces, stays_clear
 from .contactsolve import contact_set, contact_workspace, solve_on_contact
 from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
 
@@ -303,11 +303,13 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, co
             if not touching:
                 # the first iteration of a step that starts out of contact, written out here: most steps
                 # end with it, and as a call (its arguments, some sixty arrays) it cost 0.9 µs of a 6 µs step
+                # (skipped where the penetrations at q_pred bound every blade clear of the casing at q: the
+                # force stays zero, and q on the contact DOFs is left to the step's update)
                 first = 1
-                for c in contact_dofs:
-                    q[c] = q_pred[c] + c_q * a[c]
-                touching = rub_forces(theta, omega, q, geometry, g, diagnostics) if n_blades > 0 else False
-                if n_blades > 0:
+                if n_blades > 0 and not stays_clear(q_pred, a, c_q, geometry, diagnostics):
+                    for c in contact_dofs:
+                        q[c] = q_pred[c] + c_q * a[c]
+                    touching = rub_forces(theta, omega, q, geometry, g, diagnostics)
                     _count_touching(diagnostics, stats)
                 stats[ITERATIONS] += 1
                 if touching:

@@ -136,6 +136,13 @@ def rub_cost(geometry: tuple, n_blades_touching: float) -> Cost:
     return Cost.of(penetration + force, 8.0 * values, n)
 
 
+def clear_bound_cost(geometry: tuple) -> Cost:
+    """:func:`bladerub.contact.law.stays_clear`: each blade's bound on the change of its penetration."""
+    blade_modes = geometry[2]
+    n = float(np.mean(blade_modes)) if blade_modes.size else 1.0
+    return Cost.of(blade_modes.size * (3.0 * n + 16.0), 8.0 * blade_modes.size * n, n)
+
+
 def newton_cost(stepper, setups: float, iterations: float) -> Cost:
     """Newton's step on the penetrations (its solves are counted with the others): the directions and C = c_q Wᵀ Z
     at each switch, e, the slopes, (I − C D) s = e + C o and the update at each iteration, over the m rubbing blades
@@ -165,7 +172,8 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
         "hub_block": factor_cost(solver),
         "solves": (stats[SOLVES] / steps) * solve_cost(solver),
         "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact),
-        "rub": rub_calls * rub_cost(stepper.geometry, touching),
+        # with the bound that lets a step out of contact skip its second evaluation (counted on every step)
+        "rub": rub_calls * rub_cost(stepper.geometry, touching) + clear_bound_cost(stepper.geometry),
         "newton": newton_cost(stepper, stats[NEWTON_STEPS] / steps, stats[NEWTON_ITERATIONS] / steps),
         # predictor, the update and convergence test of each iteration (on the contact DOFs), the final update
         "updates": Cost.of(7.0 * n + 6.0 * n, 0.0, n) + Cost.of(iterations * 6.0 * stepper.contact.dofs.size, 0.0,
