@@ -8,7 +8,9 @@ import pytest
 from bladerub.model.system import load_system, refined_shaft
 from bladerub.solvers.contactsolve import contact_set, contact_workspace, solve_on_contact
 from bladerub.solvers.harmonicresidual import SparseHarmonicResidual, residual_into
-from bladerub.solvers.hubsolve import StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve, workspace
+from bladerub.solvers.hubsolve import (StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve,
+                                      solve_from_leaves, workspace)
+from bladerub.solvers.leafresidual import LeafResidual, leaf_residual_into
 from bladerub.model.kinematics import harmonic_basis
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.contact.rubbing_rotor import RubbingRotor
@@ -258,6 +260,46 @@ def test_sparse_residual_equals_dense_products():
         dense = (b @ rotor.force_h - np.tensordot(b, rotor.damping_h, 1) @ v
                  - np.tensordot(b, rotor.stiffness_h, 1) @ q)
         np.testing.assert_allclose(out, dense, rtol=1e-12, atol=1e-12 * np.abs(dense).max())
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_leaf_rows_through_their_inverses_then_the_condensed_solve_equal_a_dense_solve_of_the_residual(seed):
+    # the step's first solve: the core's rows by the sparse residual, the leaves' through A_LL⁻¹ in the same pass
+    rng = np.random.default_rng(200 + seed)
+    a, hubs, leaves = random_multi_hub_matrix(rng)
+    d, k = (random_multi_hub_matrix(rng)[0] for _ in range(2))     # the same hubs and leaves
+    n = a.shape[1]
+    f = rng.standard_normal((5, n))
+    terms = [(0, d, k, f), (2, 0.5 * d, None, None), (3, None, k, 2.0 * f)]
+    coeff = np.array([1.0, 0.7, 1.3, -0.4])
+    solver = hub_leaf_solver(a, hubs, leaves)
+    leaf_dofs = np.concatenate([leaf for group in leaves for leaf in group])
+    core_rows = SparseHarmonicResidual.from_terms(terms, leaf_dofs)
+    leaf_rows = LeafResidual.from_terms(terms, solver)
+    work, basis, rhs, x = workspace(solver), np.zeros(5), np.zeros(n), np.zeros(n)
+    for theta in rng.uniform(0, 2 * np.pi, 3):
+        q, v = rng.standard_normal(n), rng.standard_normal(n)
+        harmonic_basis_into(theta, basis)
+        factor_at(basis, solver.arrays(), work)
+        residual_into(basis, coeff, q, v, core_rows.arrays(), rhs)
+        assert not rhs[leaf_dofs].any()
+        leaf_residual_into(basis, coeff, q, v, leaf_rows.arrays(), work[6])
+        solve_from_leaves(rhs, x, solver.arrays(), work)
+        dense = sum(coeff[p] * ((basis @ f_p if f_p is not None else 0.0)
+                                - (np.tensordot(basis, d_p, 1) @ v if d_p is not None else 0.0)
+                                - (np.tensordot(basis, k_p, 1) @ q if k_p is not None else 0.0))
+                    for p, d_p, k_p, f_p in terms)
+        np.testing.assert_allclose(x, np.linalg.solve(np.tensordot(basis, a, 1), dense), rtol=1e-11, atol=1e-12)
+
+
+def test_leaf_rows_that_reach_another_leaf_break_the_structure():
+    rng = np.random.default_rng(7)
+    a, hubs, leaves = random_multi_hub_matrix(rng)
+    solver = hub_leaf_solver(a, hubs, leaves)
+    damping = a.copy()
+    damping[0, leaves[0][0][0], leaves[0][1][0]] = 1.0
+    with pytest.raises(StructureError, match="leaf"):
+        LeafResidual.from_terms([(0, damping, None, None)], solver)
 
 
 def test_rotor_matrices_have_the_hub_leaf_structure():

@@ -294,24 +294,38 @@ def woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s):
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
+    leaf, leaf_start, leaf_inverse = arrays[1], arrays[5], arrays[6]
+    y, r_leaf = work[6], work[9]
+    # (loops index from 0 over slices: no wrap-around checks, so the compiler vectorises them)
+    for l in range(leaf.size):
+        r_leaf[l] = rhs[leaf[l]]
+    # leaves alone: y = A_LL⁻¹ r_L, block by block
+    for b in range(leaf_start.size - 1):
+        first, m = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
+        dense_matvec(leaf_inverse[b], r_leaf[first:first + m], y[first:first + m], m, m)
+    _solve_condensed(rhs, x, arrays, work)
+
+
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+def solve_from_leaves(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
+    """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs (in ``rhs``) and A_LL⁻¹ r_L in ``work[6]`` (the
+    leaf vector's order: :func:`bladerub.solvers.leafresidual.leaf_residual_into`)."""
+    _solve_condensed(rhs, x, arrays, work)
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def _solve_condensed(rhs, x, arrays, work):
+    """x = A(θ)⁻¹ r from r's core DOFs (in rhs) and y = A_LL⁻¹ r_L (work[6]): the hub and core, then the leaves."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
      delta_series, active, coupled, series_harmonics, base_band, hub_columns, woodbury_series, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
-    r_leaf = work[9]
     # A helper called as a function cost case 4 about a quarter of its steps per second (90k against
     # 118k steps/s), so the products are written out or go through dense_matvec, which numba inlines
     # (measured: the same steps per second as written out).
     n_h, n_l = b_theta.shape
     n_c = core.size
-    # (loops index from 0 over slices: no wrap-around checks, so the compiler vectorises them)
-    for l in range(n_l):
-        r_leaf[l] = rhs[leaf[l]]
     for i in range(n_c):
         r_core[i] = rhs[core[i]]
-    # leaves alone: y = A_LL⁻¹ r_L, block by block
-    for b in range(leaf_start.size - 1):
-        first, m = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
-        dense_matvec(leaf_inverse[b], r_leaf[first:first + m], y[first:first + m], m, m)
     for g in range(hub_groups.size - 1):
         first, last = leaf_groups[g], leaf_groups[g + 1]
         y_g = y[first:last]

@@ -59,6 +59,21 @@ def residual_cost(residual) -> Cost:
             + Cost.of(3.0 * forces, 32.0 * forces, 1.0))
 
 
+def leaf_residual_cost(leaf_residual) -> Cost:
+    """The leaves' rows through A_LL⁻¹ (:mod:`bladerub.solvers.leafresidual`): each block's m rows of 2m values
+    (padded ones included), each hub column's two values a leaf row, each force's one; the (v, q) gather."""
+    blocks = leaf_residual.blocks
+    n_blocks, m = blocks.shape[0], blocks.shape[1]
+    sizes = np.diff(leaf_residual.leaf_start)[leaf_residual.block_leaf].astype(float)
+    block_values = float(np.sum(2.0 * sizes * sizes))
+    spans = np.diff(leaf_residual.column_span, axis=1).ravel().astype(float)
+    n_l = float(leaf_residual.leaf.size)
+    forces = float(leaf_residual.forces.shape[0]) * n_l
+    return (Cost.of(2.0 * block_values + 3.0 * float(sizes.sum()), 8.0 * block_values, 2.0 * m if n_blocks else 1.0)
+            + Cost.of(4.0 * float(spans.sum()), 16.0 * float(spans.sum()), _weighted_mean(spans))
+            + Cost.of(2.0 * forces, 8.0 * forces, max(n_l, 1.0)) + Cost.of(0.0, 8.0 * n_l, max(n_l, 1.0)))
+
+
 def _hub_sizes(solver):
     return np.diff(solver.hub_groups), np.diff(solver.leaf_groups)
 
@@ -78,17 +93,22 @@ def factor_cost(solver) -> Cost:
 
 
 def solve_cost(solver) -> Cost:
-    """One x = A(θ)⁻¹ r: leaf blocks, their coupling to the hub, the core's blocks (inverted or banded), Woodbury's
-    correction, the leaves back."""
-    groups, leaves = _hub_sizes(solver)
-    n_h, n_c = solver.hub.size, solver.core.size
+    """One x = A(θ)⁻¹ r: leaf blocks, then :func:`condensed_solve_cost`."""
     leaf_sizes = np.diff(solver.leaf_start).astype(float)
     leaf_values = float(np.sum(leaf_sizes**2))
+    return (Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
+            + condensed_solve_cost(solver))
+
+
+def condensed_solve_cost(solver) -> Cost:
+    """A solve from A_LL⁻¹ r_L (:func:`bladerub.solvers.hubsolve.solve_from_leaves`): the leaves' coupling to the
+    hub, the core's blocks (inverted or banded), Woodbury's correction, the leaves back."""
+    groups, leaves = _hub_sizes(solver)
+    n_h, n_c = solver.hub.size, solver.core.size
     rows_of = np.repeat(np.arange(groups.size), groups)
     coupling = float(np.sum(solver.coupled * leaves[rows_of])) if groups.size else 0.0
     square = float(np.sum(groups * groups))
-    cost = Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
-    cost += Cost.of(4.0 * coupling, 16.0 * coupling, float(np.mean(leaves)) if leaves.size else 1.0)
+    cost = Cost.of(4.0 * coupling, 16.0 * coupling, float(np.mean(leaves)) if leaves.size else 1.0)
     widths, blocks = solver.base_band[5], solver.base_band[6]
     sizes = np.diff(blocks).astype(float)
     inverted = sizes[widths[:, 0] == -1]
@@ -168,9 +188,10 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
     touching = stats[TOUCHING_BLADES] / max(int(stats[RUB_CALLS]), 1)
     iterations = stats[ITERATIONS] / steps
     parts = {
-        "residual": residual_cost(residual),
+        # the core's rows, and the leaves' rows through A_LL⁻¹, which the step's first solve starts from
+        "residual": residual_cost(residual) + leaf_residual_cost(stepper.leaf_residual),
         "hub_block": factor_cost(solver),
-        "solves": (stats[SOLVES] / steps) * solve_cost(solver),
+        "solves": condensed_solve_cost(solver) + (stats[SOLVES] / steps - 1.0) * solve_cost(solver),
         "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact),
         # with the bound that lets a step out of contact skip its second evaluation (counted on every step)
         "rub": rub_calls * rub_cost(stepper.geometry, touching) + clear_bound_cost(stepper.geometry),

@@ -1,0 +1,152 @@
+"""The leaves' rows of the Newmark step's right-hand side, taken through the leaves' inverses in the same pass.
+
+A step's first solve needs y = A_LL⁻¹ r_L of the leaves' rows r_L of f − D v − K q (then the hub
+and core, :func:`bladerub.solvers.hubsolve.solve_from_leaves`). A leaf's rows of D and K read only
+the leaf's own DOFs and its hub's (the structure :mod:`bladerub.solvers.hubsolve` checks on the
+effective matrix; checked here on D and K), and A_LL is constant, so
+
+    y_b = Σ_p c_p Σ_h b_h (A_b⁻¹ f_ph,b − A_b⁻¹ [D K]_ph,bb (v_b, q_b) − Σ_j A_b⁻¹ [D K]_ph,bj (v_j, q_j)),
+
+j over the hub's DOFs: each term a dense block (a leaf's own columns, (v, q) interleaved: one
+product of 2m columns) or a dense column (the hub's, over its leaves), all precomputed. The
+leaves' rows of the residual and their block solves (short row segments, then a product with
+each inverse) become one dense product per leaf and term.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..jit import NO_REFCOUNT, njit
+from .densekernels import FAST, dense_matvec
+from .hubsolve import HubLeafSolver, StructureError
+
+
+@dataclass(frozen=True)
+class LeafResidual:
+    leaf: np.ndarray           # int64 (n_l,): the leaves' global DOFs, leaf by leaf (the solver's order)
+    leaf_start: np.ndarray     # int64 (n_leaves + 1,)
+    block_term: np.ndarray     # int64 (n_blocks,): index into the coefficients (1, Ω, Ω², Ω̇)
+    block_harmonic: np.ndarray  # int64 (n_blocks,)
+    block_leaf: np.ndarray     # int64 (n_blocks,)
+    blocks: np.ndarray         # (n_blocks, m, 2m): A_b⁻¹ [D K] on the leaf's own DOFs, (v, q) interleaved
+    column_term: np.ndarray    # int64 (n_columns,)
+    column_harmonic: np.ndarray  # int64 (n_columns,)
+    column_dof: np.ndarray     # int64 (n_columns,): the hub DOF j (global)
+    column_span: np.ndarray    # int64 (n_columns, 2): the hub's leaves in the leaf vector
+    columns: np.ndarray        # (n_columns, 2, n_l): A_LL⁻¹ D[:, j] and A_LL⁻¹ K[:, j] on the hub's leaves
+    force_term: np.ndarray     # int64 (n_forces,)
+    force_harmonic: np.ndarray  # int64 (n_forces,)
+    forces: np.ndarray         # (n_forces, n_l): A_LL⁻¹ f_ph on the leaves
+    interleaved: np.ndarray    # (2 n_l,): scratch for the leaves' (v, q) interleaved
+    product: np.ndarray        # (m,): scratch for one block's product
+
+    @classmethod
+    def from_terms(cls, terms, solver: HubLeafSolver) -> "LeafResidual":
+        """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each, as for
+        :class:`bladerub.solvers.harmonicresidual.SparseHarmonicResidual`; the leaves and A_LL⁻¹ from ``solver``."""
+        leaf, leaf_start, leaf_groups = solver.leaf, solver.leaf_start, solver.leaf_groups
+        hub_dofs = solver.core[solver.hub]
+        n_l, m = leaf.size, solver.leaf_inverse.shape[1]
+        group_of_row = np.repeat(np.searchsorted(leaf_groups, leaf_start[:-1], side="right") - 1, np.diff(leaf_start))
+        blocks, block_keys, columns, column_keys, spans, forces, force_keys = [], [], [], [], [], [], []
+        for p, d_h, k_h, f_h in terms:
+            for h in range(5):
+                d = d_h[h][leaf] if d_h is not None else None
+                k = k_h[h][leaf] if k_h is not None else None
+                if f_h is not None and np.any(f_h[h][leaf] != 0.0):
+                    force_keys.append((p, h))
+                    forces.append(_apply_leaf_inverses(solver, f_h[h][leaf]))
+                if d is None and k is None:
+                    continue
+                d = np.zeros((n_l, d_h.shape[-1] if d_h is not None else k_h.shape[-1])) if d is None else d
+                k = np.zeros_like(d) if k is None else k
+                reached = np.zeros(d.shape, dtype=bool)
+                for b in range(leaf_start.size - 1):
+                    rows = slice(leaf_start[b], leaf_start[b + 1])
+                    own = leaf[rows]
+                    reached[rows, own] = True
+                    if not (np.any(d[rows][:, own] != 0.0) or np.any(k[rows][:, own] != 0.0)):
+                        continue
+                    inverse = solver.leaf_inverse[b, :own.size, :own.size]
+                    block = np.zeros((m, 2 * m))
+                    block[:own.size, 0:2 * own.size:2] = inverse @ d[rows][:, own]
+                    block[:own.size, 1:2 * own.size:2] = inverse @ k[rows][:, own]
+                    blocks.append(block)
+                    block_keys.append((p, h, b))
+                for g in range(leaf_groups.size - 1):
+                    rows = slice(leaf_groups[g], leaf_groups[g + 1])
+                    for j in hub_dofs[solver.hub_groups[g]:solver.hub_groups[g + 1]]:
+                        reached[rows, j] = True
+                        if not (np.any(d[rows, j] != 0.0) or np.any(k[rows, j] != 0.0)):
+                            continue
+                        pair = np.zeros((2, n_l))
+                        pair[0] = _apply_leaf_inverses(solver, np.where(group_of_row == g, d[:, j], 0.0))
+                        pair[1] = _apply_leaf_inverses(solver, np.where(group_of_row == g, k[:, j], 0.0))
+                        columns.append(pair)
+                        column_keys.append((p, h, j))
+                        spans.append((leaf_groups[g], leaf_groups[g + 1]))
+                if np.any((d != 0.0) & ~reached) or np.any((k != 0.0) & ~reached):
+                    raise StructureError("a leaf's rows of D or K reach past its own DOFs and its hub's")
+        block_keys = np.array(block_keys, dtype=np.int64).reshape(-1, 3)
+        column_keys = np.array(column_keys, dtype=np.int64).reshape(-1, 3)
+        force_keys = np.array(force_keys, dtype=np.int64).reshape(-1, 2)
+        return cls(leaf=leaf, leaf_start=leaf_start,
+                   block_term=block_keys[:, 0].copy(), block_harmonic=block_keys[:, 1].copy(),
+                   block_leaf=block_keys[:, 2].copy(),
+                   blocks=np.array(blocks, dtype=float).reshape(len(blocks), m, 2 * m),
+                   column_term=column_keys[:, 0].copy(), column_harmonic=column_keys[:, 1].copy(),
+                   column_dof=column_keys[:, 2].copy(), column_span=np.array(spans, dtype=np.int64).reshape(-1, 2),
+                   columns=np.array(columns, dtype=float).reshape(len(columns), 2, n_l),
+                   force_term=force_keys[:, 0].copy(), force_harmonic=force_keys[:, 1].copy(),
+                   forces=np.array(forces, dtype=float).reshape(len(forces), n_l), interleaved=np.zeros(2 * n_l),
+                   product=np.zeros(m))
+
+    def arrays(self) -> tuple:
+        return (self.leaf, self.leaf_start, self.block_term, self.block_harmonic, self.block_leaf, self.blocks,
+                self.column_term, self.column_harmonic, self.column_dof, self.column_span, self.columns,
+                self.force_term, self.force_harmonic, self.forces, self.interleaved, self.product)
+
+
+def _apply_leaf_inverses(solver: HubLeafSolver, x: np.ndarray) -> np.ndarray:
+    """A_LL⁻¹ x, x on the leaf vector."""
+    out = np.zeros(x.shape)
+    for b in range(solver.leaf_start.size - 1):
+        rows = slice(solver.leaf_start[b], solver.leaf_start[b + 1])
+        size = rows.stop - rows.start
+        out[rows] = solver.leaf_inverse[b, :size, :size] @ x[rows]
+    return out
+
+
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+def leaf_residual_into(basis, coeff, q, v, arrays, y):
+    """y = A_LL⁻¹ (f − D v − K q) on the leaves, in the leaf vector's order."""
+    (leaf, leaf_start, block_term, block_harmonic, block_leaf, blocks, column_term, column_harmonic, column_dof,
+     column_span, columns, force_term, force_harmonic, forces, z, product) = arrays
+    n_l = leaf.size
+    for l in range(n_l):
+        z[2 * l] = v[leaf[l]]
+        z[2 * l + 1] = q[leaf[l]]
+    y[:] = 0.0
+    for e in range(force_term.size):
+        w = coeff[force_term[e]] * basis[force_harmonic[e]]
+        values = forces[e]
+        for l in range(n_l):
+            y[l] += w * values[l]
+    for s in range(column_term.size):
+        w = coeff[column_term[s]] * basis[column_harmonic[s]]
+        j, lo, hi = column_dof[s], column_span[s, 0], column_span[s, 1]
+        wv, wq = w * v[j], w * q[j]
+        d, k, target = columns[s, 0, lo:hi], columns[s, 1, lo:hi], y[lo:hi]
+        for i in range(hi - lo):
+            target[i] -= d[i] * wv + k[i] * wq
+    for s in range(block_term.size):
+        b = block_leaf[s]
+        first, size = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
+        w = coeff[block_term[s]] * basis[block_harmonic[s]]
+        dense_matvec(blocks[s], z[2 * first:2 * first + 2 * size], product, size, 2 * size)
+        target = y[first:first + size]
+        for i in range(size):
+            target[i] -= w * product[i]
