@@ -20,7 +20,7 @@ from bladerub.model.assembly import build_model
 from bladerub.model.system import load_system
 from bladerub.solvers import tracking
 from bladerub.solvers.modal import state_matrix, vibrating
-from bladerub.solvers.tracking import Follower, Pencil, undamped_count
+from bladerub.solvers.tracking import Follower, Pencil
 from bladerub.studies.campbell_modes import speed_polynomial
 from bladerub.units import RPM
 
@@ -57,7 +57,10 @@ def test_inertia_count_is_the_number_of_undamped_gyroscopic_frequencies_below(ri
     frequencies = np.sort(np.abs(lam[lam.imag > 0]))
     for f_hz in (50.0, 300.0, 1000.0, 2400.0, 4500.0):
         omega = 2 * np.pi * f_hz
-        assert undamped_count(pencil.hermitian(omega, share * TOP)) == np.sum(frequencies < omega)
+        below = np.sum(frequencies < omega)
+        assert pencil.undamped_count(omega, share * TOP) == below
+        # Sylvester's law on the dense Hermitian matrix itself
+        assert np.sum(scipy.linalg.eigvalsh(pencil.hermitian(omega, share * TOP).toarray()) < 0.0) == below
 
 
 N_CHAIN, K_CHAIN, M_CHAIN = 30, 1.0e6, 0.5
@@ -123,3 +126,25 @@ def test_without_the_count_the_mode_coming_down_is_missed(monkeypatch):
     got, want, follower = follow(SPEEDS)
     assert follower.sparse_solves == 1
     assert np.any(np.abs(got - want) > 1e-3 * want)
+
+
+def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalues():
+    """inertia.HermitianInertia against the eigenvalues of the same matrices (LAPACK's eigvalsh): random
+    indefinite Hermitian matrices on one sparse pattern, shifted across their spectrum; and a matrix whose
+    every leading pivot is zero in any order (no count)."""
+    from bladerub.solvers.inertia import HermitianInertia
+
+    rng = np.random.default_rng(3)
+    n = 60
+    a = scipy.sparse.random(n, n, density=0.06, random_state=rng) + 1j * scipy.sparse.random(n, n, density=0.06, random_state=rng)
+    a = (a + a.conj().T + scipy.sparse.identity(n)).tocsr()
+    a.sort_indices()
+    inertia = HermitianInertia(a.indices, a.indptr, n)
+    spectrum = scipy.linalg.eigvalsh(a.toarray())
+    for shift in np.linspace(spectrum[0] - 0.1, spectrum[-1] + 0.1, 25):
+        shifted = (a - shift * scipy.sparse.identity(n)).tocsr()
+        shifted.sort_indices()
+        assert np.array_equal(shifted.indices, a.indices)
+        assert inertia.negative_count(shifted.data) == np.sum(spectrum < shift)
+    swap = scipy.sparse.csr_matrix(np.array([[0.0, 1.0], [1.0, 0.0]]))
+    assert HermitianInertia(swap.indices, swap.indptr, 2).negative_count(swap.data.astype(complex)) == -1

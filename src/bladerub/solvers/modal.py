@@ -67,7 +67,7 @@ def vibrating(lam: np.ndarray) -> np.ndarray:
 def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, radius: float = np.inf,
                        count: int | None = None, margin: float = 0.0,
                        solver: str = "sparse", basis: "ModalBasis | None" = None,
-                       projected: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+                       projected: tuple | None = None, arnoldi_k: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues λ (both of each conjugate pair) and displacement vectors (n, m), at least every one with |λ| ≤ radius.
 
     With ``count``, at least every λ with |λ| up to the ``count``-th smallest |λ| among the
@@ -75,7 +75,9 @@ def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndar
     The dense solver returns every eigenvalue with |λ| ≤ radius; the sparse one those it found, a
     superset of what was asked and complete up to the largest |λ| it returns (less the shift). The
     reduced one (with ``count`` and a ``basis``) those that pass its check, else the sparse one's;
-    ``projected``: Bᵀ(M, D, K)B where the caller has them (reduced_eigenpairs). M, D, K may be
+    ``projected``: Bᵀ(M, D, K)B where the caller has them (reduced_eigenpairs); ``arnoldi_k``: how many
+    eigenvalues the sparse solver asks ARPACK for first, at least (a Campbell diagram's last speed's: each
+    ARPACK run that ends short of what was asked is started again with more). M, D, K may be
     scipy.sparse matrices.
     """
     if solver not in SOLVERS:
@@ -87,7 +89,7 @@ def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndar
             lam, x = found
             return np.concatenate([lam, np.conj(lam)]), np.hstack([x, np.conj(x)])
     if solver in ("sparse", "reduced", "tracked") and (np.isfinite(radius) or count is not None):
-        found = _shift_invert(mass, damping, stiffness, radius, count, margin)
+        found = _shift_invert(mass, damping, stiffness, radius, count, margin, arnoldi_k)
         if found is not None:
             return found
     lam, vec = scipy.linalg.eig(state_matrix(*(x.toarray() if scipy.sparse.issparse(x) else x
@@ -96,7 +98,13 @@ def nearest_eigenpairs(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndar
     return lam[keep], vec[:n, keep]
 
 
-def _shift_invert(mass, damping, stiffness, radius: float, count: int | None, margin: float):
+def arnoldi_start(lam: np.ndarray, n: int) -> int:
+    """nearest_eigenpairs' ``arnoldi_k`` for the next speed after a sparse solve (radius ∞) that returned ``lam``:
+    the k its last ARPACK run used (every value it returned), 0 where the dense solve answered (all 2n)."""
+    return len(lam) if len(lam) < 2 * n else 0
+
+
+def _shift_invert(mass, damping, stiffness, radius: float, count: int | None, margin: float, arnoldi_k: int = 0):
     """ARPACK on μ = 1/(λ - σ) of the pencil A x = λ B x, A = [[0, I], [-K, -D]], B = diag(I, M).
 
     (A - σB)y = Bx reduces to one solve with Q(σ) = K + σD + σ²M (sparse LU, once). The k
@@ -127,7 +135,7 @@ def _shift_invert(mass, damping, stiffness, radius: float, count: int | None, ma
     # a fixed start, so that a run repeats to the last digit (ARPACK's own is random); a random
     # one, so that no mode is missed for being orthogonal to it by a symmetry of the structure
     start = np.random.default_rng(0).standard_normal(2 * n)
-    k = 2 * (count or 8) + 4   # a few beyond the count: more may reach into a cluster
+    k = max(2 * (count or 8) + 4, arnoldi_k)   # a few beyond the count: more may reach into a cluster
     while k <= SPARSE_SHARE * 2 * n:
         try:
             mu, vectors = scipy.sparse.linalg.eigs(operator, k=k, which="LM", tol=ARNOLDI_TOLERANCE,
@@ -241,10 +249,11 @@ def static_stiffness(k_sym, m_sym):
         return k_sym + m_sym * max(1.0, np.trace(dense_k) / np.trace(dense_m)) * 1e-6
 
 
-def m_orthonormal(vectors: np.ndarray, mass) -> np.ndarray:
+def m_orthonormal(vectors: np.ndarray, mass, weighted: np.ndarray | None = None) -> np.ndarray:
     """An M-orthonormal basis (real or complex) of the columns' span (M symmetric, dense or sparse), directions
-    adding less than DIRECTION_CUTOFF (relative, the columns scaled to unit M-norm first) dropped."""
-    weighted = mass @ vectors
+    adding less than DIRECTION_CUTOFF (relative, the columns scaled to unit M-norm first) dropped.
+    ``weighted``: M @ vectors, where the caller has it."""
+    weighted = mass @ vectors if weighted is None else weighted
     norm = np.real(np.einsum("ij,ij->j", np.conj(vectors), weighted))
     scale = 1.0 / np.sqrt(np.maximum(norm, np.finfo(float).tiny))
     vectors = vectors * scale

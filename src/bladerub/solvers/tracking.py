@@ -18,8 +18,8 @@ M-orthonormalised (m ≤ 2T real vectors), and
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
    Q(iω) = K_s − ω²M + iωG (K_s, G: the symmetric part of K and the skew part of D, the undamped
    gyroscopic system) is the number of its eigenfrequencies below ω where K_s > 0 (Duffin's
-   minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (SuperLU with diagonal
-   pivots and a symmetric ordering) at an ω in a gap of at least SEPARATION above the modes asked,
+   minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (without pivoting, in a
+   minimum-degree order: inertia.py) at an ω in a gap of at least SEPARATION above the modes asked,
    it must equal the number of followed modes below ω, or a mode is missing: one entering from
    above between the speeds, or one that the basis never held.
 Where any step fails, None: the caller solves that speed the sparse way (ARPACK, with its proof
@@ -36,17 +36,21 @@ the exact spectrum, as in the reduced solver.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from .modal import TOLERANCE, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
+from .modal import TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
 
 # a sparse solve asks this many modes more than the count, so that some are followed beyond those asked
 GUARD = 2
 # static-correction steps at each speed (module docstring)
 CORRECTIONS = 2
+# the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring)
+CORRECTED_EXTRA = 3
 # the smallest eigenvalue the corrected vectors' normalised M-Gram matrix may have (two vectors drawn to one
 # mode make it 0; measured over the benchmark's 50 speeds: 0.67 or more on the rig, 0.65 on the 48-element rotor)
 INDEPENDENCE = 0.05
@@ -112,12 +116,26 @@ class Pencil:
         entries = self._weights(speed) @ self.entries
         return tuple(scipy.sparse.csr_matrix((e, self.indices, self.indptr), shape=(self.n, self.n)) for e in entries)
 
-    def hermitian(self, omega: float, speed: float) -> scipy.sparse.csc_matrix:
-        """K_s − ω²M + iωG at the speed (module docstring), CSC."""
+    def _hermitian_entries(self, omega: float, speed: float) -> np.ndarray:
         m, g, k_s = self._weights(speed) @ self.hermitian_entries
-        h = k_s - omega**2 * m + 1j * omega * g
-        # a Hermitian matrix's columns are its conjugated rows
-        return scipy.sparse.csc_matrix((np.conj(h), self.indices, self.indptr), shape=(self.n, self.n))
+        return k_s - omega**2 * m + 1j * omega * g
+
+    def hermitian(self, omega: float, speed: float) -> scipy.sparse.csr_matrix:
+        """K_s − ω²M + iωG at the speed (module docstring), CSR: what undamped_count counts."""
+        return scipy.sparse.csr_matrix((self._hermitian_entries(omega, speed), self.indices, self.indptr),
+                                       shape=(self.n, self.n))
+
+    @cached_property
+    def _inertia(self):
+        from .inertia import HermitianInertia   # compiled: imported where a count is first taken
+
+        return HermitianInertia(self.indices, self.indptr, self.n)
+
+    def undamped_count(self, omega: float, speed: float) -> int:
+        """The number of negative eigenvalues of K_s − ω²M + iωG at the speed: of the undamped gyroscopic
+        system's eigenfrequencies below ω (module docstring), or -1 where the LDLᴴ met a zero pivot
+        (inertia.HermitianInertia)."""
+        return self._inertia.negative_count(self._hermitian_entries(omega, speed))
 
 
 class Follower:
@@ -133,8 +151,9 @@ class Follower:
         mass, _, at_rest = pencil.at(0.0)
         self.mass_solve = constant_solve(mass)
         self.static_solve = constant_solve(static_stiffness(0.5 * (at_rest + at_rest.T), mass))
-        self.previous = None
+        self.previous = None   # the last speed's vectors and their M products
         self.sparse_solves = 0
+        self.arnoldi_k = 0
 
     def __call__(self, speed: float, margin: float):
         """(λ, x): every vibrating mode (Im λ > 0, by |λ|) up to the count-th smallest |λ| plus ``margin``, and some
@@ -146,21 +165,24 @@ class Follower:
         if followed is None:
             self.sparse_solves += 1
             lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD, margin=self.top_margin,
-                                              solver="sparse")
+                                              solver="sparse", arnoldi_k=self.arnoldi_k)
+            self.arnoldi_k = arnoldi_start(lam, self.pencil.n)   # where the last ARPACK run ended: the next starts there
             keep = np.flatnonzero(vibrating(lam))
             keep = keep[np.argsort(np.abs(lam[keep]))]
-            followed = lam[keep], vectors[:, keep]
-        self.previous = followed[1]
-        return followed
+            followed = lam[keep], vectors[:, keep], _solve(self.pencil.mass.__matmul__, vectors[:, keep])
+        self.previous = followed[1:]
+        return followed[:2]
 
 
 def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, count: int, margin: float,
                         mass_solve, static_solve, tolerance: float = TOLERANCE):
-    """(λ, x) of the modes followed from ``previous`` (n, T complex, the last speed's), Im λ > 0, by |λ|: every
-    mode up to the ``count``-th smallest |λ| plus ``margin``, and those above it that pass the check, or None
-    where the check or the count fails (module docstring). ``mass_solve`` and ``static_solve``: b ↦ A⁻¹b
-    for M and for the symmetric stiffness at rest (constant_solve)."""
-    basis = m_orthonormal(np.hstack([previous.real, previous.imag]), pencil.mass)
+    """(λ, x, M x) of the modes followed from ``previous`` (the last speed's x and M x, each n × T complex),
+    Im λ > 0, by |λ|: every mode up to the ``count``-th smallest |λ| plus ``margin``, and those above it that
+    pass the check, or None where the check or the count fails (module docstring). ``mass_solve`` and
+    ``static_solve``: b ↦ A⁻¹b for M and for the symmetric stiffness at rest (constant_solve)."""
+    previous, weighted = previous
+    basis = m_orthonormal(np.hstack([previous.real, previous.imag]), pencil.mass,
+                          np.hstack([weighted.real, weighted.imag]))
     n, p = basis.shape
     on_basis = pencil.products(basis, speed)
     state = np.zeros((2 * p, 2 * p))
@@ -171,7 +193,10 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     if ritz is None or len(ritz[1]) < count + 1:
         return None
     ritz, keep, coordinates = ritz
-    lam, m = ritz[keep], len(keep)
+    m = min(len(keep), previous.shape[1] + CORRECTED_EXTRA)
+    uncorrected = m < len(keep)
+    keep, coordinates = keep[:m], coordinates[:, :m]
+    lam = ritz[keep]
     # the Ritz vectors and their products from the basis's, in one real product; then each correction's own
     both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ np.hstack([coordinates.real, coordinates.imag])
     x, mx, dx, kx = (both[:, :m] + 1j * both[:, m:]).reshape(4, n, m)
@@ -184,7 +209,8 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     rest[keep] = False
     others = np.concatenate([lam, np.conj(lam), ritz[rest]])
     passing = gap_bound(lam, rho, others) <= tolerance * np.abs(lam)
-    followed = int(np.argmin(passing)) if not passing.all() else len(lam)   # the passing ones from the lowest up
+    # the passing ones from the lowest up, below a corrected one that fails (module docstring)
+    followed = int(np.argmin(passing)) if not passing.all() else len(lam) - uncorrected
     order = np.argsort(np.abs(lam[:followed]))
     lam, x, mx = lam[:followed][order], x[:, :followed][:, order], mx[:, :followed][:, order]
     if followed < count + 1 or not _independent(x, mx):
@@ -198,7 +224,7 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     omega = np.sqrt(frequency[below - 1] * frequency[below])
     if not count_agrees(pencil, speed, omega, below):
         return None
-    return lam, x
+    return lam, x, mx
 
 
 def _ritz_pairs(state: np.ndarray, p: int):
@@ -217,7 +243,7 @@ def _ritz_pairs(state: np.ndarray, p: int):
 
 def count_agrees(pencil: Pencil, speed: float, omega: float, below: int) -> bool:
     """Whether the undamped gyroscopic system has ``below`` eigenfrequencies below ω at the speed (the count)."""
-    return undamped_count(pencil.hermitian(omega, speed)) == below
+    return pencil.undamped_count(omega, speed) == below
 
 
 def _independent(x: np.ndarray, mx: np.ndarray) -> bool:
@@ -258,16 +284,3 @@ def energy_quotient(lam, x, mx, dx, kx, mass_solve):
     g = kx + lam * dx + mu * lam * mx
     residual = np.abs(lam - mu) ** 2 * xkx + np.real(np.einsum("ij,ij->j", np.conj(g), _solve(mass_solve, g)))
     return mu, np.sqrt(np.abs(residual) / norm)
-
-
-def undamped_count(hermitian: scipy.sparse.csc_matrix) -> int:
-    """The number of negative eigenvalues of a Hermitian matrix (K_s − ω²M + iωG: module docstring), or -1
-    where the sparse LDLᴴ had to leave its diagonal pivots (its count would not be the inertia)."""
-    try:
-        factor = scipy.sparse.linalg.splu(hermitian, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                          options={"SymmetricMode": True})
-    except RuntimeError:   # exactly singular: ω an eigenfrequency
-        return -1
-    if not np.array_equal(factor.perm_r, factor.perm_c):
-        return -1
-    return int(np.sum(factor.U.diagonal().real < 0.0))

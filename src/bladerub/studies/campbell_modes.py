@@ -26,9 +26,10 @@ import scipy.sparse
 
 from ..model.assembly import RotorModel
 from ..solvers.floquet import ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices, rotating_frame_variation
-from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, nearest_eigenpairs, normalised, quadratic_eigenproblem
+from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, arnoldi_start, nearest_eigenpairs, normalised, quadratic_eigenproblem
 from ..solvers.tracking import Follower, Pencil
-from .mode_content import CONSTANT_SAMPLES, fixed_frame_exponents, lateral_pairs, rotating_frame_content
+from .mode_content import (CONSTANT_SAMPLES, HarmonicWeight, fixed_frame_exponents, lateral_pairs,
+                           rotating_frame_content)
 from .modes import describe_modes, mode_fields
 
 # the polynomial must give the assembled matrices at a fourth speed to this (relative to their largest entry)
@@ -104,6 +105,7 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
     if solver == "tracked":
         follow = Follower(poly.pencil, count, 2.0 * np.abs(speeds).max(initial=0.0))
     found, frozen = [], []
+    arnoldi_k = 0   # where the last speed's ARPACK run ended: the next one starts there
     for i, speed in enumerate(speeds):
         # a mode's |λ| changes by at most Ω between the frames: 2Ω more make the count lowest in the fixed one
         if follow is not None:
@@ -122,7 +124,8 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
             frozen.append((i, PeriodicModes(lam[:count], periodic, 0.0)))
             continue
         lam, vectors = nearest_eigenpairs(m, d, k, count=count, margin=2.0 * speed, solver=solver, basis=basis,
-                                          projected=reduced)
+                                          projected=reduced, arnoldi_k=arnoldi_k)
+        arnoldi_k = arnoldi_start(lam, m.shape[0]) if solver == "sparse" else 0
         # one of each conjugate pair: the other's turned mode is the conjugate of this one's
         upper = lam.imag >= 0.0
         found.append((i, speed, lam[upper], vectors[:, upper]))
@@ -157,14 +160,16 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
     where = np.concatenate([np.full(len(f[2]), n) for n, f in enumerate(found)])
     vectors = np.hstack([f[3] for f in found])
     mean_mass = poly.mass_harmonics[0]
-    exponent, conjugated, harmonics, energies = fixed_frame_exponents(lam, vectors, speed, pairs, mean_mass)
+    exponent, conjugated, energies = fixed_frame_exponents(lam, vectors, speed, HarmonicWeight(mean_mass, pairs))
     keep = (exponent.imag > 0.0) & (-exponent.real < OVERDAMPED_RATIO * np.abs(exponent))
     chosen = []
     for n in range(len(found)):
         mine = np.flatnonzero(keep & (where == n))
         chosen.append(mine[np.argsort(np.abs(exponent[mine]), kind="stable")][:count])
     take = np.concatenate(chosen)
-    content = rotating_frame_content(lam[take], vectors[:, take], speed[take], harmonics[:, :, take],
-                                     energies[:, take], model, poly.mass, mean_mass)
+    shaft = scipy.sparse.diags((model.dofs.part == "shaft").astype(float))
+    shaft_mass = None if (model.dofs.part == "shaft").all() else HarmonicWeight(shaft @ mean_mass @ shaft, pairs)
+    content = rotating_frame_content(lam[take], vectors[:, take], speed[take], energies[:, take], model, poly.mass,
+                                     shaft_mass)
     shapes = np.where(conjugated[take], np.conj(vectors[:, take]), vectors[:, take])
     return [len(c) for c in chosen], "rotating-frame", mode_fields(model, exponent[take], speed[take], content, shapes)

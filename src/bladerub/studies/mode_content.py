@@ -198,48 +198,54 @@ def nodal_diameters(modes: PeriodicModes, model: RotorModel) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- rotating frame, closed form
-def pair_harmonics(vectors: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """P(θ) = R(θ)φ's three harmonics (c₋₁, c₀, c₁), (3, n, m), for rotating-frame vectors φ (n, m).
+class HarmonicWeight:
+    """Re(c_hᴴ W c_h) for P(θ) = R(θ)φ's three harmonics (c₋₁, c₀, c₁) of rotating-frame vectors φ, W sparse
+    symmetric: each harmonic lives on its own DOFs, so that only W's blocks there enter.
 
-    A pair (a, b) turned by θ is e^{iθ}(a + ib)/2 (1, -i) + e^{-iθ}(a - ib)/2 (1, i); the DOFs
-    outside the pairs (axial, torsional, blades) keep harmonic 0."""
-    a, b = vectors[pairs[:, 0]], vectors[pairs[:, 1]]
-    out = np.zeros((3,) + vectors.shape, dtype=complex)
-    out[1] = vectors
-    out[1][pairs.ravel()] = 0.0
-    for h, sign in ((0, -1.0), (2, 1.0)):
-        z = 0.5 * (a + sign * 1j * b)
-        out[h][pairs[:, 0]] = z
-        out[h][pairs[:, 1]] = -sign * 1j * z
-    return out
+    A pair (a, b) turned by θ is e^{iθ}(a + ib)/2 (1, -i) + e^{-iθ}(a - ib)/2 (1, i); the DOFs outside the
+    pairs (axial, torsional, blades) keep harmonic 0. So c₀ is φ off the pairs, and c_{∓1} is z = (a ∓ ib)/2
+    at each pair's x place and sz at its y place (s = ±i): c_hᴴ W c_h = zᴴ W_h z with the pairs' Hermitian
+    W_h = W_xx + sW_xy + s̄W_yx + W_yy, made once."""
+
+    def __init__(self, weight, pairs: np.ndarray):
+        weight = scipy.sparse.csr_matrix(weight)
+        self.pairs = pairs
+        self.single = np.setdiff1d(np.arange(weight.shape[0]), pairs.ravel())
+        self.outside = weight[self.single][:, self.single].tocsr()
+        x, y = pairs[:, 0], pairs[:, 1]
+        xx, xy, yx, yy = (weight[r][:, c] for r in (x, y) for c in (x, y))
+        self.on_pairs = tuple(scipy.sparse.csr_matrix(xx + yy + s * xy + np.conj(s) * yx) for s in (1j, -1j))
+
+    def energies(self, vectors: np.ndarray) -> np.ndarray:
+        """(3, m): the energies of c₋₁, c₀, c₁ for each column φ."""
+        out = np.empty((3, vectors.shape[1]))
+        single = vectors[self.single]
+        out[1] = np.real(np.einsum("ij,ij->j", np.conj(single), self.outside @ single))
+        a, b = vectors[self.pairs[:, 0]], vectors[self.pairs[:, 1]]
+        for h, sign, weight in ((0, -1.0, self.on_pairs[0]), (2, 1.0, self.on_pairs[1])):
+            z = 0.5 * (a + sign * 1j * b)
+            out[h] = np.real(np.einsum("ij,ij->j", np.conj(z), weight @ z))
+        return out
 
 
-def harmonic_energies(harmonics: np.ndarray, weight) -> np.ndarray:
-    """Re(c_hᴴ W c_h) for each harmonic h and column (3, m), W sparse."""
-    n, m = harmonics.shape[1:]
-    flat = np.ascontiguousarray(harmonics.transpose(1, 0, 2).reshape(n, 3 * m))
-    weighted = (weight @ flat).reshape(n, 3, m).transpose(1, 0, 2)
-    return np.real(np.sum(np.conj(harmonics) * weighted, axis=1))
-
-
-def fixed_frame_exponents(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, pairs: np.ndarray, mean_mass):
+def fixed_frame_exponents(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, mean_mass: HarmonicWeight):
     """Rotating-frame eigenpairs (λ, φ) with Im λ ≥ 0 as exponents in the model's coordinates: λ + idΩ with
     d the dominant (θ-mean-mass weighted) harmonic of R(θ)φ, conjugated where its frequency comes out
-    negative (what the conjugate eigenpair gives). Returns (exponent, conjugated, harmonics, their energies)."""
-    harmonics = pair_harmonics(vectors, pairs)
-    energies = harmonic_energies(harmonics, mean_mass)
+    negative (what the conjugate eigenpair gives). Returns (exponent, conjugated, the harmonics' energies)."""
+    energies = mean_mass.energies(vectors)
     # ties go to harmonic 0 first, then 1, then -1: the order of the sampled FFT's harmonics
     dominant = np.array([0, 1, -1])[np.argmax(energies[[1, 2, 0]], axis=0)]
     exponent = lam + 1j * dominant * speed
     conjugated = (exponent.imag < 0.0) & (lam.imag > 0.0)
-    return np.where(conjugated, np.conj(exponent), exponent), conjugated, harmonics, energies
+    return np.where(conjugated, np.conj(exponent), exponent), conjugated, energies
 
 
-def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, harmonics: np.ndarray,
-                           total: np.ndarray, model: RotorModel, rotating_mass, mean_mass) -> dict:
+def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, total: np.ndarray,
+                           model: RotorModel, rotating_mass, shaft_mass: HarmonicWeight | None) -> dict:
     """What describe_modes takes from the samples of P(θ) = R(θ)φ, in closed form from φ and P's three
-    harmonics (rotating-frame eigenpairs (λ, φ), Im λ ≥ 0; ``harmonics`` and their θ-mean-mass energies
-    ``total`` from fixed_frame_exponents).
+    harmonics (rotating-frame eigenpairs (λ, φ), Im λ ≥ 0; ``total``: the harmonics' θ-mean-mass energies from
+    fixed_frame_exponents, ``shaft_mass`` the θ-mean mass on the shaft's DOFs alone, None where the rotor is
+    all shaft).
 
     - the energy of a group of DOFs made of whole pairs (all that the shares sum) is the same at
       every angle, φ_Gᴴ(M̃φ)_G with M̃ = RᵀM(θ)R the rotating-frame mass: Re(φ̄ ⊙ M̃φ) stands for
@@ -251,21 +257,20 @@ def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarr
     Conjugating a mode (fixed_frame_exponents) changes none of these; its shape is conjugated by the caller.
     """
     pairs = lateral_pairs(model)
-    shaft = model.dofs.part == "shaft"
     energy = np.real(np.conj(vectors) * (rotating_mass @ vectors)).T
-    on_shaft = total
-    if not shaft.all():
-        on_shaft_only = scipy.sparse.diags(shaft.astype(float))
-        on_shaft = harmonic_energies(harmonics, on_shaft_only @ mean_mass @ on_shaft_only)
+    on_shaft = total if shaft_mass is None else shaft_mass.energies(vectors)
     share = on_shaft.sum(axis=0) / total.sum(axis=0)
     seen = np.abs(lam[None, :] + 1j * np.array([-1, 0, 1])[:, None] * speed[None, :]) / (2 * np.pi)   # (3, m)
+    # the harmonics holding STATIONARY_SHARE of the shaft's content, strongest first, each frequency once
     strength = np.where(on_shaft >= STATIONARY_SHARE * on_shaft.sum(axis=0), on_shaft, -np.inf)
     order = np.argsort(-strength, axis=0)
-    stationary = np.full((3, len(lam)), np.nan)
-    for i in range(len(lam)):
-        found = [float(f) for f in seen[order[:, i], i][np.isfinite(strength[order[:, i], i])]]
-        kept = [f for j, f in enumerate(found) if all(abs(f - g) > 1e-9 * f for g in found[:j])]
-        stationary[:len(kept), i] = kept
+    found = np.where(np.isfinite(np.take_along_axis(strength, order, axis=0)), np.take_along_axis(seen, order, axis=0),
+                     np.nan)
+    repeated = np.zeros(found.shape, dtype=bool)
+    for j in (1, 2):
+        repeated[j] = np.any(np.abs(found[j] - found[:j]) <= 1e-9 * found[j], axis=0)
+    found[repeated] = np.nan
+    stationary = np.take_along_axis(found, np.argsort(np.isnan(found), axis=0, kind="stable"), axis=0)
     width = max(1, int(np.isfinite(stationary).sum(axis=0).max(initial=0)))
     xy = pairs[0::2]   # the rows alternate the nodes' (X, Y) and (θX, θY)
     forward = np.sum(np.abs(vectors[xy[:, 0]] + 1j * vectors[xy[:, 1]]) ** 2, axis=0)
