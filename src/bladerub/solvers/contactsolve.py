@@ -97,12 +97,19 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
     basis = work[11]      # factor_at's trigonometric functions: the first five are the harmonic basis
     for i in range(k):
         r_c[i] = rhs[core_dofs[i]]
-    # each contact leaf on its contact DOFs: y = A_LL⁻¹ g, and the hub's share −B(θ) A_LL⁻¹ g
+    # each contact leaf on its contact DOFs: y = A_LL⁻¹ g, and the hub's share −B(θ) A_LL⁻¹ g; none from a leaf
+    # that g does not load (a blade that does not touch: most of them, at most steps in contact)
     for a in range(leaves.size):
         g, m = leaf_hub_group[a], leaf_counts[a]
+        loaded = False
         for c in range(m):
             g_r[c] = rhs[leaf_dofs[a, c]]
+            loaded = loaded or g_r[c] != 0.0
         block, y_a, g_m = inverse[a], y[a], g_r[:m]
+        if not loaded:
+            for row in range(m):
+                y_a[row] = 0.0
+            continue
         for row in range(m):
             values = block[row, :m]
             acc = 0.0

@@ -299,10 +299,18 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     # (loops index from 0 over slices: no wrap-around checks, so the compiler vectorises them)
     for l in range(leaf.size):
         r_leaf[l] = rhs[leaf[l]]
-    # leaves alone: y = A_LL⁻¹ r_L, block by block
+    # leaves alone: y = A_LL⁻¹ r_L, block by block (zero for a leaf that r does not load: the contact force's
+    # solves load the touching blades only)
     for b in range(leaf_start.size - 1):
         first, m = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
-        dense_matvec(leaf_inverse[b], r_leaf[first:first + m], y[first:first + m], m, m)
+        r_b, y_b = r_leaf[first:first + m], y[first:first + m]
+        loaded = False
+        for l in range(m):
+            loaded = loaded or r_b[l] != 0.0
+        if loaded:
+            dense_matvec(leaf_inverse[b], r_b, y_b, m, m)
+        else:
+            y_b[:] = 0.0
     _solve_condensed(rhs, x, arrays, work)
 
 

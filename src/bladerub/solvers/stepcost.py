@@ -92,10 +92,11 @@ def factor_cost(solver) -> Cost:
             + Cost.of(2.0 / 3.0 * n_h**3, 0.0, n_h))
 
 
-def solve_cost(solver) -> Cost:
-    """One x = A(θ)⁻¹ r: leaf blocks, then :func:`condensed_solve_cost`."""
+def solve_cost(solver, loaded: float | None = None) -> Cost:
+    """One x = A(θ)⁻¹ r: leaf blocks (``loaded`` of them on average, all by default: a leaf that r does not load
+    is skipped), then :func:`condensed_solve_cost`."""
     leaf_sizes = np.diff(solver.leaf_start).astype(float)
-    leaf_values = float(np.sum(leaf_sizes**2))
+    leaf_values = float(np.sum(leaf_sizes**2)) * _loaded_share(loaded, leaf_sizes.size)
     return (Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
             + condensed_solve_cost(solver))
 
@@ -127,9 +128,13 @@ def condensed_solve_cost(solver) -> Cost:
     return cost
 
 
-def contact_solve_cost(solver, contact) -> Cost:
-    """One solve restricted to the contact DOFs: A_LL⁻¹ and B_h A_LL⁻¹ on each leaf's, base⁻¹ and Woodbury on the
-    hubs and casings, W(θ) back on the leaves' contact DOFs."""
+def _loaded_share(loaded: float | None, leaves: int) -> float:
+    return 1.0 if loaded is None or leaves == 0 else min(loaded / leaves, 1.0)
+
+
+def contact_solve_cost(solver, contact, loaded: float | None = None) -> Cost:
+    """One solve restricted to the contact DOFs: A_LL⁻¹ and B_h A_LL⁻¹ on each leaf's (``loaded`` of the leaves on
+    average, all by default), base⁻¹ and Woodbury on the hubs and casings, W(θ) back on the leaves' contact DOFs."""
     n_h, k = solver.hub.size, contact.core_dofs.size
     counts = contact.leaf_counts.astype(float)
     lo, hi = solver.hub_groups[contact.leaf_hub_group], solver.hub_groups[contact.leaf_hub_group + 1]
@@ -137,8 +142,9 @@ def contact_solve_cost(solver, contact) -> Cost:
     coupled = np.array([solver.coupled[a:b].sum() for a, b in zip(lo, hi)], dtype=float)
     square = float(np.sum(np.diff(solver.hub_groups) ** 2))
     r = float(np.mean(counts)) if counts.size else 1.0
-    cost = Cost.of(2.0 * float(np.sum(counts**2)), 8.0 * float(np.sum(counts**2)), r)
-    cost += Cost.of(2.0 * float(np.sum(active * counts)), 8.0 * float(np.sum(active * counts)), r)
+    share = _loaded_share(loaded, counts.size)
+    cost = Cost.of(2.0 * share * float(np.sum(counts**2)), 8.0 * share * float(np.sum(counts**2)), r)
+    cost += Cost.of(2.0 * share * float(np.sum(active * counts)), 8.0 * share * float(np.sum(active * counts)), r)
     cost += Cost.of(2.0 * float(np.sum(coupled * counts)), 8.0 * float(np.sum(coupled * counts)), r)
     cost += Cost.of(2.0 * k * k, 8.0 * k * k, k)
     cost += Cost.of(2.0 * (square + n_h * n_h + k * n_h), 8.0 * (square + n_h * n_h + k * n_h), max(n_h, 1))
@@ -187,12 +193,18 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
     rub_calls = stats[RUB_CALLS] / steps
     touching = stats[TOUCHING_BLADES] / max(int(stats[RUB_CALLS]), 1)
     iterations = stats[ITERATIONS] / steps
+    # the leaves a contact solve loads: the touching blades' (each touching evaluation is followed by one solve,
+    # restricted or, once settled, full), one for each of Newton's Z (a blade's direction); all where the speed
+    # varies (those solves add the speed's correction)
+    directions = stats[NEWTON_STEPS] * stepper.newton[12].size
+    loaded = (None if stepper.profile[1] != 0.0 else (stats[TOUCHING_BLADES] + directions)
+              / max(int(stats[CONTACT_SOLVES] + stats[SOLVES] - stats[STEPS]), 1))
     parts = {
         # the core's rows, and the leaves' rows through A_LL⁻¹, which the step's first solve starts from
         "residual": residual_cost(residual) + leaf_residual_cost(stepper.leaf_residual),
         "hub_block": factor_cost(solver),
-        "solves": condensed_solve_cost(solver) + (stats[SOLVES] / steps - 1.0) * solve_cost(solver),
-        "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact),
+        "solves": condensed_solve_cost(solver) + (stats[SOLVES] / steps - 1.0) * solve_cost(solver, loaded),
+        "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact, loaded),
         # with the bound that lets a step out of contact skip its second evaluation (counted on every step)
         "rub": rub_calls * rub_cost(stepper.geometry, touching) + clear_bound_cost(stepper.geometry),
         "newton": newton_cost(stepper, stats[NEWTON_STEPS] / steps, stats[NEWTON_ITERATIONS] / steps),
