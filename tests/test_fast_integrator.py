@@ -10,7 +10,8 @@ from bladerub.solvers.contactsolve import contact_set, contact_workspace, solve_
 from bladerub.solvers.harmonicresidual import SparseHarmonicResidual, residual_into
 from bladerub.solvers.hubsolve import (StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve,
                                       solve_from_leaves, workspace)
-from bladerub.solvers.leafresidual import LeafResidual, leaf_residual_into
+from bladerub.solvers.leafresidual import LeafResidual, core_terms, leaf_residual_into
+from bladerub.solvers.coreresidual import CoreResidual, solve_from_residual
 from bladerub.model.kinematics import harmonic_basis
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.contact.rubbing_rotor import RubbingRotor
@@ -274,8 +275,10 @@ def test_leaf_rows_through_their_inverses_then_the_condensed_solve_equal_a_dense
     coeff = np.array([1.0, 0.7, 1.3, -0.4])
     solver = hub_leaf_solver(a, hubs, leaves)
     leaf_dofs = np.concatenate([leaf for group in leaves for leaf in group])
-    core_rows = SparseHarmonicResidual.from_terms(terms, leaf_dofs)
+    core_rows = SparseHarmonicResidual.from_terms(core_terms(terms, hubs, leaves))
     leaf_rows = LeafResidual.from_terms(terms, solver)
+    fused = CoreResidual.from_terms(terms, solver)
+    assert fused.fused and fused.hub_keys.shape[0] > 0      # the hubs' θ-dependent terms among their own DOFs
     work, basis, rhs, x = workspace(solver), np.zeros(5), np.zeros(n), np.zeros(n)
     for theta in rng.uniform(0, 2 * np.pi, 3):
         q, v = rng.standard_normal(n), rng.standard_normal(n)
@@ -284,12 +287,30 @@ def test_leaf_rows_through_their_inverses_then_the_condensed_solve_equal_a_dense
         residual_into(basis, coeff, q, v, core_rows.arrays(), rhs)
         assert not rhs[leaf_dofs].any()
         leaf_residual_into(basis, coeff, q, v, leaf_rows.arrays(), work[6])
-        solve_from_leaves(rhs, x, solver.arrays(), work)
+        solve_from_leaves(rhs, leaf_rows.hub_load, x, solver.arrays(), work)
         dense = sum(coeff[p] * ((basis @ f_p if f_p is not None else 0.0)
                                 - (np.tensordot(basis, d_p, 1) @ v if d_p is not None else 0.0)
                                 - (np.tensordot(basis, k_p, 1) @ q if k_p is not None else 0.0))
                     for p, d_p, k_p, f_p in terms)
-        np.testing.assert_allclose(x, np.linalg.solve(np.tensordot(basis, a, 1), dense), rtol=1e-11, atol=1e-12)
+        expected = np.linalg.solve(np.tensordot(basis, a, 1), dense)
+        np.testing.assert_allclose(x, expected, rtol=1e-11, atol=1e-12)
+        # the core's rows through base⁻¹ as well (its one block is inverted); the solve took y = work[6] in place
+        x[:] = 0.0
+        leaf_residual_into(basis, coeff, q, v, leaf_rows.arrays(), work[6])
+        solve_from_residual(basis, coeff, q, v, fused.arrays(), leaf_rows.hub_load, x, solver.arrays(), work)
+        np.testing.assert_allclose(x, expected, rtol=1e-11, atol=1e-12)
+
+
+def test_core_rows_are_not_fused_where_a_core_block_is_banded_or_a_row_besides_the_hubs_depends_on_the_angle():
+    rng = np.random.default_rng(8)
+    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=60, band=2)      # a long narrow block: not inverted
+    assert not CoreResidual.from_terms([(0, a, a, None)], hub_leaf_solver(a, hubs, leaves)).fused
+    a, hubs, leaves = random_multi_hub_matrix(rng)
+    solver = hub_leaf_solver(a, hubs, leaves)
+    assert CoreResidual.from_terms([(0, a, a, None)], solver).fused
+    turning = a.copy()
+    turning[1, 0, 0] = 1.0                                                 # DOF 0 is not a hub's
+    assert not CoreResidual.from_terms([(0, turning, a, None)], solver).fused
 
 
 def test_leaf_rows_that_reach_another_leaf_break_the_structure():

@@ -30,7 +30,8 @@ from ..jit import NO_REFCOUNT, njit
 from .harmonicresidual import SparseHarmonicResidual, residual_into
 from .densekernels import FAST
 from .hubsolve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, solve_from_leaves, workspace
-from .leafresidual import LeafResidual, leaf_residual_into
+from .leafresidual import LeafResidual, core_terms, leaf_residual_into
+from .coreresidual import CoreResidual, solve_from_residual
 from ..contact.law import rub_forces, stays_clear
 from .contactsolve import contact_set, contact_workspace, solve_on_contact
 from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
@@ -250,8 +251,8 @@ def step_workspace(n: int, n_blades: int) -> tuple:
 
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
-def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, leaf_residual, correction, solver,
-            work, geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats, scratch):
+def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, leaf_residual, core_residual,
+            correction, solver, work, geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats, scratch):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
 
     params = (dt, γ, β, tol, max_iter, limit, contraction) (contraction: see _iterate_contact); the
@@ -259,8 +260,9 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     solver holds the effective matrix at the frozen speed and acceleration ``frozen`` = (Ω*, Ω̇*);
     where the speed varies, ``correction`` gives −(A(t) − A*) x and the step iterates the
     acceleration to the exact A(t) together with the contact force. DIVERGED as soon as q or v
-    is not finite or some |q_i| exceeds ``limit``. The right-hand side's core rows come from ``residual``, its
-    leaves' rows already through A_LL⁻¹ from ``leaf_residual`` (:mod:`bladerub.solvers.leafresidual`). ``stats`` (int64, N_STATS entries) counts the work done;
+    is not finite or some |q_i| exceeds ``limit``. The right-hand side's leaves' rows come already through A_LL⁻¹
+    from ``leaf_residual`` (:mod:`bladerub.solvers.leafresidual`), its core's through base⁻¹ from ``core_residual``
+    where that is fused (:mod:`bladerub.solvers.coreresidual`), else from ``residual``. ``stats`` (int64, N_STATS entries) counts the work done;
     ``scratch``: :func:`step_workspace`'s arrays.
 
     Compiled without numba's reference counting (``jit.NO_REFCOUNT``), as are the kernels it calls: they allocate
@@ -275,6 +277,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     c_v = gamma * dt
     varying = correction[1].size + correction[8][1].size > 0
     contact_dofs = contact[0]
+    fused_core = core_residual[0].size > 0
     for _ in range(n_steps):
         t = clock[0] + dt
         theta, omega, omega_dot = ramp_state(profile, t)
@@ -286,10 +289,13 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
         corr[1] = c_v * (omega - frozen[0])
         corr[2] = c_q * (omega * omega - frozen[0] * frozen[0])
         corr[3] = c_q * (omega_dot - frozen[1])
-        residual_into(basis, coeff, q_pred, v_pred, residual, rhs)
         leaf_residual_into(basis, coeff, q_pred, v_pred, leaf_residual, work[6])
         factor_at(basis, solver, work)
-        solve_from_leaves(rhs, x_base, solver, work)
+        if fused_core:
+            solve_from_residual(basis, coeff, q_pred, v_pred, core_residual, leaf_residual[-1], x_base, solver, work)
+        else:
+            residual_into(basis, coeff, q_pred, v_pred, residual, rhs)
+            solve_from_leaves(rhs, leaf_residual[-1], x_base, solver, work)
         stats[SOLVES] += 1
         for i in range(n):
             a[i] = x_base[i]
@@ -380,9 +386,9 @@ class CompiledNewmark:
                  limit: float = np.inf, contraction: float = CONTRACTION):
         self.mass_h, self.terms, self.hubs, self.leaves = mass_h, terms, hubs, leaves
         self.profile = np.asarray(profile, dtype=float)
-        # the leaves' rows are taken with their inverses (self.leaf_residual, at each freeze)
-        self.residual = SparseHarmonicResidual.from_terms(terms, np.concatenate([np.zeros(0, dtype=np.int64)] + [
-            np.asarray(leaf, dtype=np.int64) for group in leaves for leaf in group]))
+        # the leaves' rows are taken with their inverses (self.leaf_residual, at each freeze), and the core's where
+        # self.core_residual is fused
+        self.residual = SparseHarmonicResidual.from_terms(core_terms(terms, hubs, leaves))
         # where the speed varies, the speed-dependent terms are what the frozen matrix gets wrong
         varying = [(p, d, k, None) for p, d, k, _ in terms if p > 0] if self.profile[1] != 0.0 else []
         self.correction = SparseHarmonicResidual.from_terms(varying or [(0, None, None, np.zeros((5, mass_h.shape[1])))])
@@ -404,6 +410,7 @@ class CompiledNewmark:
         self.solver = hub_leaf_solver(effective, self.hubs, self.leaves)
         self.work = workspace(self.solver)
         self.leaf_residual = LeafResidual.from_terms(self.terms, self.solver)
+        self.core_residual = CoreResidual.from_terms(self.terms, self.solver)
         self.contact = contact_set(self.solver, contact_dofs(self.geometry))
         self.contact_work = contact_workspace(self.contact)
         self.newton = newton_workspace(self.geometry, self.mass_h.shape[1])
@@ -412,6 +419,7 @@ class CompiledNewmark:
 
     def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray) -> int:
         return advance(q, v, a, clock, step, n_steps, self.params, self.profile, self.frozen, self.residual.arrays(),
-                       self.leaf_residual.arrays(), self.correction.arrays(), self.solver.arrays(), self.work,
-                       self.geometry, self.n_blades, self.contact.arrays(), self.contact_work, self.newton,
-                       recording.first_step, recording.every, recording.sparse_rows(), out, self.stats, self.scratch)
+                       self.leaf_residual.arrays(), self.core_residual.arrays(), self.correction.arrays(),
+                       self.solver.arrays(), self.work, self.geometry, self.n_blades, self.contact.arrays(),
+                       self.contact_work, self.newton, recording.first_step, recording.every, recording.sparse_rows(),
+                       out, self.stats, self.scratch)

@@ -52,12 +52,9 @@ class SparseHarmonicResidual:
     MAX_COLUMN_GAP = 12
 
     @classmethod
-    def from_terms(cls, terms, skip_rows=()):
-        """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each; the rows ``skip_rows``
-        are left out (their entries of ``out`` stay zero)."""
+    def from_terms(cls, terms):
+        """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each."""
         n = next(x.shape[-1] for _, *arrays in terms for x in arrays if x is not None)
-        kept = np.ones(n, dtype=bool)
-        kept[np.asarray(skip_rows, dtype=np.int64)] = False
         segments, values = [], []
         columns, column_damping, column_stiffness = [], [], []
         forces = []
@@ -67,8 +64,8 @@ class SparseHarmonicResidual:
             k_h = np.zeros((5, n, n)) if k_h is None else k_h
             for h in range(5):
                 if f_h is not None:
-                    forces += [(p, h, i, f_h[h, i]) for i in np.flatnonzero((f_h[h] != 0.0) & kept)]
-                left = ((d_h[h] != 0.0) | (k_h[h] != 0.0)) & kept[:, None]
+                    forces += [(p, h, i, f_h[h, i]) for i in np.flatnonzero(f_h[h])]
+                left = (d_h[h] != 0.0) | (k_h[h] != 0.0)
                 for j in range(n):
                     for first, last in _runs(np.flatnonzero(left[:, j]), cls.MAX_COLUMN_GAP):
                         if last - first + 1 < cls.MIN_COLUMN_RUN:

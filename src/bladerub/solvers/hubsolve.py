@@ -311,43 +311,37 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
             dense_matvec(leaf_inverse[b], r_b, y_b, m, m)
         else:
             y_b[:] = 0.0
-    _solve_condensed(rhs, x, arrays, work)
+    _solve_condensed(rhs, work[10], False, x, arrays, work)
 
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
-def solve_from_leaves(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
-    """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs (in ``rhs``) and A_LL⁻¹ r_L in ``work[6]`` (the
-    leaf vector's order: :func:`bladerub.solvers.leafresidual.leaf_residual_into`)."""
-    _solve_condensed(rhs, x, arrays, work)
+def solve_from_leaves(rhs: np.ndarray, hub_load: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
+    """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs (in ``rhs``, plus ``hub_load`` on the hub DOFs) and
+    A_LL⁻¹ r_L in ``work[6]`` (the leaf vector's order: :func:`bladerub.solvers.leafresidual.leaf_residual_into`)."""
+    _solve_condensed(rhs, hub_load, True, x, arrays, work)
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
-def _solve_condensed(rhs, x, arrays, work):
-    """x = A(θ)⁻¹ r from r's core DOFs (in rhs) and y = A_LL⁻¹ r_L (work[6]): the hub and core, then the leaves."""
+def _solve_condensed(rhs, hub_load, loaded, x, arrays, work):
+    """x = A(θ)⁻¹ r from r's core DOFs (in rhs, plus hub_load on the hub DOFs where ``loaded``) and y = A_LL⁻¹ r_L
+    (work[6]): the hub and core, then the leaves."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
      delta_series, active, coupled, series_harmonics, base_band, hub_columns, woodbury_series, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
     # A helper called as a function cost case 4 about a quarter of its steps per second (90k against
     # 118k steps/s), so the products are written out or go through dense_matvec, which numba inlines
     # (measured: the same steps per second as written out).
-    n_h, n_l = b_theta.shape
-    n_c = core.size
-    for i in range(n_c):
+    n_h = hub.size
+    x_hub = work[10]
+    for i in range(core.size):
         r_core[i] = rhs[core[i]]
-    for g in range(hub_groups.size - 1):
-        first, last = leaf_groups[g], leaf_groups[g + 1]
-        y_g = y[first:last]
-        for i in range(hub_groups[g], hub_groups[g + 1]):
-            if coupled[i] == 0:
-                continue
-            row = b_theta[i, first:last]
-            acc = 0.0
-            for l in range(last - first):
-                acc += row[l] * y_g[l]
-            r_core[hub[i]] -= acc
+    hub_coupling_into(arrays, work, x_hub)
+    for i in range(n_h):
+        r_core[hub[i]] -= x_hub[i]
+        if loaded:
+            r_core[hub[i]] += hub_load[i]
     # the condensed core: base⁻¹, then Woodbury's correction on the hub
     core_solve(base_band, r_core, x_core)
-    x_hub = work[10]
     for j in range(n_h):
         x_hub[j] = x_core[hub[j]]
     woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s)
@@ -356,11 +350,36 @@ def _solve_condensed(rhs, x, arrays, work):
         column, part = hub_columns[j, lo:hi], x_core[lo:hi]
         for i in range(hi - lo):
             part[i] -= column[i] * sj
-    for i in range(n_c):
+    leaves_back(x, arrays, work)
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def hub_coupling_into(arrays, work, out):
+    """out = B(θ) y on the hub DOFs (zero on those the leaves do not couple to), y = work[6]."""
+    hub_groups, leaf_groups, coupled = arrays[3], arrays[4], arrays[12]
+    b_theta, y = work[0], work[6]
+    for g in range(hub_groups.size - 1):
+        first, last = leaf_groups[g], leaf_groups[g + 1]
+        y_g = y[first:last]
+        for i in range(hub_groups[g], hub_groups[g + 1]):
+            acc = 0.0
+            if coupled[i] != 0:
+                row = b_theta[i, first:last]
+                for l in range(last - first):
+                    acc += row[l] * y_g[l]
+            out[i] = acc
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def leaves_back(x, arrays, work):
+    """x from the core's solution x_core = work[7] and y = work[6]: the core's DOFs, then x_L = y − W(θ) x_H."""
+    core, leaf, hub, hub_groups, leaf_groups, coupled = arrays[0], arrays[1], arrays[2], arrays[3], arrays[4], arrays[12]
+    w_theta, y, x_core, x_hub = work[1], work[6], work[7], work[10]
+    for i in range(core.size):
         x[core[i]] = x_core[i]
-    for j in range(n_h):
+    for j in range(hub.size):
         x_hub[j] = x_core[hub[j]]
-    # x_L = y - W(θ) x_H, with W(θ)ᵀ stored row by row
+    # W(θ)ᵀ stored row by row
     for g in range(hub_groups.size - 1):
         first, last = leaf_groups[g], leaf_groups[g + 1]
         y_g = y[first:last]
@@ -370,5 +389,5 @@ def _solve_condensed(rhs, x, arrays, work):
             row, xj = w_theta[j, first:last], x_hub[j]
             for l in range(last - first):
                 y_g[l] -= row[l] * xj
-    for l in range(n_l):
+    for l in range(leaf.size):
         x[leaf[l]] = y[l]

@@ -10,7 +10,10 @@ effective matrix; checked here on D and K), and A_LL is constant, so
 j over the hub's DOFs: each term a dense block (a leaf's own columns, (v, q) interleaved: one
 product of 2m columns) or a dense column (the hub's, over its leaves), all precomputed. The
 leaves' rows of the residual and their block solves (short row segments, then a product with
-each inverse) become one dense product per leaf and term.
+each inverse) become one dense product per leaf and term. The hubs' rows of their leaves' columns,
+which read the same (v, q), are taken here too (``hub_load``); the rest of the core's rows go
+through :mod:`bladerub.solvers.harmonicresidual` or :mod:`bladerub.solvers.coreresidual`
+(:func:`core_terms`: the terms without what is taken here).
 """
 
 from __future__ import annotations
@@ -42,6 +45,12 @@ class LeafResidual:
     forces: np.ndarray         # (n_forces, n_l): A_LL⁻¹ f_ph on the leaves
     interleaved: np.ndarray    # (2 n_l,): scratch for the leaves' (v, q) interleaved
     product: np.ndarray        # (m,): scratch for one block's product
+    hub_term: np.ndarray       # int64 (n_hub_rows,): the hubs' rows of their leaves' columns, each's term
+    hub_harmonic: np.ndarray   # int64 (n_hub_rows,)
+    hub_row: np.ndarray        # int64 (n_hub_rows,): which hub DOF (in the solver's hub vector)
+    hub_span: np.ndarray       # int64 (n_hub_rows, 2): the hub's leaves
+    hub_values: np.ndarray     # (n_hub_rows, 2 n_l): D and K there, interleaved as (v, q)
+    hub_load: np.ndarray       # (n_h,): out: −Σ c_p b_h [D K]_ph,HL (v_L, q_L) on the hub DOFs
 
     @classmethod
     def from_terms(cls, terms, solver: HubLeafSolver) -> "LeafResidual":
@@ -52,6 +61,7 @@ class LeafResidual:
         n_l, m = leaf.size, solver.leaf_inverse.shape[1]
         group_of_row = np.repeat(np.searchsorted(leaf_groups, leaf_start[:-1], side="right") - 1, np.diff(leaf_start))
         blocks, block_keys, columns, column_keys, spans, forces, force_keys = [], [], [], [], [], [], []
+        hub_rows, hub_keys = [], []
         for p, d_h, k_h, f_h in terms:
             for h in range(5):
                 d = d_h[h][leaf] if d_h is not None else None
@@ -90,9 +100,22 @@ class LeafResidual:
                         spans.append((leaf_groups[g], leaf_groups[g + 1]))
                 if np.any((d != 0.0) & ~reached) or np.any((k != 0.0) & ~reached):
                     raise StructureError("a leaf's rows of D or K reach past its own DOFs and its hub's")
+                # the hubs' rows of their leaves' columns, which read the same (v, q)
+                for g in range(leaf_groups.size - 1):
+                    lo, hi = leaf_groups[g], leaf_groups[g + 1]
+                    for i in range(solver.hub_groups[g], solver.hub_groups[g + 1]):
+                        j = hub_dofs[i]
+                        row_d = d_h[h][j, leaf[lo:hi]] if d_h is not None else np.zeros(hi - lo)
+                        row_k = k_h[h][j, leaf[lo:hi]] if k_h is not None else np.zeros(hi - lo)
+                        if np.any(row_d != 0.0) or np.any(row_k != 0.0):
+                            row = np.zeros(2 * n_l)
+                            row[2 * lo:2 * hi:2], row[2 * lo + 1:2 * hi:2] = row_d, row_k
+                            hub_rows.append(row)
+                            hub_keys.append((p, h, i, lo, hi))
         block_keys = np.array(block_keys, dtype=np.int64).reshape(-1, 3)
         column_keys = np.array(column_keys, dtype=np.int64).reshape(-1, 3)
         force_keys = np.array(force_keys, dtype=np.int64).reshape(-1, 2)
+        hub_keys = np.array(hub_keys, dtype=np.int64).reshape(-1, 5)
         return cls(leaf=leaf, leaf_start=leaf_start,
                    block_term=block_keys[:, 0].copy(), block_harmonic=block_keys[:, 1].copy(),
                    block_leaf=block_keys[:, 2].copy(),
@@ -102,12 +125,35 @@ class LeafResidual:
                    columns=np.array(columns, dtype=float).reshape(len(columns), 2, n_l),
                    force_term=force_keys[:, 0].copy(), force_harmonic=force_keys[:, 1].copy(),
                    forces=np.array(forces, dtype=float).reshape(len(forces), n_l), interleaved=np.zeros(2 * n_l),
-                   product=np.zeros(m))
+                   product=np.zeros(m), hub_term=hub_keys[:, 0].copy(), hub_harmonic=hub_keys[:, 1].copy(),
+                   hub_row=hub_keys[:, 2].copy(), hub_span=hub_keys[:, 3:5].copy(),
+                   hub_values=np.array(hub_rows, dtype=float).reshape(len(hub_rows), 2 * n_l),
+                   hub_load=np.zeros(hub_dofs.size))
 
     def arrays(self) -> tuple:
         return (self.leaf, self.leaf_start, self.block_term, self.block_harmonic, self.block_leaf, self.blocks,
                 self.column_term, self.column_harmonic, self.column_dof, self.column_span, self.columns,
-                self.force_term, self.force_harmonic, self.forces, self.interleaved, self.product)
+                self.force_term, self.force_harmonic, self.forces, self.interleaved, self.product,
+                self.hub_term, self.hub_harmonic, self.hub_row, self.hub_span, self.hub_values, self.hub_load)
+
+
+def core_terms(terms, hubs, leaves) -> list:
+    """The terms without the leaves' rows and the hubs' rows of their leaves' columns (what LeafResidual takes)."""
+    out = []
+    for p, d_h, k_h, f_h in terms:
+        copies = [None if x is None else x.copy() for x in (d_h, k_h, f_h)]
+        for hub, group in zip(hubs, leaves):
+            hub = np.asarray(hub, dtype=np.int64)
+            for leaf in group:
+                leaf = np.asarray(leaf, dtype=np.int64)
+                for x in copies[:2]:
+                    if x is not None:
+                        x[:, leaf] = 0.0
+                        x[:, hub[:, None], leaf[None, :]] = 0.0
+                if copies[2] is not None:
+                    copies[2][:, leaf] = 0.0
+        out.append((p, *copies))
+    return out
 
 
 def _apply_leaf_inverses(solver: HubLeafSolver, x: np.ndarray) -> np.ndarray:
@@ -122,9 +168,11 @@ def _apply_leaf_inverses(solver: HubLeafSolver, x: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def leaf_residual_into(basis, coeff, q, v, arrays, y):
-    """y = A_LL⁻¹ (f − D v − K q) on the leaves, in the leaf vector's order."""
+    """y = A_LL⁻¹ (f − D v − K q) on the leaves, in the leaf vector's order; the hubs' rows' terms in their leaves'
+    columns into the arrays' ``hub_load``."""
     (leaf, leaf_start, block_term, block_harmonic, block_leaf, blocks, column_term, column_harmonic, column_dof,
-     column_span, columns, force_term, force_harmonic, forces, z, product) = arrays
+     column_span, columns, force_term, force_harmonic, forces, z, product, hub_term, hub_harmonic, hub_row, hub_span,
+     hub_values, hub_load) = arrays
     n_l = leaf.size
     for l in range(n_l):
         z[2 * l] = v[leaf[l]]
@@ -150,3 +198,11 @@ def leaf_residual_into(basis, coeff, q, v, arrays, y):
         target = y[first:first + size]
         for i in range(size):
             target[i] -= w * product[i]
+    hub_load[:] = 0.0
+    for r in range(hub_term.size):
+        lo, hi = 2 * hub_span[r, 0], 2 * hub_span[r, 1]
+        values, zs = hub_values[r, lo:hi], z[lo:hi]
+        acc = 0.0
+        for i in range(hi - lo):
+            acc += values[i] * zs[i]
+        hub_load[hub_row[r]] -= coeff[hub_term[r]] * basis[hub_harmonic[r]] * acc

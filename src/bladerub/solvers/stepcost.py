@@ -69,9 +69,26 @@ def leaf_residual_cost(leaf_residual) -> Cost:
     spans = np.diff(leaf_residual.column_span, axis=1).ravel().astype(float)
     n_l = float(leaf_residual.leaf.size)
     forces = float(leaf_residual.forces.shape[0]) * n_l
+    hub_spans = 2.0 * np.diff(leaf_residual.hub_span, axis=1).ravel().astype(float)
     return (Cost.of(2.0 * block_values + 3.0 * float(sizes.sum()), 8.0 * block_values, 2.0 * m if n_blocks else 1.0)
             + Cost.of(4.0 * float(spans.sum()), 16.0 * float(spans.sum()), _weighted_mean(spans))
-            + Cost.of(2.0 * forces, 8.0 * forces, max(n_l, 1.0)) + Cost.of(0.0, 8.0 * n_l, max(n_l, 1.0)))
+            + Cost.of(2.0 * forces, 8.0 * forces, max(n_l, 1.0)) + Cost.of(0.0, 8.0 * n_l, max(n_l, 1.0))
+            + Cost.of(2.0 * float(hub_spans.sum()) + 3.0 * hub_spans.size, 8.0 * float(hub_spans.sum()),
+                      _weighted_mean(hub_spans)))
+
+
+def core_residual_cost(core_residual) -> Cost:
+    """The core's rows through base⁻¹ (:mod:`bladerub.solvers.coreresidual`): each block of P_p's values, each
+    force's n_c, six flops a θ-dependent hub entry; the (v, q) gather."""
+    rows = np.diff(core_residual.block_rows, axis=1).ravel().astype(float)
+    columns = np.diff(core_residual.block_columns, axis=1).ravel().astype(float)
+    values = float(np.sum(rows * columns))
+    n_c = core_residual.interleaved.size / 2.0
+    forces = float(core_residual.forces.shape[0]) * n_c
+    entries = float(core_residual.hub_keys.shape[0])
+    return (Cost.of(2.0 * values + 2.0 * float(rows.sum()), 8.0 * values,
+                    float(np.sum(rows * columns**2) / values) if values else 1.0)
+            + Cost.of(2.0 * forces, 8.0 * forces, max(n_c, 1.0)) + Cost.of(6.0 * entries, 48.0 * entries, 1.0))
 
 
 def _hub_sizes(solver):
@@ -101,9 +118,11 @@ def solve_cost(solver, loaded: float | None = None) -> Cost:
             + condensed_solve_cost(solver))
 
 
-def condensed_solve_cost(solver) -> Cost:
+def condensed_solve_cost(solver, core_fused: bool = False) -> Cost:
     """A solve from A_LL⁻¹ r_L (:func:`bladerub.solvers.hubsolve.solve_from_leaves`): the leaves' coupling to the
-    hub, the core's blocks (inverted or banded), Woodbury's correction, the leaves back."""
+    hub, the core's blocks (inverted or banded), Woodbury's correction, the leaves back; where ``core_fused``
+    (:func:`bladerub.solvers.coreresidual.solve_from_residual`), the core's inverse was applied with the residual and
+    base⁻¹E u joins the correction, which Eᵀbase⁻¹E u on the hub costs."""
     groups, leaves = _hub_sizes(solver)
     n_h, n_c = solver.hub.size, solver.core.size
     rows_of = np.repeat(np.arange(groups.size), groups)
@@ -113,7 +132,10 @@ def condensed_solve_cost(solver) -> Cost:
     widths, blocks = solver.base_band[5], solver.base_band[6]
     sizes = np.diff(blocks).astype(float)
     inverted = sizes[widths[:, 0] == -1]
-    cost += Cost.of(2.0 * float(np.sum(inverted**2)), 8.0 * float(np.sum(inverted**2)), _weighted_mean(inverted))
+    if core_fused:
+        cost += Cost.of(2.0 * n_h * n_h, 8.0 * n_h * n_h, max(n_h, 1))
+    else:
+        cost += Cost.of(2.0 * float(np.sum(inverted**2)), 8.0 * float(np.sum(inverted**2)), _weighted_mean(inverted))
     for size, (kl, ku) in zip(sizes, widths):
         if kl == -2:    # block tridiagonal in blocks of 8: G_i r_i and F_i y_{i-1} forward, H_i x_{i+1} back
             blocks_of_8 = np.ceil(size / 8.0)
@@ -193,6 +215,7 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
     rub_calls = stats[RUB_CALLS] / steps
     touching = stats[TOUCHING_BLADES] / max(int(stats[RUB_CALLS]), 1)
     iterations = stats[ITERATIONS] / steps
+    fused = stepper.core_residual.fused
     # the leaves a contact solve loads: the touching blades' (each touching evaluation is followed by one solve,
     # restricted or, once settled, full), one for each of Newton's Z (a blade's direction); all where the speed
     # varies (those solves add the speed's correction)
@@ -200,10 +223,13 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
     loaded = (None if stepper.profile[1] != 0.0 else (stats[TOUCHING_BLADES] + directions)
               / max(int(stats[CONTACT_SOLVES] + stats[SOLVES] - stats[STEPS]), 1))
     parts = {
-        # the core's rows, and the leaves' rows through A_LL⁻¹, which the step's first solve starts from
-        "residual": residual_cost(residual) + leaf_residual_cost(stepper.leaf_residual),
+        # the leaves' rows through A_LL⁻¹ and the core's (through base⁻¹ where fused), which the step's first solve
+        # starts from
+        "residual": leaf_residual_cost(stepper.leaf_residual) + (core_residual_cost(stepper.core_residual) if fused
+                                                                 else residual_cost(residual)),
         "hub_block": factor_cost(solver),
-        "solves": condensed_solve_cost(solver) + (stats[SOLVES] / steps - 1.0) * solve_cost(solver, loaded),
+        "solves": (condensed_solve_cost(solver, fused)
+                   + (stats[SOLVES] / steps - 1.0) * solve_cost(solver, loaded)),
         "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact, loaded),
         # with the bound that lets a step out of contact skip its second evaluation (counted on every step)
         "rub": rub_calls * rub_cost(stepper.geometry, touching) + clear_bound_cost(stepper.geometry),
