@@ -129,9 +129,9 @@ def test_without_the_count_the_mode_coming_down_is_missed(monkeypatch):
 
 
 def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalues():
-    """inertia.HermitianInertia against the eigenvalues of the same matrices (LAPACK's eigvalsh): random
-    indefinite Hermitian matrices on one sparse pattern, shifted across their spectrum; and a matrix whose
-    every leading pivot is zero in any order (no count)."""
+    """inertia.HermitianInertia (SuperLU's LDLᴴ in an order made once) against the eigenvalues of the same
+    matrices (LAPACK's eigvalsh): random indefinite Hermitian matrices on one sparse pattern, shifted across
+    their spectrum; and a matrix whose every leading pivot is zero in any order (no count)."""
     from bladerub.solvers.inertia import HermitianInertia
 
     rng = np.random.default_rng(3)

@@ -26,7 +26,7 @@ NO_REFCOUNT = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
 
 KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/densekernels.py", "solvers/hubsolve.py",
                   "solvers/contactsolve.py", "solvers/contactnewton.py", "solvers/harmonicresidual.py",
-                  "solvers/fastnewmark.py", "solvers/inertia.py")
+                  "solvers/fastnewmark.py")
 
 
 def kernel_cache_dir() -> Path:

@@ -118,11 +118,11 @@ class RotorModel:
             keep = np.flatnonzero(pos >= 0)
             grid, sub = np.ix_(pos[keep], pos[keep]), np.ix_(keep, keep)
             mh, dh, kh, fh = (shift_harmonics(x, body.angle) for x in body.equation_harmonics(speed, acceleration))
-            for h in range(5):
-                mass_h[h][grid] += mh[h][sub]
-                damping_h[h][grid] += dh[h][sub]
-                stiffness_h[h][grid] += kh[h][sub]
-                force_h[h][pos[keep]] += fh[h][keep]
+            every = (slice(None),)   # all five harmonics at once
+            mass_h[every + grid] += mh[every + sub]
+            damping_h[every + grid] += dh[every + sub]
+            stiffness_h[every + grid] += kh[every + sub]
+            force_h[:, pos[keep]] += fh[:, keep]
         # Rayleigh's mass-proportional part follows the blade angle with the mass
         damping_h += zeta * mass_h
         return mass_h, damping_h, stiffness_h, force_h

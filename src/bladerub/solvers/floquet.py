@@ -143,21 +143,23 @@ def rotating_frame_variation(mass_h, damping_h, stiffness_h, speed: float, pairs
     0 elsewhere), and entry (i, j) of the turned X(θ) = Σ_k C_k e^{ikθ} (k = -2 … 2) holds
     (C_k)_ij e^{i(k + s_j - s_i)θ}: constant exactly where (C_k)_ij vanishes for every k ≠ s_i - s_j.
     The largest such coefficient over the largest of all is returned (``speed`` enters through
-    the harmonics only).
+    the harmonics only). Several speeds' harmonics stacked (5s, n, n) give the worst of them, each
+    speed's against its own largest, in one pass.
     """
     n = mass_h.shape[1]
     sign = np.zeros(n, dtype=int)
     sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
     worst = 0.0
-    for harmonics in (mass_h, damping_h, stiffness_h):
-        place, c = _in_pair_coordinates(harmonics, pairs)
-        exponentials = {0: c[0], 1: 0.5 * (c[1] - 1j * c[2]), -1: 0.5 * (c[1] + 1j * c[2]),
-                        2: 0.5 * (c[3] - 1j * c[4]), -2: 0.5 * (c[3] + 1j * c[4])}
+    for stacked in (mass_h, damping_h, stiffness_h):
+        place, coefficients = _in_pair_coordinates(stacked, pairs)
         allowed = sign[place // n] - sign[place % n]
-        scale = max(float(np.abs(x).max(initial=0.0)) for x in exponentials.values())
-        if scale > 0:
-            varying = max(float(np.abs(x[allowed != k]).max(initial=0.0)) for k, x in exponentials.items())
-            worst = max(worst, varying / scale)
+        for c in coefficients.reshape(-1, 5, coefficients.shape[1]):
+            exponentials = {0: c[0], 1: 0.5 * (c[1] - 1j * c[2]), -1: 0.5 * (c[1] + 1j * c[2]),
+                            2: 0.5 * (c[3] - 1j * c[4]), -2: 0.5 * (c[3] + 1j * c[4])}
+            scale = max(float(np.abs(x).max(initial=0.0)) for x in exponentials.values())
+            if scale > 0:
+                varying = max(float(np.abs(x[allowed != k]).max(initial=0.0)) for k, x in exponentials.items())
+                worst = max(worst, varying / scale)
     return worst
 
 

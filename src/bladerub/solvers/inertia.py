@@ -3,12 +3,13 @@ solver's count, tracking.py).
 
 By Sylvester's law of inertia a congruence A = L D Lᴴ (L unit lower triangular, D real diagonal) keeps the
 number of negative eigenvalues, so that it is the number of negative pivots in D. The factorisation is
-taken without pivoting, in a fill-reducing order fixed by the pattern alone (minimum degree, made once
-per pattern), as SuperLU does with diagonal pivots in a symmetric ordering; a pivot that comes out
-exactly zero (a singular leading block in that order: ω an eigenfrequency, or one of those blocks) gives
-no count. The elimination tree and the column counts of L are made once per pattern, the numeric part
-(an up-looking sparse LDLᴴ, row k of L from a sparse triangular solve along the tree) is compiled: on the
-test rig's 137 DOFs (885 entries in L) it takes some 20 µs, where SuperLU's call took 0.3 ms.
+SuperLU's without pivoting (diagonal pivots, symmetric mode) in a fill-reducing order fixed by the pattern
+alone: SuperLU's own minimum degree on A + Aᵀ, found once per pattern, the matrices then handed over in that
+order with SuperLU told to keep it (it would otherwise order every matrix again: measured on the test rig,
+0.42 against 0.56 ms a count on a loaded machine). Where SuperLU had to leave the diagonal (a pivot exactly
+zero: ω an eigenfrequency, or a singular leading block in that order) there is no count. A compiled LDLᴴ
+(numba) took 0.05 ms, but importing numba and loading the kernel cost the first diagram of a process
+about 0.5 s, more than it saved on a diagram (10–20 ms on the rig's 50 speeds).
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..jit import njit
+# SuperLU without pivoting: a diagonal pivot is taken unless it is zero, the column order as given
+LDL_OPTIONS = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.0, "options": {"SymmetricMode": True}}
 
 
 class HermitianInertia:
@@ -30,21 +32,23 @@ class HermitianInertia:
         position[order] = np.arange(n)
         rows = position[np.repeat(np.arange(n), np.diff(indptr))]
         cols = position[indices]
-        # the upper triangle of the reordered matrix by columns (entries i ≤ k of column k)
-        upper = np.flatnonzero(rows <= cols)
-        upper = upper[np.lexsort((rows[upper], cols[upper]))]
+        # the reordered matrix by columns
+        self.select = np.lexsort((rows, cols))
+        self.rows = rows[self.select].astype(np.int32)
+        self.start = np.searchsorted(cols[self.select], np.arange(n + 1)).astype(np.int32)
         self.n = n
-        self.select = upper
-        self.rows = rows[upper].astype(np.int64)
-        self.start = np.searchsorted(cols[upper], np.arange(n + 1)).astype(np.int64)
-        self.parent, counts = _elimination_tree(n, self.start, self.rows)
-        self.column_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
     def negative_count(self, entries: np.ndarray) -> int:
         """The number of negative eigenvalues of the Hermitian matrix with these entries on the pattern, or -1
-        where a pivot came out exactly zero (its count would not be the inertia)."""
-        values = np.ascontiguousarray(entries[self.select], dtype=np.complex128)
-        return _negative_pivots(self.n, self.start, self.rows, values, self.parent, self.column_start)
+        where a pivot came out exactly zero (the count would not be the inertia)."""
+        reordered = scipy.sparse.csc_matrix((entries[self.select], self.rows, self.start), shape=(self.n, self.n))
+        try:
+            factor = scipy.sparse.linalg.splu(reordered, **LDL_OPTIONS)
+        except RuntimeError:   # exactly singular
+            return -1
+        if not np.array_equal(factor.perm_r, factor.perm_c):
+            return -1
+        return int(np.sum(factor.U.diagonal().real < 0.0))
 
 
 def fill_reducing_order(indices: np.ndarray, indptr: np.ndarray, n: int) -> np.ndarray:
@@ -56,73 +60,3 @@ def fill_reducing_order(indices: np.ndarray, indptr: np.ndarray, n: int) -> np.n
     factor = scipy.sparse.linalg.splu(dominant, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                       options={"SymmetricMode": True})
     return np.argsort(factor.perm_c)
-
-
-@njit(cache=True)
-def _elimination_tree(n, start, rows):
-    """The elimination tree of the upper-triangular pattern (column k: rows ≤ k) and each column's count
-    below the diagonal in L."""
-    parent = np.full(n, -1, dtype=np.int64)
-    flag = np.empty(n, dtype=np.int64)
-    counts = np.zeros(n, dtype=np.int64)
-    for k in range(n):
-        flag[k] = k
-        for p in range(start[k], start[k + 1]):
-            i = rows[p]
-            while flag[i] != k:   # up the tree from i to the root of what row k of L reaches
-                if parent[i] == -1:
-                    parent[i] = k
-                counts[i] += 1
-                flag[i] = k
-                i = parent[i]
-    return parent, counts
-
-
-@njit(cache=True)
-def _negative_pivots(n, start, rows, values, parent, column_start):
-    """A = L D Lᴴ row by row: row k of L solves L[:k, :k] y = A[:k, k] (y_i = D_i conj(L_ki)) along the
-    elimination tree, D_k = A_kk - Σ |y_i|²/D_i. Returns the number of D_k < 0, or -1 at a zero pivot."""
-    y = np.zeros(n, dtype=np.complex128)
-    d = np.empty(n)
-    stack = np.empty(n, dtype=np.int64)
-    flag = np.empty(n, dtype=np.int64)
-    filled = np.zeros(n, dtype=np.int64)
-    l_rows = np.empty(column_start[n], dtype=np.int64)
-    l_values = np.empty(column_start[n], dtype=np.complex128)
-    negative = 0
-    for k in range(n):
-        top = n
-        flag[k] = k
-        for p in range(start[k], start[k + 1]):
-            i = rows[p]
-            y[i] += values[p]
-            length = 0
-            while flag[i] != k:   # the path up the tree, pushed in topological order
-                stack[length] = i
-                length += 1
-                flag[i] = k
-                i = parent[i]
-            while length > 0:
-                top -= 1
-                length -= 1
-                stack[top] = stack[length]
-        pivot = y[k].real
-        y[k] = 0.0
-        for t in range(top, n):
-            i = stack[t]
-            yi = y[i]
-            y[i] = 0.0
-            for p in range(column_start[i], column_start[i] + filled[i]):
-                y[l_rows[p]] -= l_values[p] * yi
-            l_ki = np.conj(yi) / d[i]
-            pivot -= (l_ki * yi).real
-            p = column_start[i] + filled[i]
-            l_rows[p] = k
-            l_values[p] = l_ki
-            filled[i] += 1
-        if pivot == 0.0:
-            return -1
-        d[k] = pivot
-        if pivot < 0.0:
-            negative += 1
-    return negative

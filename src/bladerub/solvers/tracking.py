@@ -4,7 +4,9 @@ At each speed the basis is the real and imaginary parts of the previous speed's 
 M-orthonormalised (m ≤ 2T real vectors), and
 1. Rayleigh-Ritz on it: the 2m × 2m first-order projected problem (M projects to I), dense; the
    Ritz vectors' products with M, D, K come from the basis's;
-2. two static-correction steps on the full matrices, x ← x − K̂⁻¹(λ²M + λD + K)x with λ the Ritz
+2. for the T + CORRECTED_EXTRA lowest vibrating Ritz pairs (about half of them: a real basis of T complex
+   modes holds as many spurious pairs, higher up, which fail the check anyway), two static-correction
+   steps on the full matrices, x ← x − K̂⁻¹(λ²M + λD + K)x with λ the Ritz
    value and K̂ the symmetric stiffness at rest (constant_solve: made once per diagram), then λ ← the
    energy Rayleigh quotient of (x, λx): the residual's content in the modes above, which so few
    vectors cannot hold, falls by about (|λ|/ω_k)² a step (measured: one step leaves 2-11 modes
@@ -12,14 +14,17 @@ M-orthonormalised (m ≤ 2T real vectors), and
    again);
 3. the check of modal.py on each mode, from the lowest up past those asked: ρ the energy-norm
    residual of (x, λx) against its Rayleigh quotient λ, min(ρ, ρ²/δ) ≤ 1e-6|λ| (Bauer-Fike and
-   Kato-Temple for a normal operator, δ the gap to the other modes' values); and the corrected
+   Kato-Temple for a normal operator, δ the gap to the other modes' values: the corrected ones, the
+   Ritz values of the pairs left uncorrected); where pairs were left uncorrected, the highest corrected
+   one is not kept even where it passes, so that each mode kept has a corrected neighbour above it (and
+   the followed modes can grow by one a speed); and the corrected
    vectors must stay independent (two drawn to one mode would pass the bound, and the count too,
    the mode they left being missing);
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
    Q(iω) = K_s − ω²M + iωG (K_s, G: the symmetric part of K and the skew part of D, the undamped
    gyroscopic system) is the number of its eigenfrequencies below ω where K_s > 0 (Duffin's
-   minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (without pivoting, in a
-   minimum-degree order: inertia.py) at an ω in a gap of at least SEPARATION above the modes asked,
+   minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (SuperLU with diagonal
+   pivots in a minimum-degree order made once: inertia.py) at an ω in a gap of at least SEPARATION above the modes asked,
    it must equal the number of followed modes below ω, or a mode is missing: one entering from
    above between the speeds, or one that the basis never held.
 Where any step fails, None: the caller solves that speed the sparse way (ARPACK, with its proof
@@ -43,6 +48,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
+from .inertia import HermitianInertia
 from .modal import TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
 
 # a sparse solve asks this many modes more than the count, so that some are followed beyond those asked
@@ -76,21 +82,15 @@ class Pencil:
         self.stacked = scipy.sparse.vstack(coefficients).tocsr()
         if np.iscomplexobj(self.stacked.data):   # energy_quotient and the corrections' real products rely on it
             raise TypeError("Pencil: the coefficients must be real")
-        pattern = sum(abs(scipy.sparse.csr_matrix(c)) + abs(scipy.sparse.csr_matrix(c)).T for c in coefficients).tocsr()
-        pattern.sum_duplicates()
-        pattern.sort_indices()
-        rows = np.repeat(np.arange(n), np.diff(pattern.indptr))
-        keys = rows * n + pattern.indices
-        self.indices, self.indptr = pattern.indices, pattern.indptr
-        self.transpose = np.searchsorted(keys, pattern.indices * n + rows)   # entry (j, i) of each (i, j)
-
-        def entries(c):
-            c = scipy.sparse.coo_matrix(c)
-            out = np.zeros(len(keys))
-            np.add.at(out, np.searchsorted(keys, c.row * n + c.col), c.data)
-            return out
-
-        self.entries = np.array([entries(c) for c in coefficients])
+        # the common pattern: every place where a coefficient or its transpose has an entry
+        nonzero = [scipy.sparse.coo_matrix(c) for c in coefficients]
+        nonzero = [(c.row[c.data != 0], c.col[c.data != 0], c.data[c.data != 0]) for c in nonzero]
+        keys = np.unique(np.concatenate([np.concatenate([r * n + k, k * n + r]) for r, k, _ in nonzero]))
+        rows = keys // n
+        self.indices, self.indptr = keys % n, np.searchsorted(rows, np.arange(n + 1))
+        self.transpose = np.searchsorted(keys, self.indices * n + rows)   # entry (j, i) of each (i, j)
+        self.entries = np.array([np.bincount(np.searchsorted(keys, r * n + k), weights=v, minlength=len(keys))
+                                 for r, k, v in nonzero])
         # Q(iω)'s coefficients: the symmetric parts of M and the K_p, the skew parts of the D_p
         transposed = self.entries[:, self.transpose]
         sign = np.ones((len(coefficients), 1))
@@ -126,9 +126,7 @@ class Pencil:
                                        shape=(self.n, self.n))
 
     @cached_property
-    def _inertia(self):
-        from .inertia import HermitianInertia   # compiled: imported where a count is first taken
-
+    def _inertia(self) -> HermitianInertia:
         return HermitianInertia(self.indices, self.indptr, self.n)
 
     def undamped_count(self, omega: float, speed: float) -> int:
@@ -142,8 +140,9 @@ class Follower:
     """The modes of a Pencil (M, D(Ω), K(Ω)) followed along the speeds: each
     speed's from the last one's (followed_eigenpairs), or solved the sparse way (ARPACK, with its proof
     that none below those asked is missing) at the first speed and wherever the check or the count fails.
-    ``top_margin``: the largest margin any speed will ask (the sparse solves reach past it, so that the
-    followed modes keep reaching past those asked as the margin grows); ``sparse_solves`` counts them."""
+    ``top_margin``: the largest margin any speed will ask (the sparse solves after the first reach past it,
+    so that the followed modes keep reaching past those asked as the margin grows); ``sparse_solves`` counts
+    them."""
 
     def __init__(self, pencil: "Pencil", count: int, top_margin: float):
         self.pencil = pencil
@@ -164,7 +163,10 @@ class Follower:
                                            self.static_solve)
         if followed is None:
             self.sparse_solves += 1
-            lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD, margin=self.top_margin,
+            # the first speed asks its own margin: the followed modes are cut to those passing the check
+            # at the next speed anyway (on the rig 21 found with the top margin, 17 kept)
+            reach = margin if self.previous is None else self.top_margin
+            lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD, margin=reach,
                                               solver="sparse", arnoldi_k=self.arnoldi_k)
             self.arnoldi_k = arnoldi_start(lam, self.pencil.n)   # where the last ARPACK run ended: the next starts there
             keep = np.flatnonzero(vibrating(lam))

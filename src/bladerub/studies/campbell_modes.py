@@ -80,7 +80,8 @@ def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | N
     s = top_speed if top_speed > 0 else 1.0
     pairs = lateral_pairs(model)
     harmonics = {v: model.equation_harmonics(v)[:3] for v in (0.0, s, -s)}
-    if any(rotating_frame_variation(*h, v, pairs) > ROTATING_FRAME_TOLERANCE for v, h in harmonics.items()):
+    # the three speeds checked in one pass (their harmonics stacked)
+    if rotating_frame_variation(*(np.concatenate(h) for h in zip(*harmonics.values())), s, pairs) > ROTATING_FRAME_TOLERANCE:
         return None
     turned = {v: rotating_frame_matrices(*h, v, pairs, 0.0) for v, h in harmonics.items()}
     (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = turned[0.0], turned[s], turned[-s]
@@ -167,8 +168,8 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
         mine = np.flatnonzero(keep & (where == n))
         chosen.append(mine[np.argsort(np.abs(exponent[mine]), kind="stable")][:count])
     take = np.concatenate(chosen)
-    shaft = scipy.sparse.diags((model.dofs.part == "shaft").astype(float))
-    shaft_mass = None if (model.dofs.part == "shaft").all() else HarmonicWeight(shaft @ mean_mass @ shaft, pairs)
+    shaft = model.dofs.part == "shaft"
+    shaft_mass = None if shaft.all() else HarmonicWeight(mean_mass.toarray() * np.outer(shaft, shaft), pairs)
     content = rotating_frame_content(lam[take], vectors[:, take], speed[take], energies[:, take], model, poly.mass,
                                      shaft_mass)
     shapes = np.where(conjugated[take], np.conj(vectors[:, take]), vectors[:, take])

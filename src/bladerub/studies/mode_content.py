@@ -208,12 +208,12 @@ class HarmonicWeight:
     W_h = W_xx + sW_xy + s̄W_yx + W_yy, made once."""
 
     def __init__(self, weight, pairs: np.ndarray):
-        weight = scipy.sparse.csr_matrix(weight)
+        weight = weight.toarray() if scipy.sparse.issparse(weight) else np.asarray(weight)   # its blocks cut dense
         self.pairs = pairs
         self.single = np.setdiff1d(np.arange(weight.shape[0]), pairs.ravel())
-        self.outside = weight[self.single][:, self.single].tocsr()
+        self.outside = scipy.sparse.csr_matrix(weight[np.ix_(self.single, self.single)])
         x, y = pairs[:, 0], pairs[:, 1]
-        xx, xy, yx, yy = (weight[r][:, c] for r in (x, y) for c in (x, y))
+        xx, xy, yx, yy = (weight[np.ix_(r, c)] for r in (x, y) for c in (x, y))
         self.on_pairs = tuple(scipy.sparse.csr_matrix(xx + yy + s * xy + np.conj(s) * yx) for s in (1j, -1j))
 
     def energies(self, vectors: np.ndarray) -> np.ndarray:
