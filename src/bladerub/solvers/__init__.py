@@ -7,7 +7,9 @@ integrator with iterated contact), ``hubsolve`` (the hub-leaf solver for A(θ) =
 core by its uncoupled blocks or as a band), ``contactsolve`` (that solve restricted to the DOFs the
 rub reads and loads), ``contactnewton`` (Newton's step on the blades' penetrations, where the
 contact iteration's fixed point does not contract),
-``harmonicresidual`` (the residual's compiled product), ``fastnewmark`` (the compiled Newmark
+``harmonicresidual`` (the residual's compiled product), ``leafresidual`` and ``coreresidual`` (the
+leaves' and the core's rows of the step's right-hand side taken through their inverses in the same
+pass), ``fastnewmark`` (the compiled Newmark
 loop) and ``stepcost`` (its flops and bytes per step), ``harmonic`` (periodic steady states of
 linear time-periodic systems), ``harmonic_balance`` and ``contact_jacobian`` (nonlinear ones by
 AFT, with a low-rank exact Jacobian), ``continuation`` (pseudo-arclength) and ``stability``
