@@ -46,6 +46,8 @@ SINGULAR_SHIFT = -1.0
 # ARPACK's restarts before the dense solve takes over (well-separated eigenvalues need two or three, a
 # cluster hundreds), and its tolerance on |μ|, far below the 1e-6 asked of the frequencies
 ARNOLDI_RESTARTS = 10
+# how many eigenvalues more ARPACK is asked for where a run ended short of what was asked
+ARNOLDI_STEP = 6
 ARNOLDI_TOLERANCE = 1e-12
 
 
@@ -155,7 +157,7 @@ def _shift_invert(mass, damping, stiffness, radius: float, count: int | None, ma
         if reach > wanted:
             keep = np.abs(lam) <= radius
             return lam[keep], vectors[:n, keep]
-        k += 2 * short + 6
+        k += 2 * short + ARNOLDI_STEP
     return None
 
 

@@ -49,7 +49,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from .inertia import HermitianInertia
-from .modal import TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
+from .modal import ARNOLDI_STEP, TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
 
 # a sparse solve asks this many modes more than the count, so that some are followed beyond those asked
 GUARD = 2
@@ -165,10 +165,13 @@ class Follower:
             self.sparse_solves += 1
             # the first speed asks its own margin: the followed modes are cut to those passing the check
             # at the next speed anyway (on the rig 21 found with the top margin, 17 kept)
-            reach = margin if self.previous is None else self.top_margin
-            lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD, margin=reach,
-                                              solver="sparse", arnoldi_k=self.arnoldi_k)
-            self.arnoldi_k = arnoldi_start(lam, self.pencil.n)   # where the last ARPACK run ended: the next starts there
+            first = self.previous is None
+            lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD,
+                                              margin=margin if first else self.top_margin, solver="sparse",
+                                              arnoldi_k=self.arnoldi_k)
+            # the next ARPACK run starts where this one ended, one growth step further after the first solve
+            # (the later ones ask the top speed's margin: on the rig k = 42 where the first took 36)
+            self.arnoldi_k = arnoldi_start(lam, self.pencil.n) + (ARNOLDI_STEP if first else 0)
             keep = np.flatnonzero(vibrating(lam))
             keep = keep[np.argsort(np.abs(lam[keep]))]
             followed = lam[keep], vectors[:, keep], _solve(self.pencil.mass.__matmul__, vectors[:, keep])
