@@ -17,7 +17,7 @@ M-orthonormalised (m ≤ 2T real vectors), and
    Kato-Temple for a normal operator, δ the gap to the other modes' values: the corrected ones, the
    Ritz values of the pairs left uncorrected); where pairs were left uncorrected, the highest corrected
    one is not kept even where it passes, so that each mode kept has a corrected neighbour above it (and
-   the followed modes can grow by one a speed); and the corrected
+   the followed modes can grow by CORRECTED_EXTRA - 1 a speed); and the corrected
    vectors must stay independent (two drawn to one mode would pass the bound, and the count too,
    the mode they left being missing);
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
@@ -55,7 +55,8 @@ from .modal import ARNOLDI_STEP, TOLERANCE, arnoldi_start, gap_bound, m_orthonor
 GUARD = 2
 # static-correction steps at each speed (module docstring)
 CORRECTIONS = 2
-# the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring)
+# the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring;
+# measured on the rig and the 48-element rotor: 2 and 3 the same, the same fallbacks)
 CORRECTED_EXTRA = 3
 # the smallest eigenvalue the corrected vectors' normalised M-Gram matrix may have (two vectors drawn to one
 # mode make it 0; measured over the benchmark's 50 speeds: 0.67 or more on the rig, 0.65 on the 48-element rotor)
