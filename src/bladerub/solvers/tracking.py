@@ -17,7 +17,7 @@ M-orthonormalised (m ≤ 2T real vectors), and
    Kato-Temple for a normal operator, δ the gap to the other modes' values: the corrected ones, the
    Ritz values of the pairs left uncorrected); where pairs were left uncorrected, the highest corrected
    one is not kept even where it passes, so that each mode kept has a corrected neighbour above it (and
-   the followed modes can grow by one a speed); and the corrected
+   the followed modes can grow by CORRECTED_EXTRA - 1 a speed); and the corrected
    vectors must stay independent (two drawn to one mode would pass the bound, and the count too,
    the mode they left being missing);
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
@@ -49,13 +49,14 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from .inertia import HermitianInertia
-from .modal import TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
+from .modal import ARNOLDI_STEP, TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
 
 # a sparse solve asks this many modes more than the count, so that some are followed beyond those asked
 GUARD = 2
 # static-correction steps at each speed (module docstring)
 CORRECTIONS = 2
-# the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring)
+# the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring;
+# measured on the rig and the 48-element rotor: 2 and 3 the same, the same fallbacks)
 CORRECTED_EXTRA = 3
 # the smallest eigenvalue the corrected vectors' normalised M-Gram matrix may have (two vectors drawn to one
 # mode make it 0; measured over the benchmark's 50 speeds: 0.67 or more on the rig, 0.65 on the 48-element rotor)
@@ -165,10 +166,13 @@ class Follower:
             self.sparse_solves += 1
             # the first speed asks its own margin: the followed modes are cut to those passing the check
             # at the next speed anyway (on the rig 21 found with the top margin, 17 kept)
-            reach = margin if self.previous is None else self.top_margin
-            lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD, margin=reach,
-                                              solver="sparse", arnoldi_k=self.arnoldi_k)
-            self.arnoldi_k = arnoldi_start(lam, self.pencil.n)   # where the last ARPACK run ended: the next starts there
+            first = self.previous is None
+            lam, vectors = nearest_eigenpairs(*self.pencil.at(speed), count=self.count + GUARD,
+                                              margin=margin if first else self.top_margin, solver="sparse",
+                                              arnoldi_k=self.arnoldi_k)
+            # the next ARPACK run starts where this one ended, one growth step further after the first solve
+            # (the later ones ask the top speed's margin: on the rig k = 42 where the first took 36)
+            self.arnoldi_k = arnoldi_start(lam, self.pencil.n) + (ARNOLDI_STEP if first else 0)
             keep = np.flatnonzero(vibrating(lam))
             keep = keep[np.argsort(np.abs(lam[keep]))]
             followed = lam[keep], vectors[:, keep], _solve(self.pencil.mass.__matmul__, vectors[:, keep])
