@@ -34,16 +34,17 @@ class HermitianInertia:
         cols = position[indices]
         # the reordered matrix by columns
         self.select = np.lexsort((rows, cols))
-        self.rows = rows[self.select].astype(np.int32)
-        self.start = np.searchsorted(cols[self.select], np.arange(n + 1)).astype(np.int32)
-        self.n = n
+        start = np.searchsorted(cols[self.select], np.arange(n + 1))
+        # one matrix whose entries each count overwrites (a new one would check its indices every time)
+        self.reordered = scipy.sparse.csc_matrix((np.zeros(len(indices), dtype=complex), rows[self.select], start),
+                                                 shape=(n, n))
 
     def negative_count(self, entries: np.ndarray) -> int:
         """The number of negative eigenvalues of the Hermitian matrix with these entries on the pattern, or -1
         where a pivot came out exactly zero (the count would not be the inertia)."""
-        reordered = scipy.sparse.csc_matrix((entries[self.select], self.rows, self.start), shape=(self.n, self.n))
+        self.reordered.data[:] = entries[self.select]
         try:
-            factor = scipy.sparse.linalg.splu(reordered, **LDL_OPTIONS)
+            factor = scipy.sparse.linalg.splu(self.reordered, **LDL_OPTIONS)
         except RuntimeError:   # exactly singular
             return -1
         if not np.array_equal(factor.perm_r, factor.perm_c):
