@@ -250,6 +250,28 @@ def test_hub_leaf_solver_refuses_matrices_without_the_structure():
         hub_leaf_solver(leaf_to_leaf, [hub], [leaves])
 
 
+def test_sparse_residual_in_an_order_of_its_own_equals_dense_products_on_those_rows():
+    rotor = RubbingRotor(load_system("test-rig"), BUILTIN_CASES["case4"])
+    n = rotor.n_dof
+    order = np.random.default_rng(3).permutation(n)[: n - 20]
+    kept = np.zeros(n, dtype=bool)
+    kept[order] = True
+    damping, stiffness, force = (x.copy() for x in (rotor.damping_h, rotor.stiffness_h, rotor.force_h))
+    for x in (damping, stiffness):
+        x[:, ~kept] = 0.0
+        x[:, :, ~kept] = 0.0
+    force[:, ~kept] = 0.0
+    residual = SparseHarmonicResidual.from_terms([(0, damping, stiffness, force)], order)
+    rng = np.random.default_rng(4)
+    q, v, out = rng.standard_normal(n), rng.standard_normal(n), np.zeros(order.size)
+    b = harmonic_basis(0.7)
+    residual_into(b, np.array([1.0, 0.0, 0.0, 0.0]), q, v, residual.arrays(), out)
+    dense = b @ force - np.tensordot(b, damping, 1) @ v - np.tensordot(b, stiffness, 1) @ q
+    np.testing.assert_allclose(out, dense[order], rtol=1e-12, atol=1e-12 * np.abs(dense).max())
+    with pytest.raises(ValueError, match="outside"):       # a row left out that is not zero
+        SparseHarmonicResidual.from_terms([(0, rotor.damping_h, rotor.stiffness_h, rotor.force_h)], order)
+
+
 def test_sparse_residual_equals_dense_products():
     rotor = RubbingRotor(load_system("test-rig"), BUILTIN_CASES["case4"])
     residual = SparseHarmonicResidual.from_terms([(0, rotor.damping_h, rotor.stiffness_h, rotor.force_h)])
@@ -274,24 +296,27 @@ def test_leaf_rows_through_their_inverses_then_the_condensed_solve_equal_a_dense
     terms = [(0, d, k, f), (2, 0.5 * d, None, None), (3, None, k, 2.0 * f)]
     coeff = np.array([1.0, 0.7, 1.3, -0.4])
     solver = hub_leaf_solver(a, hubs, leaves)
-    leaf_dofs = np.concatenate([leaf for group in leaves for leaf in group])
-    core_rows = SparseHarmonicResidual.from_terms(core_terms(terms, hubs, leaves))
+    core_rows = SparseHarmonicResidual.from_terms(core_terms(terms, hubs, leaves), solver.core)
     leaf_rows = LeafResidual.from_terms(terms, solver)
     fused = CoreResidual.from_terms(terms, solver)
     assert fused.fused and fused.hub_keys.shape[0] > 0      # the hubs' θ-dependent terms among their own DOFs
-    work, basis, rhs, x = workspace(solver), np.zeros(5), np.zeros(n), np.zeros(n)
+    work, basis, x = workspace(solver), np.zeros(5), np.zeros(n)
     for theta in rng.uniform(0, 2 * np.pi, 3):
         q, v = rng.standard_normal(n), rng.standard_normal(n)
         harmonic_basis_into(theta, basis)
         factor_at(basis, solver.arrays(), work)
-        residual_into(basis, coeff, q, v, core_rows.arrays(), rhs)
-        assert not rhs[leaf_dofs].any()
-        leaf_residual_into(basis, coeff, q, v, leaf_rows.arrays(), work[6])
-        solve_from_leaves(rhs, leaf_rows.hub_load, x, solver.arrays(), work)
+        residual_into(basis, coeff, q, v, core_rows.arrays(), work[5])
         dense = sum(coeff[p] * ((basis @ f_p if f_p is not None else 0.0)
                                 - (np.tensordot(basis, d_p, 1) @ v if d_p is not None else 0.0)
                                 - (np.tensordot(basis, k_p, 1) @ q if k_p is not None else 0.0))
                     for p, d_p, k_p, f_p in terms)
+        # the core's rows in the solver's core order, without the hubs' rows of their leaves' columns
+        hub_rows = np.searchsorted(solver.core, np.concatenate(hubs))
+        others = np.setdiff1d(np.arange(solver.core.size), hub_rows)
+        np.testing.assert_allclose(work[5][others], dense[solver.core[others]], rtol=1e-12,
+                                   atol=1e-12 * np.abs(dense).max())
+        leaf_residual_into(basis, coeff, q, v, leaf_rows.arrays(), work[6])
+        solve_from_leaves(leaf_rows.hub_load, x, solver.arrays(), work)
         expected = np.linalg.solve(np.tensordot(basis, a, 1), dense)
         np.testing.assert_allclose(x, expected, rtol=1e-11, atol=1e-12)
         # the core's rows through base⁻¹ as well (its one block is inverted); the solve took y = work[6] in place

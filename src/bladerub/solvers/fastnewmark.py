@@ -245,8 +245,8 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
 
 def step_workspace(n: int, n_blades: int) -> tuple:
     """advance's scratch: the harmonic basis, the speed's coefficients and their correction, q and v predicted,
-    the right-hand side, x_base, x_g, e, g, g_new (n each), the rub diagnostics, every DOF's index."""
-    return (np.zeros(5), np.zeros(4), np.zeros(4), *(np.zeros(n) for _ in range(8)), np.zeros((3, n_blades)),
+    x_base, x_g, e, g, g_new (n each), the rub diagnostics, every DOF's index."""
+    return (np.zeros(5), np.zeros(4), np.zeros(4), *(np.zeros(n) for _ in range(7)), np.zeros((3, n_blades)),
             np.arange(n, dtype=np.int64))
 
 
@@ -272,7 +272,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
     contraction = params[6]
     n = q.size
-    basis, coeff, corr, q_pred, v_pred, rhs, x_base, x_g, e, g, g_new, diagnostics, every_dof = scratch
+    basis, coeff, corr, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, every_dof = scratch
     c_q = beta * dt * dt
     c_v = gamma * dt
     varying = correction[1].size + correction[8][1].size > 0
@@ -294,8 +294,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
         if fused_core:
             solve_from_residual(basis, coeff, q_pred, v_pred, core_residual, leaf_residual[-1], x_base, solver, work)
         else:
-            residual_into(basis, coeff, q_pred, v_pred, residual, rhs)
-            solve_from_leaves(rhs, leaf_residual[-1], x_base, solver, work)
+            residual_into(basis, coeff, q_pred, v_pred, residual, work[5])
+            solve_from_leaves(leaf_residual[-1], x_base, solver, work)
         stats[SOLVES] += 1
         for i in range(n):
             a[i] = x_base[i]
@@ -387,8 +387,8 @@ class CompiledNewmark:
         self.mass_h, self.terms, self.hubs, self.leaves = mass_h, terms, hubs, leaves
         self.profile = np.asarray(profile, dtype=float)
         # the leaves' rows are taken with their inverses (self.leaf_residual, at each freeze), and the core's where
-        # self.core_residual is fused
-        self.residual = SparseHarmonicResidual.from_terms(core_terms(terms, hubs, leaves))
+        # self.core_residual is fused, else by self.residual in the solver's core order (made at freeze)
+        self.core_rows, self.residual = core_terms(terms, hubs, leaves), None
         # where the speed varies, the speed-dependent terms are what the frozen matrix gets wrong
         varying = [(p, d, k, None) for p, d, k, _ in terms if p > 0] if self.profile[1] != 0.0 else []
         self.correction = SparseHarmonicResidual.from_terms(varying or [(0, None, None, np.zeros((5, mass_h.shape[1])))])
@@ -411,6 +411,9 @@ class CompiledNewmark:
         self.work = workspace(self.solver)
         self.leaf_residual = LeafResidual.from_terms(self.terms, self.solver)
         self.core_residual = CoreResidual.from_terms(self.terms, self.solver)
+        # the core's order can change with the speed (at rest the shaft's bending planes are uncoupled)
+        if self.residual is None or not np.array_equal(self.residual.order, self.solver.core):
+            self.residual = SparseHarmonicResidual.from_terms(self.core_rows, self.solver.core)
         self.contact = contact_set(self.solver, contact_dofs(self.geometry))
         self.contact_work = contact_workspace(self.contact)
         self.newton = newton_workspace(self.geometry, self.mass_h.shape[1])

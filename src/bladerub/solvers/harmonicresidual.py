@@ -45,16 +45,37 @@ class SparseHarmonicResidual:
     values: np.ndarray    # float64 (2 Σ length,): D and K of each column, pair by pair
     column: tuple         # the column segments: (term, harmonic, column, first row, length, offset, D, K)
     force: tuple          # the force entries: (term, harmonic, index, value)
-    interleaved: np.ndarray  # (2n,): scratch for (v, q) interleaved
+    interleaved: np.ndarray  # (2 n_z,): scratch for (v, q) interleaved
+    order: np.ndarray     # int64 (n_z,): the DOFs whose rows and columns it holds, in its own order
 
     MAX_GAP = 32
     MIN_COLUMN_RUN = 24
     MAX_COLUMN_GAP = 12
 
     @classmethod
-    def from_terms(cls, terms):
-        """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each."""
+    def from_terms(cls, terms, order: np.ndarray | None = None):
+        """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each.
+
+        ``order`` (default all n DOFs in their order): the DOFs whose rows the product gives, out[i] being row
+        order[i], and whose columns it reads; the rows outside it must be zero and its rows must read no
+        column outside it (ValueError otherwise). The step loop's core rows are taken in the hub-leaf
+        solver's core order, which is block by block: the shaft's lateral, axial and torsional DOFs
+        each contiguous, so that a row's segment holds its own block's columns only (the 40-element
+        shaft's 3,795 values in global order, 2,201 in the core's), and the solver reads them in place.
+        """
         n = next(x.shape[-1] for _, *arrays in terms for x in arrays if x is not None)
+        order = np.arange(n, dtype=np.int64) if order is None else np.asarray(order, dtype=np.int64)
+        if order.size != n:
+            outside = np.ones(n, dtype=bool)
+            outside[order] = False
+            for _, *arrays in terms:
+                for x in arrays:
+                    if x is not None and (np.any(x[:, outside] != 0.0)
+                                          or (x.ndim == 3 and np.any(x[:, :, outside] != 0.0))):
+                        raise ValueError("terms reach rows or columns outside the residual's order")
+        terms = [(p, *(None if x is None else (x[:, order][:, :, order] if x.ndim == 3 else x[:, order])
+                       for x in arrays)) for p, *arrays in terms]
+        n = order.size
         segments, values = [], []
         columns, column_damping, column_stiffness = [], [], []
         forces = []
@@ -94,20 +115,20 @@ class SparseHarmonicResidual:
                     np.concatenate(column_damping) if column_damping else np.zeros(0),
                     np.concatenate(column_stiffness) if column_stiffness else np.zeros(0)),
                    (*(np.ascontiguousarray(entries[:, k]) for k in range(3)), np.array([f[3] for f in forces], float)),
-                   np.zeros(2 * n))
+                   np.zeros(2 * n), order)
 
     def arrays(self) -> tuple:
         return (self.term, self.harmonic, self.row, self.col, self.length, self.offset, self.values, self.column,
-                self.force, self.interleaved)
+                self.force, self.interleaved, self.order)
 
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def residual_into(basis, coeff, q, v, arrays, out):
-    """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q)."""
-    term, harmonic, row, col, length, offset, values, column, force, z = arrays
-    for i in range(q.size):
-        z[2 * i] = v[i]
-        z[2 * i + 1] = q[i]
+    """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q) on the residual's order (out[i]: row order[i])."""
+    term, harmonic, row, col, length, offset, values, column, force, z, order = arrays
+    for i in range(order.size):
+        z[2 * i] = v[order[i]]
+        z[2 * i + 1] = q[order[i]]
     out[:] = 0.0
     f_term, f_harmonic, f_index, f_value = force
     for e in range(f_index.size):
@@ -124,7 +145,7 @@ def residual_into(basis, coeff, q, v, arrays, out):
     for s in range(c_harmonic.size):
         o, j, m, r = c_offset[s], c_col[s], c_length[s], c_row[s]
         w = coeff[c_term[s]] * basis[c_harmonic[s]]
-        wv, wq = w * v[j], w * q[j]
+        wv, wq = w * z[2 * j], w * z[2 * j + 1]
         d, k, target = c_damping[o:o + m], c_stiffness[o:o + m], out[r:r + m]
         for i in range(m):
             target[i] -= d[i] * wv + k[i] * wq

@@ -315,16 +315,18 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
 
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
-def solve_from_leaves(rhs: np.ndarray, hub_load: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
-    """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs (in ``rhs``, plus ``hub_load`` on the hub DOFs) and
-    A_LL⁻¹ r_L in ``work[6]`` (the leaf vector's order: :func:`bladerub.solvers.leafresidual.leaf_residual_into`)."""
-    _solve_condensed(rhs, hub_load, True, x, arrays, work)
+def solve_from_leaves(hub_load: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
+    """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs in the core's order in ``work[5]`` (plus ``hub_load`` on
+    the hub DOFs: a SparseHarmonicResidual whose order is the solver's ``core`` writes it there) and A_LL⁻¹ r_L in
+    ``work[6]`` (the leaf vector's order: :func:`bladerub.solvers.leafresidual.leaf_residual_into`)."""
+    _solve_condensed(work[5], hub_load, True, x, arrays, work)
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
 def _solve_condensed(rhs, hub_load, loaded, x, arrays, work):
-    """x = A(θ)⁻¹ r from r's core DOFs (in rhs, plus hub_load on the hub DOFs where ``loaded``) and y = A_LL⁻¹ r_L
-    (work[6]): the hub and core, then the leaves."""
+    """x = A(θ)⁻¹ r from r's core DOFs and y = A_LL⁻¹ r_L (work[6]): the hub and core, then the leaves. Where
+    ``loaded``, r's core rows are already in the core's order in work[5] (``rhs``), plus hub_load on the hub DOFs;
+    else they are gathered from the global ``rhs``."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
      delta_series, active, coupled, series_harmonics, base_band, hub_columns, woodbury_series, hub_span) = arrays
     b_theta, w_theta, delta, lu, pivot, r_core, y, x_core, s = work[:9]
@@ -333,8 +335,9 @@ def _solve_condensed(rhs, hub_load, loaded, x, arrays, work):
     # (measured: the same steps per second as written out).
     n_h = hub.size
     x_hub = work[10]
-    for i in range(core.size):
-        r_core[i] = rhs[core[i]]
+    if not loaded:
+        for i in range(core.size):
+            r_core[i] = rhs[core[i]]
     hub_coupling_into(arrays, work, x_hub)
     for i in range(n_h):
         r_core[hub[i]] -= x_hub[i]
