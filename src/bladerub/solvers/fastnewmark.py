@@ -342,15 +342,17 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
             stats[CONTACT_STEPS] += 1
         if not converged:
             return CONTACT_NOT_CONVERGED
-        total, size = 0.0, 0.0
+        # the bound as a count of the |q_i| beyond it, not as max |q_i|: a maximum does not vectorise (measured
+        # on 319 DOFs, this loop 0.24 against 0.44 µs); a NaN or an infinity shows in the total
+        total, beyond = 0.0, 0.0
         for i in range(n):
             q[i] = q_pred[i] + c_q * a[i]
             v[i] = v_pred[i] + c_v * a[i]
             total += q[i] + v[i]
-            size = max(size, abs(q[i]))
+            beyond += abs(q[i]) > limit
         clock[0] = t
         step[0] += 1
-        if not (np.isfinite(total) and size <= limit):
+        if not (np.isfinite(total) and beyond == 0.0):
             return DIVERGED
         k = step[0] - first_step
         if k > 0 and k % every == 0 and k // every - 1 < out.shape[0]:
