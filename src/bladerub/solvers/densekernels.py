@@ -57,9 +57,10 @@ def dense_matvec(matrix, x, y, rows: int, cols: int) -> None:
 # n_b <= DENSE_BELOW_BAND (k_b + u_b + 1), its own band's widths k_b, u_b, or where n_b <= DENSE_UP_TO.
 # Longer blocks whose band is at most TRIDIAGONAL wide each side are solved as block tridiagonal (blocks of
 # that size, see tridiagonal_solve): measured on a 164-DOF block of bands 7 and 11 (the 40-element
-# shaft's lateral DOFs), 0.8 µs against the band's 2.8; on 44 DOFs, 0.20 against the inverse's 0.20.
+# shaft's lateral DOFs), 0.8 µs against the band's 2.8; on 44 DOFs, 0.20 against the inverse's 0.20; on the
+# 40-element shaft's axial and torsional blocks (41 and 40 DOFs, bands 1), 0.42 and 0.40 against 0.54 and 0.51.
 DENSE_BELOW_BAND = 4
-DENSE_UP_TO = 48
+DENSE_UP_TO = 32
 TRIDIAGONAL = 8      # tridiagonal_solve keeps a block's rows in eight sums
 
 
