@@ -15,7 +15,7 @@ from bladerub.solvers.coreresidual import CoreResidual, solve_from_residual
 from bladerub.model.kinematics import harmonic_basis
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.contact.rubbing_rotor import RubbingRotor
-from bladerub.studies.simulate import simulate
+from bladerub.studies.simulate import compiled_stepper, simulate
 
 SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x", "casing_y", "casing_x_acc", "blade_bending",
            "blade_elongation", "penetration", "normal_force", "tangential_force")
@@ -270,6 +270,24 @@ def test_sparse_residual_in_an_order_of_its_own_equals_dense_products_on_those_r
     np.testing.assert_allclose(out, dense[order], rtol=1e-12, atol=1e-12 * np.abs(dense).max())
     with pytest.raises(ValueError, match="outside"):       # a row left out that is not zero
         SparseHarmonicResidual.from_terms([(0, rotor.damping_h, rotor.stiffness_h, rotor.force_h)], order)
+
+
+def test_sparse_residual_of_a_long_shafts_core_with_its_band_rows_as_strips_equals_dense_products():
+    system = refined_shaft(load_system("test-rig"), 2)
+    rotor = RubbingRotor(system, replace(BUILTIN_CASES["case4"], system=system))
+    stepper = compiled_stepper(rotor, RunOptions(dt=1e-5))
+    residual, core = stepper.residual, stepper.solver.core
+    assert not stepper.core_residual.fused and residual.strip[0].size > 0   # the axial and torsional rows
+    rng = np.random.default_rng(5)
+    q, v, out = rng.standard_normal(rotor.n_dof), rng.standard_normal(rotor.n_dof), np.zeros(core.size)
+    coeff = np.array([1.0, 310.0, 310.0**2, 20.0])
+    for theta in (0.0, 2.3):
+        b = harmonic_basis(theta)
+        residual_into(b, coeff, q, v, residual.arrays(), out)
+        dense = sum(coeff[p] * ((b @ f if f is not None else 0.0) - (np.tensordot(b, d, 1) @ v if d is not None else 0.0)
+                                - (np.tensordot(b, k, 1) @ q if k is not None else 0.0))
+                    for p, d, k, f in stepper.core_rows)
+        np.testing.assert_allclose(out, dense[core], rtol=1e-12, atol=1e-12 * np.abs(dense).max())
 
 
 def test_sparse_residual_equals_dense_products():

@@ -47,6 +47,9 @@ class SparseHarmonicResidual:
     force: tuple          # the force entries: (term, harmonic, index, value)
     interleaved: np.ndarray  # (2 n_z,): scratch for (v, q) interleaved
     order: np.ndarray     # int64 (n_z,): the DOFs whose rows and columns it holds, in its own order
+    strip: tuple          # the runs of row segments shifted by one column a row: see _strips
+
+    MIN_STRIP = 8
 
     MAX_GAP = 32
     MIN_COLUMN_RUN = 24
@@ -106,7 +109,9 @@ class SparseHarmonicResidual:
                         pairs[:, 1] = np.where(keep, k_h[h, i, first:last + 1], 0.0)
                         values.append(pairs.ravel())
                         offset += length
+        segments, values, strip = cls._strips(segments, values)
         seg = np.array(segments, dtype=np.int64).reshape(-1, 6)
+        seg[:, 5] = np.concatenate([[0], np.cumsum(seg[:-1, 4])]) if len(segments) else 0
         col = np.array(columns, dtype=np.int64).reshape(-1, 6)
         entries = np.array([f[:3] for f in forces], dtype=np.int64).reshape(-1, 3)
         return cls(*(np.ascontiguousarray(seg[:, k]) for k in range(6)),
@@ -115,17 +120,44 @@ class SparseHarmonicResidual:
                     np.concatenate(column_damping) if column_damping else np.zeros(0),
                     np.concatenate(column_stiffness) if column_stiffness else np.zeros(0)),
                    (*(np.ascontiguousarray(entries[:, k]) for k in range(3)), np.array([f[3] for f in forces], float)),
-                   np.zeros(2 * n), order)
+                   np.zeros(2 * n), order, strip)
+
+    @classmethod
+    def _strips(cls, segments: list, values: list) -> tuple[list, list, tuple]:
+        """The row segments less the runs of at least MIN_STRIP rows that read the same columns shifted by one
+        row by row (the same term, harmonic and length; a band's rows, as the shaft's axial and torsional
+        ones of three values), and those runs as strips (term, harmonic, first row, first column, rows,
+        length, offset, values: each strip's values column of the run by column, 2 · length × rows)."""
+        kept, kept_values, strips, strip_values = [], [], [], []
+        offset, k = 0, 0
+        while k < len(segments):
+            p, h, i, c, length, _ = segments[k]
+            m = 1
+            while (k + m < len(segments) and segments[k + m][:2] == (p, h) and segments[k + m][4] == length
+                   and segments[k + m][2] == i + m and segments[k + m][3] == c + m):
+                m += 1
+            if m >= cls.MIN_STRIP:
+                strips.append((p, h, i, c, m, length, offset))
+                strip_values.append(np.stack(values[k:k + m], axis=1).ravel())
+                offset += 2 * length * m
+            else:
+                kept += segments[k:k + m]
+                kept_values += values[k:k + m]
+            k += m
+        table = np.array(strips, dtype=np.int64).reshape(-1, 7)
+        strip = (*(np.ascontiguousarray(table[:, q]) for q in range(7)),
+                 np.concatenate(strip_values) if strip_values else np.zeros(0))
+        return kept, kept_values, strip
 
     def arrays(self) -> tuple:
         return (self.term, self.harmonic, self.row, self.col, self.length, self.offset, self.values, self.column,
-                self.force, self.interleaved, self.order)
+                self.force, self.interleaved, self.order, self.strip)
 
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def residual_into(basis, coeff, q, v, arrays, out):
     """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q) on the residual's order (out[i]: row order[i])."""
-    term, harmonic, row, col, length, offset, values, column, force, z, order = arrays
+    term, harmonic, row, col, length, offset, values, column, force, z, order, strip = arrays
     for i in range(order.size):
         z[2 * i] = v[order[i]]
         z[2 * i + 1] = q[order[i]]
@@ -141,6 +173,17 @@ def residual_into(basis, coeff, q, v, arrays, out):
         for j in range(m):
             acc += pairs[j] * zs[j]
         out[row[s]] -= coeff[term[s]] * basis[harmonic[s]] * acc
+    # a strip's rows a column of the run at a time (z read with a stride of two): one loop over its rows instead of
+    # one short product a row (the 40-element shaft's 81 axial and torsional rows of three values)
+    s_term, s_harmonic, s_row, s_col, s_rows, s_length, s_offset, s_values = strip
+    for s in range(s_harmonic.size):
+        w = coeff[s_term[s]] * basis[s_harmonic[s]]
+        r, c, m, o = s_row[s], 2 * s_col[s], s_rows[s], s_offset[s]
+        target = out[r:r + m]
+        for j in range(2 * s_length[s]):
+            strip_column, zs = s_values[o + j * m:o + (j + 1) * m], z[c + j:c + j + 2 * m:2]
+            for i in range(m):
+                target[i] -= w * (strip_column[i] * zs[i])
     c_term, c_harmonic, c_col, c_row, c_length, c_offset, c_damping, c_stiffness = column
     for s in range(c_harmonic.size):
         o, j, m, r = c_offset[s], c_col[s], c_length[s], c_row[s]

@@ -47,7 +47,12 @@ def _weighted_mean(lengths: np.ndarray) -> float:
 
 def residual_cost(residual) -> Cost:
     """f − D v − K q: two multiply-adds per value of the row and column segments, three flops per segment
-    (four per column segment), three per force entry."""
+    (four per column segment), three per force entry; a strip's three flops a value (the weight taken each time)
+    in loops over its rows."""
+    rows, widths = residual.strip[4].astype(float), 2.0 * residual.strip[5].astype(float)
+    strip_values = float(np.sum(rows * widths))
+    strips = Cost.of(3.0 * strip_values + 2.0 * rows.size, 8.0 * strip_values + 56.0 * rows.size,
+                     _weighted_mean(rows))
     lengths = residual.length.astype(float)
     values = float(lengths.sum())
     column_lengths = residual.column[4].astype(float)
@@ -56,7 +61,7 @@ def residual_cost(residual) -> Cost:
     return (Cost.of(4.0 * values + 3.0 * lengths.size, 16.0 * values + 48.0 * lengths.size, _weighted_mean(lengths))
             + Cost.of(4.0 * column_values + 4.0 * column_lengths.size, 16.0 * column_values + 48.0 * column_lengths.size,
                       _weighted_mean(column_lengths))
-            + Cost.of(3.0 * forces, 32.0 * forces, 1.0))
+            + Cost.of(3.0 * forces, 32.0 * forces, 1.0) + strips)
 
 
 def leaf_residual_cost(leaf_residual) -> Cost:
