@@ -40,13 +40,9 @@ MARGIN = 1.25
 BASIS_FACTOR, BASIS_EXTRA, CORRECTED_EXTRA = 1, 12, 12
 
 
-def mac(a: np.ndarray, b: np.ndarray, mass: np.ndarray) -> np.ndarray:
-    """|aᴴMb|² / (aᴴMa · bᴴMb) for every column pair of a and b (M dense or scipy.sparse)."""
-    mass_b = mass @ b
-    cross = np.conj(a.T) @ mass_b
-    norm_a = np.real(np.sum(np.conj(a) * (mass @ a), axis=0))
-    norm_b = np.real(np.sum(np.conj(b) * mass_b, axis=0))
-    return np.abs(cross) ** 2 / np.outer(norm_a, norm_b)
+def mac(a: np.ndarray, b: np.ndarray, mass_b: np.ndarray, norm_a: np.ndarray, norm_b: np.ndarray) -> np.ndarray:
+    """|aᴴMb|² / (aᴴMa · bᴴMb) for every column pair of a and b, from M b and both sides' aᴴMa, bᴴMb."""
+    return np.abs(np.conj(a.T) @ mass_b) ** 2 / np.outer(norm_a, norm_b)
 
 
 def modes_wanted(model: RotorModel, speeds_rpm: np.ndarray, max_hz: float) -> int:
@@ -199,14 +195,20 @@ def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = Fa
     ``forced`` (the same number of modes at every speed): every mode continues a branch, however
     poorly it correlates, so that there are as many branches as modes.
     """
-    branch_of = [np.arange(shapes[0].shape[1])]
-    last_shape = {b: shapes[0][:, k] for k, b in enumerate(branch_of[0])}
+    # M φ and φᴴMφ of each speed's modes made once, though each mode is compared twice (with the speed
+    # before and the one after)
+    sizes = [s.shape[1] for s in shapes]
+    weighted = [mass @ s for s in shapes]
+    norms = [np.real(np.sum(np.conj(s) * w, axis=0)) for s, w in zip(shapes, weighted)]
+    branch_of = [np.arange(sizes[0])]
+    last_shape = {b: (shapes[0][:, k], norms[0][k]) for k, b in enumerate(branch_of[0])}
     next_branch = len(branch_of[0])
     for i in range(1, len(shapes)):
         live = list(last_shape)
-        here = np.full(shapes[i].shape[1], -1)
-        if live and shapes[i].shape[1]:
-            correlation = mac(np.array([last_shape[b] for b in live]).T, shapes[i], mass)
+        here = np.full(sizes[i], -1)
+        if live and sizes[i]:
+            correlation = mac(np.array([last_shape[b][0] for b in live]).T, shapes[i], weighted[i],
+                              np.array([last_shape[b][1] for b in live]), norms[i])
             rows, cols = scipy.optimize.linear_sum_assignment(-correlation)
             for r, c in zip(rows, cols):
                 if forced or correlation[r, c] >= BRANCH_MAC:
@@ -215,7 +217,7 @@ def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = Fa
             here[c] = next_branch
             next_branch += 1
         for c, b in enumerate(here):
-            last_shape[b] = shapes[i][:, c]
+            last_shape[b] = (shapes[i][:, c], norms[i][c])
         branch_of.append(here)
     return branch_of
 
