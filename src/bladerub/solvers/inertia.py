@@ -6,7 +6,9 @@ number of negative eigenvalues, so that it is the number of negative pivots in D
 SuperLU's without pivoting (diagonal pivots, symmetric mode) in a fill-reducing order fixed by the pattern
 alone: SuperLU's own minimum degree on A + Aᵀ, found once per pattern, the matrices then handed over in that
 order with SuperLU told to keep it (it would otherwise order every matrix again: measured on the test rig,
-0.42 against 0.56 ms a count on a loaded machine). Where SuperLU had to leave the diagonal (a pivot exactly
+0.42 against 0.56 ms a count on a loaded machine). SuperLU is called as splu calls it, but handing back its
+factors as plain CSC arrays: splu builds L and U as sparse matrices (checked) when either is read, which in
+a Campbell diagram took 0.125 ms of a 0.33 ms count on the rig, to read U's diagonal. Where SuperLU had to leave the diagonal (a pivot exactly
 zero: ω an eigenfrequency, or a singular leading block in that order) there is no count. A compiled LDLᴴ
 (numba) took 0.05 ms, but importing numba and loading the kernel cost the first diagram of a process
 about 0.5 s, more than it saved on a diagram (10–20 ms on the rig's 50 speeds).
@@ -17,9 +19,17 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
+# what splu calls (module docstring): the same factorisation, with the factors handed back as arrays
+from scipy.sparse.linalg._dsolve import _superlu
 
-# SuperLU without pivoting: a diagonal pivot is taken unless it is zero, the column order as given
-LDL_OPTIONS = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.0, "options": {"SymmetricMode": True}}
+# SuperLU without pivoting: a diagonal pivot is taken unless it is zero, the column order as given (splu's
+# options for permc_spec="NATURAL", diag_pivot_thresh=0.0, SymmetricMode)
+LDL_OPTIONS = {"DiagPivotThresh": 0.0, "ColPerm": "NATURAL", "PanelSize": None, "Relax": None, "SymmetricMode": True}
+
+
+def _csc_arrays(arrays, shape=None):
+    """SuperLU's factors as their (data, indices, indptr), over-allocated: entries up to indptr[-1]."""
+    return arrays
 
 
 class HermitianInertia:
@@ -35,21 +45,28 @@ class HermitianInertia:
         # the reordered matrix by columns
         self.select = np.lexsort((rows, cols))
         start = np.searchsorted(cols[self.select], np.arange(n + 1))
-        # one matrix whose entries each count overwrites (a new one would check its indices every time)
-        self.reordered = scipy.sparse.csc_matrix((np.zeros(len(indices), dtype=complex), rows[self.select], start),
-                                                 shape=(n, n))
+        # its CSC arrays, the entries overwritten by each count
+        self.n = n
+        self.data = np.zeros(len(indices), dtype=complex)
+        self.rows, self.start = rows[self.select].astype(np.intc), start.astype(np.intc)
 
     def negative_count(self, entries: np.ndarray) -> int:
         """The number of negative eigenvalues of the Hermitian matrix with these entries on the pattern, or -1
         where a pivot came out exactly zero (the count would not be the inertia)."""
-        self.reordered.data[:] = entries[self.select]
+        self.data[:] = entries[self.select]
         try:
-            factor = scipy.sparse.linalg.splu(self.reordered, **LDL_OPTIONS)
+            factor = _superlu.gstrf(self.n, len(self.data), self.data, self.rows, self.start,
+                                    csc_construct_func=_csc_arrays, ilu=False, options=LDL_OPTIONS)
         except RuntimeError:   # exactly singular
             return -1
         if not np.array_equal(factor.perm_r, factor.perm_c):
             return -1
-        return int(np.sum(factor.U.diagonal().real < 0.0))
+        data, rows, start = factor.U
+        data, rows = data[:start[-1]], rows[:start[-1]]
+        diagonal = data[rows == np.repeat(np.arange(self.n), np.diff(start))]
+        if len(diagonal) != self.n:
+            return -1
+        return int(np.sum(diagonal.real < 0.0))
 
 
 def fill_reducing_order(indices: np.ndarray, indptr: np.ndarray, n: int) -> np.ndarray:
