@@ -19,8 +19,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
-# what splu calls (module docstring): the same factorisation, with the factors handed back as arrays
-from scipy.sparse.linalg._dsolve import _superlu
+# what splu calls (module docstring): the same factorisation, with the factors handed back as arrays. It is
+# SciPy's private module, so a SciPy that moves or changes it gets the public splu instead (a slower count,
+# the same factorisation and the same numbers)
+try:
+    from scipy.sparse.linalg._dsolve import _superlu
+except ImportError:   # pragma: no cover - depends on the installed SciPy
+    _superlu = None
 
 # SuperLU without pivoting: a diagonal pivot is taken unless it is zero, the column order as given (splu's
 # options for permc_spec="NATURAL", diag_pivot_thresh=0.0, SymmetricMode)
@@ -54,19 +59,45 @@ class HermitianInertia:
         """The number of negative eigenvalues of the Hermitian matrix with these entries on the pattern, or -1
         where a pivot came out exactly zero (the count would not be the inertia)."""
         self.data[:] = entries[self.select]
-        try:
-            factor = _superlu.gstrf(self.n, len(self.data), self.data, self.rows, self.start,
-                                    csc_construct_func=_csc_arrays, ilu=False, options=LDL_OPTIONS)
-        except RuntimeError:   # exactly singular
-            return -1
-        if not np.array_equal(factor.perm_r, factor.perm_c):
-            return -1
-        data, rows, start = factor.U
-        data, rows = data[:start[-1]], rows[:start[-1]]
-        diagonal = data[rows == np.repeat(np.arange(self.n), np.diff(start))]
-        if len(diagonal) != self.n:
+        diagonal = _private_u_diagonal(self) if _superlu is not None else None
+        if diagonal is None:
+            diagonal = _public_u_diagonal(self)
+        if diagonal is None or len(diagonal) != self.n:
             return -1
         return int(np.sum(diagonal.real < 0.0))
+
+
+def _private_u_diagonal(matrix: HermitianInertia):
+    """U's diagonal by SuperLU's own entry point, or None where it left the diagonal or the entry point is not
+    the one this was written for (then the caller takes :func:`_public_u_diagonal`)."""
+    global _superlu
+    try:
+        factor = _superlu.gstrf(matrix.n, len(matrix.data), matrix.data, matrix.rows, matrix.start,
+                                csc_construct_func=_csc_arrays, ilu=False, options=LDL_OPTIONS)
+        data, rows, start = factor.U
+    except RuntimeError:   # exactly singular
+        return np.zeros(0)
+    except (TypeError, ValueError, AttributeError):   # another SciPy's private signature: use splu from now on
+        _superlu = None
+        return None
+    if not np.array_equal(factor.perm_r, factor.perm_c):
+        return np.zeros(0)
+    data, rows = data[:start[-1]], rows[:start[-1]]
+    return data[rows == np.repeat(np.arange(matrix.n), np.diff(start))]
+
+
+def _public_u_diagonal(matrix: HermitianInertia):
+    """U's diagonal by splu with the same options (its factors as checked sparse matrices), or an empty array
+    where SuperLU left the diagonal."""
+    a = scipy.sparse.csc_matrix((matrix.data, matrix.rows, matrix.start), shape=(matrix.n, matrix.n))
+    try:
+        factor = scipy.sparse.linalg.splu(a, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                                          options={"SymmetricMode": True})
+    except RuntimeError:   # exactly singular
+        return np.zeros(0)
+    if not np.array_equal(factor.perm_r, factor.perm_c):
+        return np.zeros(0)
+    return factor.U.diagonal()
 
 
 def fill_reducing_order(indices: np.ndarray, indptr: np.ndarray, n: int) -> np.ndarray:
