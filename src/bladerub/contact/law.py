@@ -114,13 +114,18 @@ class RubGeometry:
                 self.k_axial_force, self.eccentricity)
 
 
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def _disk_offset(q, dofs, eccentricity):
+    """The disk's offset from its casing (rel_x, rel_y), the eccentricity included."""
+    return q[dofs[0]] - q[dofs[3]] + eccentricity[0], q[dofs[1]] - q[dofs[4]] + eccentricity[1]
+
+
 @njit(cache=True, **NO_REFCOUNT)
 def _tip_penetration(theta, q, dofs, eccentricity, start, n, real, tip):
     """cos ϑ, sin ϑ, δ and the disk's offset from its casing (rel_x, rel_y) of one blade (Eqs. 21-22),
     ϑ = θ + α + θZ."""
     twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
-    rel_x = q[dofs[0]] - q[dofs[3]] + eccentricity[0]
-    rel_y = q[dofs[1]] - q[dofs[4]] + eccentricity[1]
+    rel_x, rel_y = _disk_offset(q, dofs, eccentricity)
     u_tip = 0.0
     for j in range(n):
         u_tip += tip[j] * q[start + j]
@@ -187,8 +192,7 @@ def stays_clear(q: np.ndarray, step: np.ndarray, scale: float, geometry: tuple, 
         if dofs[3] < 0 or rubbing[b] == 0:
             continue
         start, n = blade_start[b], blade_modes[b]
-        rel_x = q[dofs[0]] - q[dofs[3]] + ecc[b, 0]
-        rel_y = q[dofs[1]] - q[dofs[4]] + ecc[b, 1]
+        rel_x, rel_y = _disk_offset(q, dofs, ecc[b])
         change = abs(step[dofs[0]] - step[dofs[3]]) + abs(step[dofs[1]] - step[dofs[4]])
         if dofs[2] >= 0:
             change += (abs(rel_x) + abs(rel_y)) * abs(step[dofs[2]])

@@ -62,7 +62,7 @@ class HermitianInertia:
         diagonal = _private_u_diagonal(self) if _superlu is not None else None
         if diagonal is None:
             diagonal = _public_u_diagonal(self)
-        if diagonal is None or len(diagonal) != self.n:
+        if len(diagonal) != self.n:
             return -1
         return int(np.sum(diagonal.real < 0.0))
 

@@ -4,7 +4,7 @@ At each speed the basis is the real and imaginary parts of the previous speed's 
 M-orthonormalised (m ≤ 2T real vectors), and
 1. Rayleigh-Ritz on it: the 2m × 2m first-order projected problem (M projects to I), dense; the
    Ritz vectors' products with M, D, K come from the basis's;
-2. for the T + CORRECTED_EXTRA lowest vibrating Ritz pairs (about half of them: a real basis of T complex
+2. for the T + CORRECTED_RITZ_EXTRA lowest vibrating Ritz pairs (about half of them: a real basis of T complex
    modes holds as many spurious pairs, higher up, which fail the check anyway), two static-correction
    steps on the full matrices, x ← x − K̂⁻¹(λ²M + λD + K)x with λ the Ritz
    value and K̂ the symmetric stiffness at rest (constant_solve: made once per diagram), then λ ← the
@@ -17,7 +17,7 @@ M-orthonormalised (m ≤ 2T real vectors), and
    Kato-Temple for a normal operator, δ the gap to the other modes' values: the corrected ones, the
    Ritz values of the pairs left uncorrected); where pairs were left uncorrected, the highest corrected
    one is not kept even where it passes, so that each mode kept has a corrected neighbour above it (and
-   the followed modes can grow by CORRECTED_EXTRA - 1 a speed); and the corrected
+   the followed modes can grow by CORRECTED_RITZ_EXTRA - 1 a speed); and the corrected
    vectors must stay independent (two drawn to one mode would pass the bound, and the count too,
    the mode they left being missing);
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
@@ -57,7 +57,7 @@ GUARD = 2
 CORRECTIONS = 2
 # the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring;
 # measured on the rig and the 48-element rotor: 2 and 3 the same, the same fallbacks)
-CORRECTED_EXTRA = 3
+CORRECTED_RITZ_EXTRA = 3
 # the smallest eigenvalue the corrected vectors' normalised M-Gram matrix may have (two vectors drawn to one
 # mode make it 0; measured over the benchmark's 50 speeds: 0.67 or more on the rig, 0.65 on the 48-element rotor)
 INDEPENDENCE = 0.05
@@ -89,11 +89,11 @@ class Pencil:
         keys = np.unique(np.concatenate([np.concatenate([r * n + k, k * n + r]) for r, k, _ in nonzero]))
         rows = keys // n
         self.indices, self.indptr = keys % n, np.searchsorted(rows, np.arange(n + 1))
-        self.transpose = np.searchsorted(keys, self.indices * n + rows)   # entry (j, i) of each (i, j)
+        transpose = np.searchsorted(keys, self.indices * n + rows)   # entry (j, i) of each (i, j)
         self.entries = np.array([np.bincount(np.searchsorted(keys, r * n + k), weights=v, minlength=len(keys))
                                  for r, k, v in nonzero])
         # Q(iω)'s coefficients: the symmetric parts of M and the K_p, the skew parts of the D_p
-        transposed = self.entries[:, self.transpose]
+        transposed = self.entries[:, transpose]
         sign = np.ones((len(coefficients), 1))
         sign[1:1 + len(damping)] = -1.0
         self.hermitian_entries = 0.5 * (self.entries + sign * transposed)
@@ -122,7 +122,8 @@ class Pencil:
         return k_s - omega**2 * m + 1j * omega * g
 
     def hermitian(self, omega: float, speed: float) -> scipy.sparse.csr_matrix:
-        """K_s − ω²M + iωG at the speed (module docstring), CSR: what undamped_count counts."""
+        """K_s − ω²M + iωG at the speed (module docstring), CSR: the matrix whose entries undamped_count counts
+        (which takes the entries alone; the tests check the count against this matrix's eigenvalues)."""
         return scipy.sparse.csr_matrix((self._hermitian_entries(omega, speed), self.indices, self.indptr),
                                        shape=(self.n, self.n))
 
@@ -175,7 +176,7 @@ class Follower:
             self.arnoldi_k = arnoldi_start(lam, self.pencil.n) + (ARNOLDI_STEP if first else 0)
             keep = np.flatnonzero(vibrating(lam))
             keep = keep[np.argsort(np.abs(lam[keep]))]
-            followed = lam[keep], vectors[:, keep], _solve(self.pencil.mass.__matmul__, vectors[:, keep])
+            followed = lam[keep], vectors[:, keep], self.pencil.mass @ vectors[:, keep]
         self.previous = followed[1:]
         return followed[:2]
 
@@ -199,7 +200,7 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     if ritz is None or len(ritz[1]) < count + 1:
         return None
     ritz, keep, coordinates = ritz
-    m = min(len(keep), previous.shape[1] + CORRECTED_EXTRA)
+    m = min(len(keep), previous.shape[1] + CORRECTED_RITZ_EXTRA)
     uncorrected = m < len(keep)
     keep, coordinates = keep[:m], coordinates[:, :m]
     lam = ritz[keep]

@@ -96,6 +96,11 @@ def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | N
     return poly
 
 
+def _constant_modes(lam: np.ndarray, shapes: np.ndarray) -> PeriodicModes:
+    """Modes frozen at rest as periodic ones: each unit shape (n × m columns) the same at every sample."""
+    return PeriodicModes(lam, np.repeat(shapes.T[:, None, :], CONSTANT_SAMPLES, axis=1).astype(complex), 0.0)
+
+
 def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, count: int, solver: str,
                   basis: ModalBasis | None = None, frozen_at_rest: bool = True) -> list[dict]:
     """mode_table's dict at each speed (rad/s): the ``count`` lowest modes by ``solver`` (sparse or reduced),
@@ -112,8 +117,7 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         if follow is not None:
             lam, vectors = follow(speed, 2.0 * speed)
             if frozen_at_rest and speed == 0.0:   # the rotating frame at rest is the frozen one: the same modes
-                periodic = np.repeat(normalised(vectors[:, :count]).T[:, None, :], CONSTANT_SAMPLES, axis=1)
-                frozen.append((i, PeriodicModes(lam[:count], periodic, 0.0)))
+                frozen.append((i, _constant_modes(lam[:count], normalised(vectors[:, :count]))))
             else:
                 found.append((i, speed, lam, vectors))
             continue
@@ -121,8 +125,7 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         reduced = projected.at(speed) if projected is not None else None
         if frozen_at_rest and speed == 0.0:
             lam, shapes = quadratic_eigenproblem(m, d, k, count=count, solver=solver, basis=basis, projected=reduced)
-            periodic = np.repeat(shapes.T[:count, None, :], CONSTANT_SAMPLES, axis=1).astype(complex)
-            frozen.append((i, PeriodicModes(lam[:count], periodic, 0.0)))
+            frozen.append((i, _constant_modes(lam[:count], shapes[:, :count])))
             continue
         lam, vectors = nearest_eigenpairs(m, d, k, count=count, margin=2.0 * speed, solver=solver, basis=basis,
                                           projected=reduced, arnoldi_k=arnoldi_k)
@@ -160,7 +163,7 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
     speed = np.concatenate([np.full(len(f[2]), f[1]) for f in found])
     where = np.concatenate([np.full(len(f[2]), n) for n, f in enumerate(found)])
     vectors = np.hstack([f[3] for f in found])
-    mean_mass = poly.mass_harmonics[0]
+    mean_mass = poly.mass_harmonics[0].toarray()
     exponent, conjugated, energies = fixed_frame_exponents(lam, vectors, speed, HarmonicWeight(mean_mass, pairs))
     keep = (exponent.imag > 0.0) & (-exponent.real < OVERDAMPED_RATIO * np.abs(exponent))
     chosen = []
@@ -169,7 +172,7 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
         chosen.append(mine[np.argsort(np.abs(exponent[mine]), kind="stable")][:count])
     take = np.concatenate(chosen)
     shaft = model.dofs.part == "shaft"
-    shaft_mass = None if shaft.all() else HarmonicWeight(mean_mass.toarray() * np.outer(shaft, shaft), pairs)
+    shaft_mass = None if shaft.all() else HarmonicWeight(mean_mass * np.outer(shaft, shaft), pairs)
     content = rotating_frame_content(lam[take], vectors[:, take], speed[take], energies[:, take], model, poly.mass,
                                      shaft_mass)
     shapes = np.where(conjugated[take], np.conj(vectors[:, take]), vectors[:, take])
