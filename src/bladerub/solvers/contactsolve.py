@@ -82,7 +82,7 @@ def contact_workspace(contact: ContactSet) -> tuple:
     return np.zeros(k), np.zeros(k), np.zeros(r), np.zeros((contact.leaves.size, r))
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple, contact: tuple,
                      contact_work: tuple) -> None:
     """x = A(θ)⁻¹ rhs on the contact DOFs for an rhs zero off them (x elsewhere is left as it was)."""

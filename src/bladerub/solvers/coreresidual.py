@@ -121,7 +121,7 @@ class CoreResidual:
                 self.product, self.hub_load)
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def solve_from_residual(basis, coeff, q, v, arrays, hub_load, x, solver, work):
     """x = A(θ)⁻¹ (f − D v − K q) for a ``fused`` CoreResidual, the leaves' A_LL⁻¹ r_L being in ``work[6]`` and the
     hubs' rows' terms in their leaves' columns in ``hub_load`` (:func:`bladerub.solvers.leafresidual.leaf_residual_into`),

@@ -268,6 +268,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     Compiled without numba's reference counting (``jit.NO_REFCOUNT``), as are the kernels it calls: they allocate
     nothing, and the caller holds every array for the call, so the counts, two atomic operations per array taken
     out of an argument tuple or sliced, per call, did nothing but cost (measured: 6.6 against 5.4–5.9 µs a step).
+    The residual's, the hub block's, the first solve's and the restricted solves' kernels are inlined here
+    (``inline="always"``): as calls, handing over their tuples of arrays cost case 4 0.3 of its 3.8 µs a step.
     """
     dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
     contraction = params[6]

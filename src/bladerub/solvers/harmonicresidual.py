@@ -154,7 +154,7 @@ class SparseHarmonicResidual:
                 self.force, self.interleaved, self.order, self.strip)
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def residual_into(basis, coeff, q, v, arrays, out):
     """out = Σ_p c_p Σ_h b_h (f_ph − D_ph v − K_ph q) on the residual's order (out[i]: row order[i])."""
     term, harmonic, row, col, length, offset, values, column, force, z, order, strip = arrays

@@ -229,7 +229,7 @@ def workspace(solver: HubLeafSolver) -> tuple:
             np.zeros(n_h), np.zeros(SERIES))
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def factor_at(basis: np.ndarray, arrays: tuple, work: tuple) -> None:
     """Form the angle's hub-leaf couplings and factorise the Woodbury matrix I + Δ Eᵀbase⁻¹E (6S × 6S)."""
     (core, leaf, hub, hub_groups, leaf_groups, leaf_start, leaf_inverse, harmonics, coupling_hl, leaf_coupling,
@@ -314,7 +314,7 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     _solve_condensed(rhs, work[10], False, x, arrays, work)
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def solve_from_leaves(hub_load: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs in the core's order in ``work[5]`` (plus ``hub_load`` on
     the hub DOFs: a SparseHarmonicResidual whose order is the solver's ``core`` writes it there) and A_LL⁻¹ r_L in

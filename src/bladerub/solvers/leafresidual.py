@@ -166,7 +166,7 @@ def _apply_leaf_inverses(solver: HubLeafSolver, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def leaf_residual_into(basis, coeff, q, v, arrays, y):
     """y = A_LL⁻¹ (f − D v − K q) on the leaves, in the leaf vector's order; the hubs' rows' terms in their leaves'
     columns into the arrays' ``hub_load``."""
