@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bladerub.model.system import load_system, refined_shaft
-from bladerub.solvers.contactsolve import contact_set, contact_workspace, solve_on_contact
+from bladerub.solvers.contactsolve import contact_set, contact_workspace, solve_on_contact, solve_settled
 from bladerub.solvers.harmonicresidual import SparseHarmonicResidual, residual_into
 from bladerub.solvers.hubsolve import (StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve,
                                       solve_from_leaves, workspace)
@@ -178,6 +178,30 @@ def test_block_tridiagonal_solve_gives_way_to_the_band_where_a_diagonal_block_is
     assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-9, atol=1e-12)
 
 
+def test_settled_solve_on_a_core_of_uncoupled_parts_equals_a_dense_solve():
+    # the settled force's solve sums base⁻¹'s columns over their own blocks: a right-hand side on a hub DOF, a
+    # core DOF of the block that holds no hub (2) and one of the other's (5), and a leaf's DOFs
+    rng = np.random.default_rng(410)
+    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=15, hubs=((0, 3), (1, 4)), leaf_sizes=((4, 5), (3,)))
+    part = np.arange(a.shape[1]) % 3
+    core = np.arange(15)
+    a[0][np.ix_(core, core)] *= part[:15, None] == part[None, :15]
+    solver = hub_leaf_solver(a, hubs, leaves)
+    assert list(np.diff(solver.base_band[6])) == [5, 5, 5]
+    dofs = np.array([2, 3, 5, leaves[0][1][0], leaves[0][1][3]])
+    contact = contact_set(solver, dofs)
+    work, contact_work, basis = workspace(solver), contact_workspace(contact), np.zeros(5)
+    for theta in rng.uniform(0, 2 * np.pi, 3):
+        harmonic_basis_into(theta, basis)
+        factor_at(basis, solver.arrays(), work)
+        rhs = np.zeros(a.shape[1])
+        rhs[dofs] = rng.standard_normal(dofs.size)
+        x = np.full(a.shape[1], np.nan)
+        solve_settled(rhs, x, solver.arrays(), work, contact.arrays(), contact_work)
+        dense = np.linalg.solve(np.tensordot(basis, a, 1), rhs)
+        np.testing.assert_allclose(x, dense, rtol=1e-11, atol=1e-13 * np.abs(dense).max())
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_core_of_uncoupled_parts_is_solved_block_by_block_like_a_dense_solve(seed):
     # a core whose DOFs fall into three uncoupled sets, interleaved (as a shaft's lateral, axial and
@@ -215,6 +239,10 @@ def test_solve_restricted_to_contact_dofs_equals_a_dense_solve_there(seed):
         solve_on_contact(rhs, x, solver.arrays(), work, contact.arrays(), contact_work)
         dense = np.linalg.solve(np.tensordot(basis, a, 1), rhs)
         np.testing.assert_allclose(x[dofs], dense[dofs], rtol=1e-11, atol=1e-13 * np.abs(dense).max())
+        # the settled force's solve: the same right-hand side, the solution on every DOF from base⁻¹'s columns
+        everywhere = np.full(a.shape[1], np.nan)
+        solve_settled(rhs, everywhere, solver.arrays(), work, contact.arrays(), contact_work)
+        np.testing.assert_allclose(everywhere, dense, rtol=1e-11, atol=1e-13 * np.abs(dense).max())
 
 
 def test_a_leaf_on_another_hub_or_terms_between_hubs_break_the_structure():

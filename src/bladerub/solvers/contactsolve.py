@@ -6,7 +6,8 @@ those entries of A(θ)⁻¹ g matter, for a g that is zero elsewhere. With the h
 :mod:`bladerub.solvers.hubsolve` they cost little: the blocks of the leaves that hold contact DOFs,
 their coupling to their hub, and the core's values on the hubs and the contact DOFs, which are
 the constant base⁻¹ on those few DOFs (precomputed) plus Woodbury's correction through the hubs.
-The iteration's converged force then takes one full solve.
+The iteration's converged force then takes one solve on every DOF (:func:`solve_settled`), which
+needs the same few columns of base⁻¹ over the whole core rather than a solve with the core.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 
 from ..jit import NO_REFCOUNT, njit
 from .densekernels import FAST, core_solve, dense_matvec
-from .hubsolve import HubLeafSolver, woodbury_weights
+from .hubsolve import HubLeafSolver, hub_coupling_into, leaf_solves, leaves_back, woodbury_weights
 
 
 @dataclass(frozen=True)
@@ -33,10 +34,13 @@ class ContactSet:
     core_dofs: np.ndarray     # int64 (n_h + k,): global DOFs of every hub DOF, then of the contact DOFs in the core
     core_inverse: np.ndarray  # (n_h + k, n_h + k): base⁻¹ on them
     core_hub_columns: np.ndarray  # (n_h + k, n_h): the rows of base⁻¹E on them
+    core_columns: np.ndarray  # (n_h + k, n_c): base⁻¹'s columns of them over the whole core, each zero off its block
+    column_span: np.ndarray   # int64 (n_h + k, 2): the block of the core each column lies in
 
     def arrays(self) -> tuple:
         return (self.dofs, self.leaves, self.leaf_hub_group, self.leaf_dofs, self.leaf_local, self.leaf_counts,
-                self.leaf_inverse, self.hub_gain, self.core_dofs, self.core_inverse, self.core_hub_columns)
+                self.leaf_inverse, self.hub_gain, self.core_dofs, self.core_inverse, self.core_hub_columns,
+                self.core_columns, self.column_span)
 
 
 def contact_set(solver: HubLeafSolver, dofs: np.ndarray) -> ContactSet:
@@ -70,11 +74,15 @@ def contact_set(solver: HubLeafSolver, dofs: np.ndarray) -> ContactSet:
         unit[:] = 0.0
         unit[p] = 1.0
         core_solve(solver.base_band, unit, columns[:, k])
+    blocks = solver.base_band[6]
+    block_of = np.searchsorted(blocks, positions, side="right") - 1
     return ContactSet(dofs=dofs, leaves=leaves, leaf_hub_group=groups.astype(np.int64), leaf_dofs=leaf_dofs,
                       leaf_local=leaf_local, leaf_counts=np.array([m.size for m in members], dtype=np.int64),
                       leaf_inverse=inverse, hub_gain=gain, core_dofs=solver.core[positions],
                       core_inverse=np.ascontiguousarray(columns[positions]),
-                      core_hub_columns=np.ascontiguousarray(solver.hub_columns[:, positions].T))
+                      core_hub_columns=np.ascontiguousarray(solver.hub_columns[:, positions].T),
+                      core_columns=np.ascontiguousarray(columns.T),
+                      column_span=np.stack([blocks[block_of], blocks[block_of + 1]], axis=1).astype(np.int64))
 
 
 def contact_workspace(contact: ContactSet) -> tuple:
@@ -91,7 +99,7 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
     w_theta, delta, lu, pivot = work[1], work[2], work[3], work[4]
     s, x_hub = work[8], work[10]
     (_, leaves, leaf_hub_group, leaf_dofs, leaf_local, leaf_counts, inverse, hub_gain, core_dofs, core_inverse,
-     core_hub_columns) = contact
+     core_hub_columns, _, _) = contact
     r_c, x_c, g_r, y = contact_work
     n_h, k = hub.size, core_dofs.size
     basis = work[11]      # factor_at's trigonometric functions: the first five are the harmonic basis
@@ -149,3 +157,41 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
                 y_a[c] -= w_row[leaf_local[a, c]] * xj
         for c in range(m):
             x[leaf_dofs[a, c]] = y_a[c]
+
+
+@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+def solve_settled(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple, contact: tuple,
+                  contact_work: tuple) -> None:
+    """x = A(θ)⁻¹ rhs on every DOF for an rhs zero off the contact DOFs (the settled contact force), as
+    :func:`bladerub.solvers.hubsolve.solve` gives it, with the core's part taken from base⁻¹'s columns of the
+    hubs and the contact DOFs in the core instead of a solve with the whole core (which a long shaft's banded
+    block makes a chain of substitutions)."""
+    hub, hub_groups = arrays[2], arrays[3]
+    delta, lu, pivot, x_core, s, x_hub = work[2], work[3], work[4], work[7], work[8], work[10]
+    core_dofs, core_inverse, core_columns, column_span = contact[8], contact[9], contact[11], contact[12]
+    r_c = contact_work[0]
+    n_h, k = hub.size, core_dofs.size
+    leaf_solves(rhs, arrays, work)
+    hub_coupling_into(arrays, work, x_hub)
+    # the condensed core's right-hand side on its few nonzeros: rhs there, less B(θ) A_LL⁻¹ r_L on the hubs
+    for j in range(k):
+        r_c[j] = rhs[core_dofs[j]]
+    for j in range(n_h):
+        r_c[j] -= x_hub[j]
+    # base⁻¹ r on the hubs, Woodbury's weights, then base⁻¹ (r − E s) over the core, column by column
+    for i in range(n_h):
+        row = core_inverse[i]
+        acc = 0.0
+        for j in range(k):
+            acc += row[j] * r_c[j]
+        x_hub[i] = acc
+    woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s)
+    for j in range(n_h):
+        r_c[j] -= s[j]
+    x_core[:] = 0.0
+    for j in range(k):
+        lo, hi, weight = column_span[j, 0], column_span[j, 1], r_c[j]
+        column, part = core_columns[j, lo:hi], x_core[lo:hi]
+        for i in range(hi - lo):
+            part[i] += column[i] * weight
+    leaves_back(x, arrays, work)

@@ -9,7 +9,8 @@ that make it fast and leave its results equal to round-off:
 - the right-hand side f − D v − K q is a sparse product over the harmonic terms
   (:mod:`bladerub.solvers.harmonicresidual`);
 - the contact force is iterated on the few DOFs the rub reads and loads
-  (:mod:`bladerub.solvers.contactsolve`), the settled force taking one full solve;
+  (:mod:`bladerub.solvers.contactsolve`), the settled force taking one solve on every DOF from base⁻¹'s
+  columns of those DOFs;
 - the whole loop, the rub forces (:func:`bladerub.contact.law.rub_forces`) and the recording of the
   outputs at the decimated rate run compiled, in chunks of steps between which the caller
   reports progress, checks and checkpoints.
@@ -33,16 +34,17 @@ from .hubsolve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, so
 from .leafresidual import LeafResidual, core_terms, leaf_residual_into
 from .coreresidual import CoreResidual, solve_from_residual
 from ..contact.law import rub_forces, stays_clear
-from .contactsolve import contact_set, contact_workspace, solve_on_contact
+from .contactsolve import contact_set, contact_workspace, solve_on_contact, solve_settled
 from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 # what advance counts into its ``stats``: steps, steps with contact, contact iterations, full solves,
 # rub force evaluations, blades found touching over those evaluations, solves restricted to the contact
-# (Z's included), steps that switched to Newton's step on the penetrations and the iterations that took it
+# (Z's included), steps that switched to Newton's step on the penetrations and the iterations that took it,
+# and which of the full solves were the settled force's (contactsolve.solve_settled)
 (STEPS, CONTACT_STEPS, ITERATIONS, SOLVES, RUB_CALLS, TOUCHING_BLADES, CONTACT_SOLVES, NEWTON_STEPS,
- NEWTON_ITERATIONS) = range(9)
-N_STATS = 9
+ NEWTON_ITERATIONS, SETTLED_SOLVES) = range(10)
+N_STATS = 10
 
 
 @njit(cache=True)
@@ -147,9 +149,9 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     """The contact force iterated at a constant speed: a = x_base + A⁻¹g, q = q_pred + c_q a, g = g(q).
 
     Until the force settles, only the contact DOFs (what the rub reads and loads) are followed,
-    by restricted solves; the settled force takes one full solve. Where a change of the force
-    exceeds ``contraction`` times the last (``last_change``: the one before this call, if any),
-    the iteration takes Newton's step on the penetrations from there on
+    by restricted solves; the settled force takes one solve on every DOF (contactsolve.solve_settled).
+    Where a change of the force exceeds ``contraction`` times the last (``last_change``: the one before
+    this call, if any), the iteration takes Newton's step on the penetrations from there on
     (:mod:`bladerub.solvers.contactnewton`). Returns (converged, in contact).
     """
     dofs = contact[0]
@@ -169,8 +171,9 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
         change, size = _take_force(g, g_new, dofs)
         if _settled(change, size, tol, use_newton, last_change, contraction):
             if touching:
-                solve(g, x_g, solver, work)
+                solve_settled(g, x_g, solver, work, contact, contact_work)
                 stats[SOLVES] += 1
+                stats[SETTLED_SOLVES] += 1
                 for i in range(a.size):
                     a[i] = x_base[i] + x_g[i]
             else:
@@ -328,8 +331,9 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
                     for c in contact_dofs:
                         size = max(size, abs(g[c]))
                     if size <= tol * max(1.0, size):    # settled at once: the change from zero is the force
-                        solve(g, x_g, solver, work)
+                        solve_settled(g, x_g, solver, work, contact, contact_work)
                         stats[SOLVES] += 1
+                        stats[SETTLED_SOLVES] += 1
                         for i in range(n):
                             a[i] = x_base[i] + x_g[i]
                         touching = False

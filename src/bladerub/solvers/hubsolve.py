@@ -294,6 +294,13 @@ def woodbury_weights(delta, lu, pivot, hub_groups, x_hub, s):
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ rhs for the angle of the last factor_at."""
+    leaf_solves(rhs, arrays, work)
+    _solve_condensed(rhs, work[10], False, x, arrays, work)
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def leaf_solves(rhs, arrays, work):
+    """y = A_LL⁻¹ r_L into work[6], r_L gathered from the global ``rhs``."""
     leaf, leaf_start, leaf_inverse = arrays[1], arrays[5], arrays[6]
     y, r_leaf = work[6], work[9]
     # (loops index from 0 over slices: no wrap-around checks, so the compiler vectorises them)
@@ -311,7 +318,6 @@ def solve(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
             dense_matvec(leaf_inverse[b], r_b, y_b, m, m)
         else:
             y_b[:] = 0.0
-    _solve_condensed(rhs, work[10], False, x, arrays, work)
 
 
 @njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fastnewmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RUB_CALLS, SOLVES,
-                          STEPS, TOUCHING_BLADES)
+from .fastnewmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RUB_CALLS,
+                          SETTLED_SOLVES, SOLVES, STEPS, TOUCHING_BLADES)
 
 
 @dataclass(frozen=True)
@@ -117,10 +117,30 @@ def factor_cost(solver) -> Cost:
 def solve_cost(solver, loaded: float | None = None) -> Cost:
     """One x = A(θ)⁻¹ r: leaf blocks (``loaded`` of them on average, all by default: a leaf that r does not load
     is skipped), then :func:`condensed_solve_cost`."""
+    return _leaf_solves_cost(solver, loaded) + condensed_solve_cost(solver)
+
+
+def _leaf_solves_cost(solver, loaded: float | None) -> Cost:
     leaf_sizes = np.diff(solver.leaf_start).astype(float)
     leaf_values = float(np.sum(leaf_sizes**2)) * _loaded_share(loaded, leaf_sizes.size)
-    return (Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
-            + condensed_solve_cost(solver))
+    return Cost.of(2.0 * leaf_values, 8.0 * leaf_values, float(np.mean(leaf_sizes)) if leaf_sizes.size else 1.0)
+
+
+def settled_solve_cost(solver, contact, loaded: float | None = None) -> Cost:
+    """The settled force's solve (:func:`bladerub.solvers.contactsolve.solve_settled`): the loaded leaf blocks, the
+    leaves' coupling to the hub and back, base⁻¹ on the hubs from the n_h + k contact columns, Woodbury's weights,
+    and those columns over their blocks of the core."""
+    groups, leaves = _hub_sizes(solver)
+    n_h, k = solver.hub.size, contact.core_dofs.size
+    rows_of = np.repeat(np.arange(groups.size), groups)
+    coupling = float(np.sum(solver.coupled * leaves[rows_of])) if groups.size else 0.0
+    square = float(np.sum(groups * groups))
+    spans = np.diff(contact.column_span, axis=1).ravel().astype(float)
+    return (_leaf_solves_cost(solver, loaded)
+            + Cost.of(4.0 * coupling, 16.0 * coupling, float(np.mean(leaves)) if leaves.size else 1.0)
+            + Cost.of(2.0 * n_h * k, 8.0 * n_h * k, max(k, 1))
+            + Cost.of(2.0 * (square + n_h * n_h), 8.0 * (square + n_h * n_h), max(n_h, 1))
+            + Cost.of(2.0 * float(spans.sum()), 8.0 * float(spans.sum()), _weighted_mean(spans)))
 
 
 def condensed_solve_cost(solver, core_fused: bool = False) -> Cost:
@@ -234,7 +254,8 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
                                                                  else residual_cost(residual)),
         "hub_block": factor_cost(solver),
         "solves": (condensed_solve_cost(solver, fused)
-                   + (stats[SOLVES] / steps - 1.0) * solve_cost(solver, loaded)),
+                   + ((stats[SOLVES] - stats[SETTLED_SOLVES]) / steps - 1.0) * solve_cost(solver, loaded)
+                   + (stats[SETTLED_SOLVES] / steps) * settled_solve_cost(solver, stepper.contact, loaded)),
         "contact_solves": (stats[CONTACT_SOLVES] / steps) * contact_solve_cost(solver, stepper.contact, loaded),
         # with the bound that lets a step out of contact skip its second evaluation (counted on every step)
         "rub": rub_calls * rub_cost(stepper.geometry, touching) + clear_bound_cost(stepper.geometry),
