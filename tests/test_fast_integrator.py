@@ -401,6 +401,10 @@ def test_rotor_matrices_have_the_hub_leaf_structure():
     # one hub, the bladed disk's node (the coupling hub at node 11 is balanced: constant in θ)
     assert len(hubs) == 1 and solver.hub.size == 6 and len(leaves[0]) == 4
     assert solver.leaf.size == sum(leaf.size for leaf in leaves[0])
+    # the four blades are alike: their rows through their inverses share one block
+    terms, _ = rotor.speed_terms()
+    rows = LeafResidual.from_terms(terms, solver)
+    assert rows.blocks.shape[0] == 1 and list(rows.block_index) == [0, 0, 0, 0]
 
 
 def test_every_compiled_module_is_in_the_kernel_cache_key():

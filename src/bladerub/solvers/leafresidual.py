@@ -34,7 +34,8 @@ class LeafResidual:
     block_term: np.ndarray     # int64 (n_blocks,): index into the coefficients (1, Ω, Ω², Ω̇)
     block_harmonic: np.ndarray  # int64 (n_blocks,)
     block_leaf: np.ndarray     # int64 (n_blocks,)
-    blocks: np.ndarray         # (n_blocks, m, 2m): A_b⁻¹ [D K] on the leaf's own DOFs, (v, q) interleaved
+    block_index: np.ndarray    # int64 (n_blocks,): which of ``blocks`` each applies (identical blades share one)
+    blocks: np.ndarray         # (n_unique, m, 2m): A_b⁻¹ [D K] on the leaf's own DOFs, (v, q) interleaved
     column_term: np.ndarray    # int64 (n_columns,)
     column_harmonic: np.ndarray  # int64 (n_columns,)
     column_dof: np.ndarray     # int64 (n_columns,): the hub DOF j (global)
@@ -112,14 +113,22 @@ class LeafResidual:
                             row[2 * lo:2 * hi:2], row[2 * lo + 1:2 * hi:2] = row_d, row_k
                             hub_rows.append(row)
                             hub_keys.append((p, h, i, lo, hi))
+        # a bladed disk's blades are alike: one copy of each distinct block keeps the products' matrices in the
+        # first-level cache (case 4's four blocks: 20.7 kB; the loop's matrices together overflow its 48 kB)
+        unique, block_index = [], []
+        for block in blocks:
+            same = [u for u, kept in enumerate(unique) if np.array_equal(kept, block)]
+            block_index.append(same[0] if same else len(unique))
+            if not same:
+                unique.append(block)
         block_keys = np.array(block_keys, dtype=np.int64).reshape(-1, 3)
         column_keys = np.array(column_keys, dtype=np.int64).reshape(-1, 3)
         force_keys = np.array(force_keys, dtype=np.int64).reshape(-1, 2)
         hub_keys = np.array(hub_keys, dtype=np.int64).reshape(-1, 5)
         return cls(leaf=leaf, leaf_start=leaf_start,
                    block_term=block_keys[:, 0].copy(), block_harmonic=block_keys[:, 1].copy(),
-                   block_leaf=block_keys[:, 2].copy(),
-                   blocks=np.array(blocks, dtype=float).reshape(len(blocks), m, 2 * m),
+                   block_leaf=block_keys[:, 2].copy(), block_index=np.array(block_index, dtype=np.int64),
+                   blocks=np.array(unique, dtype=float).reshape(len(unique), m, 2 * m),
                    column_term=column_keys[:, 0].copy(), column_harmonic=column_keys[:, 1].copy(),
                    column_dof=column_keys[:, 2].copy(), column_span=np.array(spans, dtype=np.int64).reshape(-1, 2),
                    columns=np.array(columns, dtype=float).reshape(len(columns), 2, n_l),
@@ -131,8 +140,8 @@ class LeafResidual:
                    hub_load=np.zeros(hub_dofs.size))
 
     def arrays(self) -> tuple:
-        return (self.leaf, self.leaf_start, self.block_term, self.block_harmonic, self.block_leaf, self.blocks,
-                self.column_term, self.column_harmonic, self.column_dof, self.column_span, self.columns,
+        return (self.leaf, self.leaf_start, self.block_term, self.block_harmonic, self.block_leaf, self.block_index,
+                self.blocks, self.column_term, self.column_harmonic, self.column_dof, self.column_span, self.columns,
                 self.force_term, self.force_harmonic, self.forces, self.interleaved, self.product,
                 self.hub_term, self.hub_harmonic, self.hub_row, self.hub_span, self.hub_values, self.hub_load)
 
@@ -170,9 +179,9 @@ def _apply_leaf_inverses(solver: HubLeafSolver, x: np.ndarray) -> np.ndarray:
 def leaf_residual_into(basis, coeff, q, v, arrays, y):
     """y = A_LL⁻¹ (f − D v − K q) on the leaves, in the leaf vector's order; the hubs' rows' terms in their leaves'
     columns into the arrays' ``hub_load``."""
-    (leaf, leaf_start, block_term, block_harmonic, block_leaf, blocks, column_term, column_harmonic, column_dof,
-     column_span, columns, force_term, force_harmonic, forces, z, product, hub_term, hub_harmonic, hub_row, hub_span,
-     hub_values, hub_load) = arrays
+    (leaf, leaf_start, block_term, block_harmonic, block_leaf, block_index, blocks, column_term, column_harmonic,
+     column_dof, column_span, columns, force_term, force_harmonic, forces, z, product, hub_term, hub_harmonic, hub_row,
+     hub_span, hub_values, hub_load) = arrays
     n_l = leaf.size
     for l in range(n_l):
         z[2 * l] = v[leaf[l]]
@@ -194,7 +203,7 @@ def leaf_residual_into(basis, coeff, q, v, arrays, y):
         b = block_leaf[s]
         first, size = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
         w = coeff[block_term[s]] * basis[block_harmonic[s]]
-        dense_matvec(blocks[s], z[2 * first:2 * first + 2 * size], product, size, 2 * size)
+        dense_matvec(blocks[block_index[s]], z[2 * first:2 * first + 2 * size], product, size, 2 * size)
         target = y[first:first + size]
         for i in range(size):
             target[i] -= w * product[i]

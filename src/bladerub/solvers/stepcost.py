@@ -67,8 +67,7 @@ def residual_cost(residual) -> Cost:
 def leaf_residual_cost(leaf_residual) -> Cost:
     """The leaves' rows through A_LL⁻¹ (:mod:`bladerub.solvers.leafresidual`): each block's m rows of 2m values
     (padded ones included), each hub column's two values a leaf row, each force's one; the (v, q) gather."""
-    blocks = leaf_residual.blocks
-    n_blocks, m = blocks.shape[0], blocks.shape[1]
+    n_blocks, m = leaf_residual.block_term.size, leaf_residual.blocks.shape[1]
     sizes = np.diff(leaf_residual.leaf_start)[leaf_residual.block_leaf].astype(float)
     block_values = float(np.sum(2.0 * sizes * sizes))
     spans = np.diff(leaf_residual.column_span, axis=1).ravel().astype(float)
