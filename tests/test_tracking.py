@@ -128,6 +128,50 @@ def test_without_the_count_the_mode_coming_down_is_missed(monkeypatch):
     assert np.any(np.abs(got - want) > 1e-3 * want)
 
 
+FOLLOWED = 8   # the chain's lowest modes handed to followed_eigenpairs as the last speed's
+
+
+def chain_modes_and_count(extra_above: float | None):
+    """followed_eigenpairs from the chain's FOLLOWED lowest modes (the dense solve's, exact), with a margin that
+    asks them all (no gap above those asked among them), at rest (the extra mass's mode far above, 2400 rad/s)
+    or at the speed where that mode lies ``extra_above`` (relative) above the top followed one's undamped
+    frequency (√eig(K, M)); and the undamped frequencies there."""
+    mass, damping, stiffness = crossing_system()
+    pencil = Pencil(mass, damping, stiffness)
+    chain = 2.0 * np.sqrt(K_CHAIN / M_CHAIN) * np.sin(np.arange(1, N_CHAIN + 1) * np.pi / (2 * (N_CHAIN + 1)))
+    speed = 0.0
+    if extra_above is not None:
+        target = (1.0 + extra_above) * chain[FOLLOWED - 1]
+        speed = TOP_SPEED * np.sqrt((OMEGA_REST**2 - target**2) / (OMEGA_REST**2 - OMEGA_TOP**2))
+    m, d, k = (a.toarray() for a in pencil.at(speed))
+    lam, vectors = scipy.linalg.eig(state_matrix(m, d, k))
+    keep = np.flatnonzero(vibrating(lam) & (np.abs(vectors[N_CHAIN]) < 1e-9 * np.abs(vectors).max(axis=0)))
+    keep = keep[np.argsort(np.abs(lam[keep]))][:FOLLOWED]
+    x = vectors[:N_CHAIN + 1, keep]
+    frequency = np.abs(lam[keep])
+    margin = 1.001 * frequency[-1] - frequency[COUNT - 1]    # every followed mode asked, the top one just
+    follower = Follower(pencil, COUNT, 0.0)
+    previous = (x, mass @ x, x[:, :0], x[:, :0])
+    found = tracking.followed_eigenpairs(pencil, speed, previous, COUNT, margin, follower.mass_solve,
+                                         follower.static_solve)
+    return found, frequency, np.sqrt(np.sort(scipy.linalg.eigvalsh(k, m)))
+
+
+def test_where_the_followed_modes_leave_no_gap_the_count_above_them_all_finds_a_mode_missing_there():
+    """With no gap of SEPARATION above the modes asked among the followed ones, the count is taken above
+    them all: with the extra mass's mode far above, all the followed modes are answered (the dense solve's
+    frequencies to 1e-9); with that mode 0.5 % above the top followed one (in no basis: it is coupled to none of
+    them, and it lies above every mode asked), the count finds one mode more than the followed ones, and the
+    speed goes to the sparse solve."""
+    found, frequency, undamped = chain_modes_and_count(None)
+    assert found is not None and len(found[0]) == FOLLOWED
+    assert np.allclose(np.sort(np.abs(found[0])), frequency, rtol=1e-9, atol=0)
+    assert undamped[FOLLOWED] > (1.0 + tracking.SEPARATION) * frequency[-1]   # nothing near the count's ω
+    found, frequency, undamped = chain_modes_and_count(0.005)
+    assert frequency[-1] < undamped[FOLLOWED] < frequency[-1] * np.sqrt(1.0 + tracking.SEPARATION)
+    assert found is None
+
+
 @pytest.mark.parametrize("entry", ["private", "public", "changed"])
 def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalues(entry, monkeypatch):
     """inertia.HermitianInertia (SuperLU's LDLᴴ in an order made once) against the eigenvalues of the same

@@ -143,10 +143,10 @@ def rotating_frame_variation(mass_h, damping_h, stiffness_h, speed: float, pairs
     0 elsewhere), and entry (i, j) of the turned X(θ) = Σ_k C_k e^{ikθ} (k = -2 … 2) holds
     (C_k)_ij e^{i(k + s_j - s_i)θ}: constant exactly where (C_k)_ij vanishes for every k ≠ s_i - s_j.
     The largest such coefficient over the largest of all is returned (``speed`` enters through
-    the harmonics only). Several speeds' harmonics stacked (5s, n, n) give the worst of them, each
-    speed's against its own largest, in one pass.
+    the harmonics only). Several speeds' harmonics, each argument a sequence of (5, n, n) arrays, give the
+    worst of them, each speed's against its own largest, in one pass (not stacked: no copies of the dense arrays).
     """
-    n = mass_h.shape[1]
+    n = (mass_h if isinstance(mass_h, np.ndarray) else mass_h[0]).shape[-1]
     sign = np.zeros(n, dtype=int)
     sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
     worst = 0.0
@@ -163,14 +163,16 @@ def rotating_frame_variation(mass_h, damping_h, stiffness_h, speed: float, pairs
     return worst
 
 
-def _in_pair_coordinates(harmonics: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tᴴ X_h T for each harmonic, T the unitary change to z = (x + iy)/√2 (x's place) and z̄ (y's place).
+def _in_pair_coordinates(harmonics, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tᴴ X_h T for each harmonic (an (h, n, n) array, or a sequence of them taken as stacked), T the unitary
+    change to z = (x + iy)/√2 (x's place) and z̄ (y's place).
 
     Only the nonzero entries (a rotor's matrices are mostly zeros): returns their places
     (row·n + column) and values (h, place). Row x goes to z and z̄ with 1/√2, row y with ±i/√2;
     column x likewise with 1/√2 and column y with ∓i/√2.
     """
-    n = harmonics.shape[1]
+    blocks = [harmonics] if isinstance(harmonics, np.ndarray) else list(harmonics)
+    n = blocks[0].shape[1]
     r = 1.0 / np.sqrt(2.0)
     partner = np.full(n, -1)
     partner[pairs[:, 0]], partner[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
@@ -183,8 +185,11 @@ def _in_pair_coordinates(harmonics: np.ndarray, pairs: np.ndarray) -> tuple[np.n
     row_c2 = np.where(is_x, r, np.where(is_y, -1j * r, 0.0))
     col_c1, col_c2 = np.conj(row_c1), np.conj(row_c2)
     # the pattern of all harmonics at once: one pass over an n × n map instead of nonzero on (5, n, n)
-    rows, cols = np.nonzero(np.any(harmonics != 0.0, axis=0))
-    values = harmonics[:, rows, cols]
+    pattern = np.zeros((n, n), dtype=bool)
+    for block in blocks:
+        pattern |= np.any(block != 0.0, axis=0)
+    rows, cols = np.nonzero(pattern)
+    values = np.concatenate([block[:, rows, cols] for block in blocks])
     out_place, out_value = [], []
     for rt, rc in ((first, row_c1), (second, row_c2)):
         for ct, cc in ((first, col_c1), (second, col_c2)):

@@ -301,8 +301,8 @@ def reduced_eigenpairs(basis: ModalBasis, mass: np.ndarray, damping: np.ndarray,
 
 def error_bound(lam, x, mass, damping, stiffness, mass_factor, ritz) -> np.ndarray:
     """min(ρ, ρ²/δ) for each pair (λ̃, x) (module docstring), ``ritz`` every Ritz value, for the gaps."""
-    mx, kx = _times(mass, x), _times(stiffness, x)
-    residual = lam**2 * mx + lam * _times(damping, x) + kx
+    mx, kx = real_times(mass, x), real_times(stiffness, x)
+    residual = lam**2 * mx + lam * real_times(damping, x) + kx
     inverse_mass_residual = scipy.linalg.cho_solve(mass_factor, residual)
     top = np.sqrt(np.abs(np.einsum("ij,ij->j", np.conj(residual), inverse_mass_residual)))
     energy = np.real(np.einsum("ij,ij->j", np.conj(x), kx) + np.abs(lam) ** 2 * np.einsum("ij,ij->j", np.conj(x), mx))
@@ -321,7 +321,16 @@ def gap_bound(lam: np.ndarray, rho: np.ndarray, ritz: np.ndarray) -> np.ndarray:
     return np.minimum(rho, rho_cluster**2 / gap)
 
 
-def _times(a, x: np.ndarray) -> np.ndarray:
-    """a @ x for a real (dense or sparse) a and a complex x, by its real and imaginary parts (numpy would
-    copy a dense a to complex first)."""
-    return a @ x.real + 1j * (a @ x.imag)
+def as_real(x: np.ndarray) -> np.ndarray:
+    """A complex (n, m) block as the real (n, 2m) one holding each column's real and imaginary parts side by side
+    (a view where x is C-contiguous): a real matrix times it is the real view of that matrix times x."""
+    return np.ascontiguousarray(x).view(np.float64)
+
+
+def real_times(a, x: np.ndarray) -> np.ndarray:
+    """a @ x for a real (dense or sparse) a and a complex (n, m) x, as one real product with x's real view
+    (as_real): NumPy would copy a dense a to complex first, SciPy a sparse one's entries, and multiply in
+    complex arithmetic. A real x is multiplied as it is."""
+    if not np.iscomplexobj(x):
+        return a @ x
+    return np.ascontiguousarray(a @ as_real(x)).view(np.complex128)

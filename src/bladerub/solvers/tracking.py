@@ -1,7 +1,7 @@
 """Modes followed from one speed to the next (the ``tracked`` solver of a Campbell diagram).
 
-At each speed the basis is the real and imaginary parts of the previous speed's T followed modes,
-M-orthonormalised (m ≤ 2T real vectors), and
+At each speed the basis is the real and imaginary parts of the previous speed's T followed modes and of
+the vectors it carried (step 3), M-orthonormalised (m ≤ 2T real vectors, T counting both), and
 1. Rayleigh-Ritz on it: the 2m × 2m first-order projected problem (M projects to I), dense; the
    Ritz vectors' products with M, D, K come from the basis's;
 2. for the T + CORRECTED_RITZ_EXTRA lowest vibrating Ritz pairs (about half of them: a real basis of T complex
@@ -19,14 +19,21 @@ M-orthonormalised (m ≤ 2T real vectors), and
    one is not kept even where it passes, so that each mode kept has a corrected neighbour above it (and
    the followed modes can grow by CORRECTED_RITZ_EXTRA - 1 a speed); and the corrected
    vectors must stay independent (two drawn to one mode would pass the bound, and the count too,
-   the mode they left being missing);
+   the mode they left being missing). Up to CARRIED corrected vectors above the followed modes whose
+   bound is within CARRY_BOUND times the tolerance are carried into the next speed's basis, neither
+   answered nor counted: a mode that just fails at one speed passes at the next (the rig's fourth blade
+   mode near 2.26 kHz, 1.1e-6|λ| at the first speed after rest, 3e-8 after), where it would otherwise
+   be left out of every basis until a sparse solve;
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
    Q(iω) = K_s − ω²M + iωG (K_s, G: the symmetric part of K and the skew part of D, the undamped
    gyroscopic system) is the number of its eigenfrequencies below ω where K_s > 0 (Duffin's
    minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (SuperLU with diagonal
    pivots in a minimum-degree order made once: inertia.py) at an ω in a gap of at least SEPARATION above the modes asked,
    it must equal the number of followed modes below ω, or a mode is missing: one entering from
-   above between the speeds, or one that the basis never held.
+   above between the speeds, or one that the basis never held. Where the followed modes leave no such
+   gap (the margin has reached the top ones), ω lies above them all and above the modes asked, by
+   √(1 + SEPARATION) (as far as a gap's middle lies from its sides), and the count must equal all the
+   followed modes: no followed mode lies near ω, and a mode missing below ω is counted as in a gap.
 Where any step fails, None: the caller solves that speed the sparse way (ARPACK, with its proof
 that no mode below those asked is missing) and follows from there.
 
@@ -49,7 +56,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from .inertia import HermitianInertia
-from .modal import ARNOLDI_STEP, TOLERANCE, arnoldi_start, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
+from .modal import ARNOLDI_STEP, TOLERANCE, arnoldi_start, as_real, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
 
 # a sparse solve asks this many modes more than the count, so that some are followed beyond those asked
 GUARD = 2
@@ -58,6 +65,10 @@ CORRECTIONS = 2
 # the vibrating Ritz pairs corrected: as many as the last speed followed and this many more (module docstring;
 # measured on the rig and the 48-element rotor: 2 and 3 the same, the same fallbacks)
 CORRECTED_RITZ_EXTRA = 3
+# a corrected vector above the followed ones whose bound is within this many times the tolerance is carried into
+# the next speed's basis (not followed: neither answered nor counted), at most CARRIED of them (module docstring)
+CARRY_BOUND = 100.0
+CARRIED = 1
 # the smallest eigenvalue the corrected vectors' normalised M-Gram matrix may have (two vectors drawn to one
 # mode make it 0; measured over the benchmark's 50 speeds: 0.67 or more on the rig, 0.65 on the 48-element rotor)
 INDEPENDENCE = 0.05
@@ -108,7 +119,10 @@ class Pencil:
         return weights
 
     def products(self, x: np.ndarray, speed: float) -> np.ndarray:
-        """M x, D x, K x at the speed, stacked: (3, n, columns)."""
+        """M x, D x, K x at the speed, stacked: (3, n, columns), for real or complex x (the coefficients are real:
+        a complex block is multiplied as its real view, each column's real and imaginary parts side by side)."""
+        if np.iscomplexobj(x):
+            return self.products(as_real(x), speed).view(np.complex128)
         blocks = (self.stacked @ x).reshape(-1, self.n * x.shape[1])
         return (self._weights(speed) @ blocks).reshape(3, self.n, x.shape[1])
 
@@ -152,7 +166,7 @@ class Follower:
         mass, _, at_rest = pencil.at(0.0)
         self.mass_solve = constant_solve(mass)
         self.static_solve = constant_solve(static_stiffness(0.5 * (at_rest + at_rest.T), mass))
-        self.previous = None   # the last speed's vectors and their M products
+        self.previous = None   # the last speed's vectors and their M products, and the vectors carried with theirs
         self.sparse_solves = 0
         self.arnoldi_k = 0
 
@@ -176,18 +190,20 @@ class Follower:
             self.arnoldi_k = arnoldi_start(lam, self.pencil.n) + (ARNOLDI_STEP if first else 0)
             keep = np.flatnonzero(vibrating(lam))
             keep = keep[np.argsort(np.abs(lam[keep]))]
-            followed = lam[keep], vectors[:, keep], self.pencil.mass @ vectors[:, keep]
+            none = vectors[:, :0]
+            followed = lam[keep], vectors[:, keep], self.pencil.mass @ vectors[:, keep], none, none
         self.previous = followed[1:]
         return followed[:2]
 
 
 def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, count: int, margin: float,
                         mass_solve, static_solve, tolerance: float = TOLERANCE):
-    """(λ, x, M x) of the modes followed from ``previous`` (the last speed's x and M x, each n × T complex),
-    Im λ > 0, by |λ|: every mode up to the ``count``-th smallest |λ| plus ``margin``, and those above it that
-    pass the check, or None where the check or the count fails (module docstring). ``mass_solve`` and
-    ``static_solve``: b ↦ A⁻¹b for M and for the symmetric stiffness at rest (constant_solve)."""
-    previous, weighted = previous
+    """(λ, x, M x, c, M c) of the modes followed from ``previous`` (the last speed's x, M x, c, M c: each n × T
+    complex, c the vectors carried), Im λ > 0, by |λ|: every mode up to the ``count``-th smallest |λ| plus
+    ``margin``, and those above it that pass the check, and the vectors carried to the next speed; or None where
+    the check or the count fails (module docstring). ``mass_solve`` and ``static_solve``: b ↦ A⁻¹b for M and for
+    the symmetric stiffness at rest (constant_solve)."""
+    previous, weighted = np.hstack(previous[0::2]), np.hstack(previous[1::2])
     basis = m_orthonormal(np.hstack([previous.real, previous.imag]), pencil.mass,
                           np.hstack([weighted.real, weighted.imag]))
     n, p = basis.shape
@@ -205,19 +221,21 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     keep, coordinates = keep[:m], coordinates[:, :m]
     lam = ritz[keep]
     # the Ritz vectors and their products from the basis's, in one real product; then each correction's own
-    both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ np.hstack([coordinates.real, coordinates.imag])
-    x, mx, dx, kx = (both[:, :m] + 1j * both[:, m:]).reshape(4, n, m)
+    both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ as_real(coordinates)
+    x, mx, dx, kx = both.view(np.complex128).reshape(4, n, m)
     for _ in range(CORRECTIONS):
         x = x - _solve(static_solve, lam**2 * mx + lam * dx + kx)
-        products = pencil.products(np.hstack([x.real, x.imag]), speed)
-        mx, dx, kx = products[..., :m] + 1j * products[..., m:]
+        mx, dx, kx = pencil.products(x, speed)
     lam, rho = energy_quotient(lam, x, mx, dx, kx, mass_solve)
     rest = np.ones(len(ritz), dtype=bool)
     rest[keep] = False
     others = np.concatenate([lam, np.conj(lam), ritz[rest]])
-    passing = gap_bound(lam, rho, others) <= tolerance * np.abs(lam)
+    bound = gap_bound(lam, rho, others) / (tolerance * np.abs(lam))
+    passing = bound <= 1.0
     # the passing ones from the lowest up, below a corrected one that fails (module docstring)
     followed = int(np.argmin(passing)) if not passing.all() else len(lam) - uncorrected
+    carried = followed + np.flatnonzero(bound[followed:] <= CARRY_BOUND)[:CARRIED]
+    carried = x[:, carried], mx[:, carried]
     order = np.argsort(np.abs(lam[:followed]))
     lam, x, mx = lam[:followed][order], x[:, :followed][:, order], mx[:, :followed][:, order]
     if followed < count + 1 or not _independent(x, mx):
@@ -225,13 +243,16 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     frequency = np.abs(lam)
     asked = int(np.sum(frequency <= frequency[count - 1] + margin))
     ratios = frequency[asked:] / frequency[asked - 1:-1]
-    if not len(ratios) or ratios.max() < 1.0 + SEPARATION:
-        return None
-    below = asked + int(np.argmax(ratios))     # the widest gap above the modes asked
-    omega = np.sqrt(frequency[below - 1] * frequency[below])
+    if len(ratios) and ratios.max() >= 1.0 + SEPARATION:
+        below = asked + int(np.argmax(ratios))     # the widest gap above the modes asked
+        omega = np.sqrt(frequency[below - 1] * frequency[below])
+    else:
+        # no such gap: above every followed mode and above those asked, as far as a gap's middle from its sides
+        below = len(frequency)
+        omega = max(frequency[-1], frequency[count - 1] + margin) * np.sqrt(1.0 + SEPARATION)
     if not count_agrees(pencil, speed, omega, below):
         return None
-    return lam, x, mx
+    return (lam, x, mx) + carried
 
 
 def _ritz_pairs(state: np.ndarray, p: int):
@@ -273,9 +294,8 @@ def constant_solve(matrix):
 
 
 def _solve(solve, b: np.ndarray) -> np.ndarray:
-    """A real solve (constant_solve) applied to complex right-hand sides."""
-    both = solve(np.hstack([b.real, b.imag]))
-    return both[:, :b.shape[1]] + 1j * both[:, b.shape[1]:]
+    """A real solve (constant_solve) applied to complex right-hand sides, as their real view (as_real)."""
+    return np.ascontiguousarray(solve(as_real(b))).view(np.complex128)
 
 
 def energy_quotient(lam, x, mx, dx, kx, mass_solve):

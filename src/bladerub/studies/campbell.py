@@ -21,7 +21,7 @@ from ..model.assembly import RotorModel, undamped_frequencies
 from ..model.system import System
 from ..units import RPM
 from ..solvers.floquet import rotating_frame_matrices
-from ..solvers.modal import ModalBasis, modal_basis, modal_loads
+from ..solvers.modal import ModalBasis, modal_basis, modal_loads, real_times
 from .campbell_modes import SpeedPolynomial, diagram_modes, speed_polynomial
 from .mode_content import lateral_pairs
 from .modes import at_speed, mode_table, stability_onset
@@ -197,9 +197,13 @@ def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = Fa
     """
     # M φ and φᴴMφ of each speed's modes made once, though each mode is compared twice (with the speed
     # before and the one after)
+    # (in one product for all speeds, as a real one: modal.real_times)
     sizes = [s.shape[1] for s in shapes]
-    weighted = [mass @ s for s in shapes]
-    norms = [np.real(np.sum(np.conj(s) * w, axis=0)) for s, w in zip(shapes, weighted)]
+    cuts = np.cumsum(sizes)[:-1]
+    every = np.hstack(shapes)
+    weighted_every = real_times(mass, every)
+    weighted = np.split(weighted_every, cuts, axis=1)
+    norms = np.split(np.real(np.sum(np.conj(every) * weighted_every, axis=0)), cuts)
     branch_of = [np.arange(sizes[0])]
     last_shape = {b: (shapes[0][:, k], norms[0][k]) for k, b in enumerate(branch_of[0])}
     next_branch = len(branch_of[0])

@@ -80,8 +80,8 @@ def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | N
     s = top_speed if top_speed > 0 else 1.0
     pairs = lateral_pairs(model)
     harmonics = {v: model.equation_harmonics(v)[:3] for v in (0.0, s, -s)}
-    # the three speeds checked in one pass (their harmonics stacked)
-    if rotating_frame_variation(*(np.concatenate(h) for h in zip(*harmonics.values())), s, pairs) > ROTATING_FRAME_TOLERANCE:
+    # the three speeds checked in one pass
+    if rotating_frame_variation(*zip(*harmonics.values()), s, pairs) > ROTATING_FRAME_TOLERANCE:
         return None
     turned = {v: rotating_frame_matrices(*h, v, pairs, 0.0) for v, h in harmonics.items()}
     (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = turned[0.0], turned[s], turned[-s]

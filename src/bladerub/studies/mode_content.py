@@ -35,7 +35,7 @@ from ..model.assembly import RotorModel, undamped_frequencies
 from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, basis_at, floquet_modes, harmonic_content,
                                rotating_frame_modes, rotating_frame_variation, state_basis, times_transpose, to_rotating_frame,
                                vibrating_modes)
-from ..solvers.modal import quadratic_eigenproblem
+from ..solvers.modal import quadratic_eigenproblem, real_times
 
 METHODS = ("auto", "rotating-frame", "floquet", "frozen")
 STATIONARY_SHARE = 0.05
@@ -220,7 +220,7 @@ class HarmonicWeight:
         """(3, m): the energies of c₋₁, c₀, c₁ for each column φ."""
         out = np.empty((3, vectors.shape[1]))
         single = vectors[self.single]
-        out[1] = np.real(np.einsum("ij,ij->j", np.conj(single), self.outside @ single))
+        out[1] = np.real(np.einsum("ij,ij->j", np.conj(single), real_times(self.outside, single)))
         a, b = vectors[self.pairs[:, 0]], vectors[self.pairs[:, 1]]
         for h, sign, weight in ((0, -1.0, self.on_pairs[0]), (2, 1.0, self.on_pairs[1])):
             z = 0.5 * (a + sign * 1j * b)
@@ -257,7 +257,7 @@ def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarr
     Conjugating a mode (fixed_frame_exponents) changes none of these; its shape is conjugated by the caller.
     """
     pairs = lateral_pairs(model)
-    energy = np.real(np.conj(vectors) * (rotating_mass @ vectors)).T
+    energy = np.real(np.conj(vectors) * real_times(rotating_mass, vectors)).T
     on_shaft = total if shaft_mass is None else shaft_mass.energies(vectors)
     share = on_shaft.sum(axis=0) / total.sum(axis=0)
     seen = np.abs(lam[None, :] + 1j * np.array([-1, 0, 1])[:, None] * speed[None, :]) / (2 * np.pi)   # (3, m)
