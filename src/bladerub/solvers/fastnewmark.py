@@ -156,13 +156,28 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     """
     dofs = contact[0]
     in_contact = touching
-    use_newton = False
-    if touching:
-        solve_on_contact(g, x_g, solver, work, contact, contact_work)
-        stats[CONTACT_SOLVES] += 1
-        for c in dofs:
-            a[c] = x_base[c] + x_g[c]
-    for _it in range(max_iter):
+    use_newton, change = False, 0.0
+    # each pass corrects a by the last iterate's force (on entry, the one that ``touching`` found), then takes the
+    # force at the new iterate: one call site of the inlined restricted solve (with two, compiling the loop on a
+    # first simulate took 101 s against 72)
+    for it in range(max_iter + 1):
+        if touching:
+            solve_on_contact(g, x_g, solver, work, contact, contact_work)
+            stats[CONTACT_SOLVES] += 1
+        elif it > 0:
+            for c in dofs:
+                x_g[c] = 0.0
+        if it > 0 and (use_newton or change > contraction * last_change):
+            _newton_iterate(a, x_base, x_g, dofs, True, not use_newton, theta, omega, q, geometry, diagnostics, c_q,
+                            solver, work, contact, contact_work, newton, stats)
+            use_newton = True
+        elif touching or it > 0:
+            for c in dofs:
+                a[c] = x_base[c] + x_g[c]
+        if it > 0:
+            last_change = change
+        if it == max_iter:
+            break
         for c in dofs:
             q[c] = q_pred[c] + c_q * a[c]
         touching = _rub_counted(theta, omega, q, geometry, g_new, diagnostics, n_blades, stats)
@@ -180,20 +195,6 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
                 for c in dofs:
                     a[c] = x_base[c]
             return True, in_contact
-        if touching:
-            solve_on_contact(g, x_g, solver, work, contact, contact_work)
-            stats[CONTACT_SOLVES] += 1
-        else:
-            for c in dofs:
-                x_g[c] = 0.0
-        if use_newton or change > contraction * last_change:
-            _newton_iterate(a, x_base, x_g, dofs, True, not use_newton, theta, omega, q, geometry, diagnostics, c_q,
-                            solver, work, contact, contact_work, newton, stats)
-            use_newton = True
-        else:
-            for c in dofs:
-                a[c] = x_base[c] + x_g[c]
-        last_change = change
     return False, in_contact
 
 
