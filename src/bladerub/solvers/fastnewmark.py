@@ -143,7 +143,7 @@ def _newton_iterate(a, x_base, x_g, rows, restricted, first, theta, omega, q, ge
     stats[NEWTON_ITERATIONS] += 1
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnostics, geometry, n_blades, solver, work,
                      contact, contact_work, c_q, tol, max_iter, touching, stats, newton, contraction, last_change):
     """The contact force iterated at a constant speed: a = x_base + A⁻¹g, q = q_pred + c_q a, g = g(q).
@@ -272,8 +272,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     Compiled without numba's reference counting (``jit.NO_REFCOUNT``), as are the kernels it calls: they allocate
     nothing, and the caller holds every array for the call, so the counts, two atomic operations per array taken
     out of an argument tuple or sliced, per call, did nothing but cost (measured: 6.6 against 5.4–5.9 µs a step).
-    The residual's, the hub block's, the first solve's and the restricted solves' kernels are inlined here
-    (``inline="always"``): as calls, handing over their tuples of arrays cost case 4 0.3 of its 3.8 µs a step.
+    The residual's, the hub block's, the first solve's and the contact iteration's kernels are inlined here
+    (``inline="always"``): as calls, handing over their tuples of arrays cost case 4 0.4 of its 3.8 µs a step.
     """
     dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
     contraction = params[6]
