@@ -128,28 +128,28 @@ def test_without_the_count_the_mode_coming_down_is_missed(monkeypatch):
     assert np.any(np.abs(got - want) > 1e-3 * want)
 
 
-FOLLOWED = 8   # the chain's lowest modes handed to followed_eigenpairs as the last speed's
+FOLLOWED = 8   # the chain's mode whose frequency the cases below are placed by
 
 
-def chain_modes_and_count(extra_above: float | None):
-    """followed_eigenpairs from the chain's FOLLOWED lowest modes (the dense solve's, exact), with a margin that
-    asks them all (no gap above those asked among them), at rest (the extra mass's mode far above, 2400 rad/s)
-    or at the speed where that mode lies ``extra_above`` (relative) above the top followed one's undamped
-    frequency (√eig(K, M)); and the undamped frequencies there."""
+def chain_modes_and_count(followed: int, asked_top: float, extra_at: float | None):
+    """followed_eigenpairs from the chain's ``followed`` lowest modes (the dense solve's, exact), asking every
+    mode up to ``asked_top`` times the FOLLOWED-th one's |λ| (through the margin), at rest (the extra mass's
+    mode far above, 2400 rad/s) or at the speed where that mode's undamped frequency (√eig(K, M)) is
+    ``extra_at`` times the FOLLOWED-th chain mode's; and the followed |λ| and the undamped frequencies there."""
     mass, damping, stiffness = crossing_system()
     pencil = Pencil(mass, damping, stiffness)
     chain = 2.0 * np.sqrt(K_CHAIN / M_CHAIN) * np.sin(np.arange(1, N_CHAIN + 1) * np.pi / (2 * (N_CHAIN + 1)))
     speed = 0.0
-    if extra_above is not None:
-        target = (1.0 + extra_above) * chain[FOLLOWED - 1]
+    if extra_at is not None:
+        target = extra_at * chain[FOLLOWED - 1]
         speed = TOP_SPEED * np.sqrt((OMEGA_REST**2 - target**2) / (OMEGA_REST**2 - OMEGA_TOP**2))
     m, d, k = (a.toarray() for a in pencil.at(speed))
     lam, vectors = scipy.linalg.eig(state_matrix(m, d, k))
     keep = np.flatnonzero(vibrating(lam) & (np.abs(vectors[N_CHAIN]) < 1e-9 * np.abs(vectors).max(axis=0)))
-    keep = keep[np.argsort(np.abs(lam[keep]))][:FOLLOWED]
+    keep = keep[np.argsort(np.abs(lam[keep]))][:followed]
     x = vectors[:N_CHAIN + 1, keep]
     frequency = np.abs(lam[keep])
-    margin = 1.001 * frequency[-1] - frequency[COUNT - 1]    # every followed mode asked, the top one just
+    margin = asked_top * frequency[FOLLOWED - 1] - frequency[COUNT - 1]
     follower = Follower(pencil, COUNT, 0.0)
     previous = (x, mass @ x, x[:, :0], x[:, :0])
     found = tracking.followed_eigenpairs(pencil, speed, previous, COUNT, margin, follower.mass_solve,
@@ -158,17 +158,33 @@ def chain_modes_and_count(extra_above: float | None):
 
 
 def test_where_the_followed_modes_leave_no_gap_the_count_above_them_all_finds_a_mode_missing_there():
-    """With no gap of SEPARATION above the modes asked among the followed ones, the count is taken above
-    them all: with the extra mass's mode far above, all the followed modes are answered (the dense solve's
-    frequencies to 1e-9); with that mode 0.5 % above the top followed one (in no basis: it is coupled to none of
-    them, and it lies above every mode asked), the count finds one mode more than the followed ones, and the
-    speed goes to the sparse solve."""
-    found, frequency, undamped = chain_modes_and_count(None)
+    """Every followed mode asked (no gap above those asked among them): the count is taken above them all.
+    With the extra mass's mode far above, all the followed modes are answered (the dense solve's frequencies
+    to 1e-9); with that mode 0.5 % above the top followed one (in no basis: it is coupled to none of them),
+    the count finds one mode more than the followed ones, and the speed goes to the sparse solve."""
+    found, frequency, undamped = chain_modes_and_count(FOLLOWED, 1.001, None)
     assert found is not None and len(found[0]) == FOLLOWED
     assert np.allclose(np.sort(np.abs(found[0])), frequency, rtol=1e-9, atol=0)
     assert undamped[FOLLOWED] > (1.0 + tracking.SEPARATION) * frequency[-1]   # nothing near the count's ω
-    found, frequency, undamped = chain_modes_and_count(0.005)
+    found, frequency, undamped = chain_modes_and_count(FOLLOWED, 1.001, 1.005)
     assert frequency[-1] < undamped[FOLLOWED] < frequency[-1] * np.sqrt(1.0 + tracking.SEPARATION)
+    assert found is None
+
+
+def test_the_count_lies_above_every_mode_asked_not_only_in_a_gap_above_the_followed_ones_asked():
+    """The chain's FOLLOWED + 1 lowest modes followed, those up to 1.08 times the FOLLOWED-th |λ| asked: the
+    gap between the FOLLOWED-th and the next chain mode (12 % wide) has its middle below that |λ|, so that a
+    count there would miss the extra mass's mode at 1.07 times it (asked, in no basis); the count is taken
+    above, finds it and sends the speed to the sparse solve. With that mode far above, every followed mode is
+    answered."""
+    found, frequency, undamped = chain_modes_and_count(FOLLOWED + 1, 1.08, None)
+    assert found is not None and len(found[0]) == FOLLOWED + 1
+    assert np.allclose(np.sort(np.abs(found[0])), frequency, rtol=1e-9, atol=0)
+    found, frequency, undamped = chain_modes_and_count(FOLLOWED + 1, 1.08, 1.07)
+    gap_middle = np.sqrt(frequency[FOLLOWED - 1] * frequency[FOLLOWED])
+    extra = undamped[FOLLOWED]   # the extra mass's, between the chain's FOLLOWED-th and the next
+    assert frequency[FOLLOWED] / frequency[FOLLOWED - 1] > 1.0 + tracking.SEPARATION
+    assert gap_middle < extra < 1.08 * frequency[FOLLOWED - 1]
     assert found is None
 
 

@@ -28,12 +28,14 @@ the vectors it carried (step 3), M-orthonormalised (m ≤ 2T real vectors, T cou
    Q(iω) = K_s − ω²M + iωG (K_s, G: the symmetric part of K and the skew part of D, the undamped
    gyroscopic system) is the number of its eigenfrequencies below ω where K_s > 0 (Duffin's
    minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (SuperLU with diagonal
-   pivots in a minimum-degree order made once: inertia.py) at an ω in a gap of at least SEPARATION above the modes asked,
-   it must equal the number of followed modes below ω, or a mode is missing: one entering from
-   above between the speeds, or one that the basis never held. Where the followed modes leave no such
-   gap (the margin has reached the top ones), ω lies above them all and above the modes asked, by
-   √(1 + SEPARATION) (as far as a gap's middle lies from its sides), and the count must equal all the
-   followed modes: no followed mode lies near ω, and a mode missing below ω is counted as in a gap.
+   pivots in a minimum-degree order made once: inertia.py) at an ω in the widest gap of at least SEPARATION
+   between followed modes above the modes asked, its middle (the geometric mean of its sides) √(1 +
+   SEPARATION) or more above the highest |λ| asked, so that a mode missing among those asked is below ω
+   as surely as the followed ones on either side are on their sides; it must equal the number of
+   followed modes below ω, or a mode is missing: one entering from above between the speeds, or one that
+   the basis never held. Where the followed modes leave no such gap (the margin has reached the top
+   ones), ω lies √(1 + SEPARATION) above the larger of the top followed |λ| and the highest |λ| asked, and
+   the count must equal all the followed modes.
 Where any step fails, None: the caller solves that speed the sparse way (ARPACK, with its proof
 that no mode below those asked is missing) and follows from there.
 
@@ -241,15 +243,18 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     if followed < count + 1 or not _independent(x, mx):
         return None
     frequency = np.abs(lam)
-    asked = int(np.sum(frequency <= frequency[count - 1] + margin))
+    top = frequency[count - 1] + margin   # the highest |λ| asked
+    asked = int(np.sum(frequency <= top))
+    # the widest gap between followed modes above those asked whose middle lies as far above the highest |λ|
+    # asked as from the gap's sides; where there is none, above every followed mode and that |λ| (docstring)
     ratios = frequency[asked:] / frequency[asked - 1:-1]
-    if len(ratios) and ratios.max() >= 1.0 + SEPARATION:
-        below = asked + int(np.argmax(ratios))     # the widest gap above the modes asked
-        omega = np.sqrt(frequency[below - 1] * frequency[below])
+    middles = np.sqrt(frequency[asked:] * frequency[asked - 1:-1])
+    usable = (ratios >= 1.0 + SEPARATION) & (middles >= top * np.sqrt(1.0 + SEPARATION))
+    if usable.any():
+        gap = int(np.argmax(np.where(usable, ratios, 0.0)))
+        below, omega = asked + gap, middles[gap]
     else:
-        # no such gap: above every followed mode and above those asked, as far as a gap's middle from its sides
-        below = len(frequency)
-        omega = max(frequency[-1], frequency[count - 1] + margin) * np.sqrt(1.0 + SEPARATION)
+        below, omega = len(frequency), max(frequency[-1], top) * np.sqrt(1.0 + SEPARATION)
     if not count_agrees(pencil, speed, omega, below):
         return None
     return (lam, x, mx) + carried
