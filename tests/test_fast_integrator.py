@@ -140,17 +140,42 @@ def test_banded_core_solve_equals_a_dense_solve(seed):
     assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-10, atol=1e-12)
 
 
-def shaft_like_matrix(rng, hubs):
-    """A harmonic series whose core is a shaft's: 32 nodes of six DOFs, the lateral four coupled to the neighbouring
-    nodes' (a band of 7 in their own order), axial and torsional each to the neighbours' (tridiagonal), the
-    last torsional DOF on its own."""
-    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=192, hubs=hubs, leaf_sizes=((4, 5), (3,)))
-    node, kind = np.arange(192) // 6, np.arange(192) % 6
-    part = np.select([kind < 4, kind == 4], [0, 1], 2)      # 128 lateral, 32 axial, 32 torsional DOFs
-    core = np.arange(192)
+def shaft_like_matrix(rng, hubs, nodes=32):
+    """A harmonic series whose core is a shaft's: ``nodes`` nodes of six DOFs, the lateral four coupled to the
+    neighbouring nodes' (a band of 7 in their own order), axial and torsional each to the neighbours' (tridiagonal),
+    the last torsional DOF on its own."""
+    n = 6 * nodes
+    a, hubs, leaves = random_multi_hub_matrix(rng, n_core=n, hubs=hubs, leaf_sizes=((4, 5), (3,)))
+    node, kind = np.arange(n) // 6, np.arange(n) % 6
+    part = np.select([kind < 4, kind == 4], [0, 1], 2)      # 4 nodes lateral, nodes axial, nodes torsional DOFs
+    core = np.arange(n)
     a[0][np.ix_(core, core)] *= (part[:, None] == part[None, :]) & (np.abs(np.subtract.outer(node, node)) <= 1)
-    a[0, 191, :191] = a[0, :191, 191] = 0.0
+    a[0, n - 1, :n - 1] = a[0, :n - 1, n - 1] = 0.0
     return a, hubs, leaves
+
+
+def test_long_tridiagonal_core_blocks_are_eliminated_row_by_row_like_a_dense_solve():
+    # 40 nodes: the axial and torsional blocks (40 and 39 DOFs, band 1) are past DENSE_UP_TO, and eliminated row
+    # by row; the lateral one block tridiagonal
+    rng = np.random.default_rng(520)
+    a, hubs, leaves = shaft_like_matrix(rng, hubs=((6, 7, 8), (36, 37)), nodes=40)
+    solver = hub_leaf_solver(a, hubs, leaves)
+    widths, sizes = solver.base_band[5], np.diff(solver.base_band[6])
+    assert list(sizes) == [160, 40, 39, 1]
+    assert [list(w) for w in widths] == [[-2, -2], [-3, -3], [-3, -3], [-1, -1]]
+    assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-10, atol=1e-12)
+
+
+def test_row_by_row_elimination_gives_way_where_a_pivot_vanishes():
+    # the axial block's first diagonal entry zero: eliminating without pivoting cannot start; the block is solved
+    # another way (block tridiagonal, whose first 8 x 8 block is regular, or as a band) and still like a dense solve
+    rng = np.random.default_rng(530)
+    a, hubs, leaves = shaft_like_matrix(rng, hubs=((6, 7, 8), (36, 37)), nodes=40)
+    a[0, 4, 4] = 0.0
+    solver = hub_leaf_solver(a, hubs, leaves)
+    widths = solver.base_band[5]
+    assert widths[1, 0] != -3
+    assert_solves_like_dense(solver, a, rng, n_angles=3, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("seed", range(3))

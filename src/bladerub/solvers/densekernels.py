@@ -59,6 +59,8 @@ def dense_matvec(matrix, x, y, rows: int, cols: int) -> None:
 # that size, see tridiagonal_solve): measured on a 164-DOF block of bands 7 and 11 (the 40-element
 # shaft's lateral DOFs), 0.8 µs against the band's 2.8; on 44 DOFs, 0.20 against the inverse's 0.20; on the
 # 40-element shaft's axial and torsional blocks (41 and 40 DOFs, bands 1), 0.42 and 0.40 against 0.54 and 0.51.
+# A longer block of band 1 (a shaft's axial or torsional DOFs) is eliminated row by row without pivoting
+# (scalar_tridiagonal_solve): those two blocks together 0.21 µs.
 DENSE_BELOW_BAND = 4
 DENSE_UP_TO = 32
 TRIDIAGONAL = 8      # tridiagonal_solve keeps a block's rows in eight sums
@@ -92,35 +94,44 @@ def band_lu(matrix: np.ndarray, blocks: np.ndarray | None = None) -> tuple:
     ``upper[j, -u_b:]`` column j's entries of U above it (rows j−u_b …, u_b the band of U, which pivoting may
     widen from the matrix's own; it is cut to what the factors fill), each row contiguous for
     :func:`core_solve`; ``widths[b]`` = (k_b, u_b), (−1, −1) for an inverted block, (−2, −2) for a block
-    tridiagonal one; pivots are global indices.
+    tridiagonal one, (−3, −3) for a tridiagonal one eliminated row by row (see :func:`scalar_tridiagonal`:
+    ``lower[i, 0]``, ``upper[i, −1]`` and ``inverse diagonal[i]`` hold its factors); pivots are global indices.
     """
     n = matrix.shape[0]
     blocks = np.array([0, n], dtype=np.int64) if blocks is None else np.asarray(blocks, dtype=np.int64)
     spans = list(zip(blocks[:-1], blocks[1:]))
-    factors, widths, tridiagonal = [], np.zeros((len(spans), 2), dtype=np.int64), []
+    factors, widths, tridiagonal, scalar = [], np.zeros((len(spans), 2), dtype=np.int64), [], []
     for b, (lo, hi) in enumerate(spans):
         block = matrix[lo:hi, lo:hi]
         factors.append(_band_factors(block))
         kl, u = factors[-1][0].shape[1], factors[-1][1].shape[1]
         tridiagonal.append(None)
+        scalar.append(None)
         if hi - lo <= max(DENSE_UP_TO, DENSE_BELOW_BAND * (kl + u + 1)):
             widths[b] = (-1, -1)
             continue
         widths[b] = (kl, u)
         rows, cols = np.nonzero(block)
+        if np.abs(rows - cols).max(initial=0) <= 1:
+            scalar[-1] = scalar_tridiagonal(block, factors[-1])
+            if scalar[-1] is not None:
+                widths[b] = (-3, -3)
+                continue
         if np.abs(rows - cols).max(initial=0) <= TRIDIAGONAL:
             tridiagonal[-1] = block_tridiagonal(block, factors[-1])
             if tridiagonal[-1] is not None:
                 widths[b] = (-2, -2)
-    kl = max([w[0] for w in widths] + [0])
-    u = max([w[1] for w in widths] + [0])
+    kl = max([w[0] for w in widths] + [1 if any(t is not None for t in scalar) else 0])
+    u = max([w[1] for w in widths] + [1 if any(t is not None for t in scalar) else 0])
     dense = max([hi - lo for (lo, hi), w in zip(spans, widths) if w[0] == -1] + [0])
     lower, upper, inverse_rows = np.zeros((n, kl)), np.zeros((n, u)), np.zeros((n, dense))
     inverse_diagonal, pivots = np.ones(n), np.arange(n, dtype=np.int64)
     first_block = np.zeros(len(spans), dtype=np.int64)
     for b, ((lo, hi), w, (low, up, diagonal, piv)) in enumerate(zip(spans, widths, factors)):
         first_block[b] = sum(t[0].shape[0] for t in tridiagonal[:b] if t is not None)
-        if w[0] == -1:
+        if w[0] == -3:
+            lower[lo:hi, 0], upper[lo:hi, u - 1], inverse_diagonal[lo:hi] = scalar[b]
+        elif w[0] == -1:
             inverse_rows[lo:hi, :hi - lo] = np.linalg.inv(matrix[lo:hi, lo:hi])
         elif w[0] >= 0:
             lower[lo:hi, :w[0]], upper[lo:hi, u - w[1]:] = low, up
@@ -157,17 +168,45 @@ def block_tridiagonal(matrix: np.ndarray, band_factors: tuple) -> tuple | None:
     except np.linalg.LinAlgError:
         return None
     lower, upper, diagonal, pivots = band_factors
+    candidate = (lower, upper, diagonal, pivots, np.zeros((n, 0)), np.array([[-2, -2]]), np.array([0, n]), g, f, h,
+                 np.zeros(1, dtype=np.int64))
+    return (g, f, h) if _solves_like_band(candidate, band_factors) else None
+
+
+def scalar_tridiagonal(matrix: np.ndarray, band_factors: tuple) -> tuple | None:
+    """A tridiagonal matrix eliminated row by row without pivoting: (A[i, i−1], A[i, i+1] / m_i, 1 / m_i) for each
+    row i, m_i = A[i, i] − A[i, i−1] A[i−1, i] / m_{i−1}. None where that loses accuracy against the band LU
+    (``band_factors``, with partial pivoting), as for :func:`block_tridiagonal`."""
+    n = matrix.shape[0]
+    below, above, inverse = np.zeros(n), np.zeros(n), np.zeros(n)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for i in range(n):
+            below[i] = matrix[i, i - 1] if i > 0 else 0.0
+            inverse[i] = 1.0 / (matrix[i, i] - below[i] * (above[i - 1] if i > 0 else 0.0))
+            above[i] = matrix[i, i + 1] * inverse[i] if i < n - 1 else 0.0
+    if not (np.all(np.isfinite(inverse)) and np.all(np.isfinite(above))):
+        return None
+    empty = np.zeros((0, TRIDIAGONAL, TRIDIAGONAL))
+    candidate = (below[:, None], above[:, None], inverse, np.arange(n, dtype=np.int64), np.zeros((n, 0)),
+                 np.array([[-3, -3]]), np.array([0, n]), empty, empty, empty, np.zeros(1, dtype=np.int64))
+    return (below, above, inverse) if _solves_like_band(candidate, band_factors) else None
+
+
+def _solves_like_band(candidate: tuple, band_factors: tuple) -> bool:
+    """Whether a one-block :func:`band_lu` tuple solves two random right-hand sides as the band LU with partial
+    pivoting does (``band_factors``), to 1e-11 of their size."""
+    lower, upper, diagonal, pivots = band_factors
+    n = diagonal.size
+    empty = np.zeros((0, TRIDIAGONAL, TRIDIAGONAL))
     band = (lower, upper, diagonal, pivots, np.zeros((n, 0)), np.array([[lower.shape[1], upper.shape[1]]]),
-            np.array([0, n]), g, f, h, np.zeros(1, dtype=np.int64))
-    tridiagonal = band[:5] + (np.array([[-2, -2]]),) + band[6:]
-    rhs = np.random.default_rng(0).standard_normal((2, n))
-    for r in rhs:
-        x_band, x_tri = np.zeros(n), np.zeros(n)
+            np.array([0, n]), empty, empty, empty, np.zeros(1, dtype=np.int64))
+    for r in np.random.default_rng(0).standard_normal((2, n)):
+        x_band, x_other = np.zeros(n), np.zeros(n)
         core_solve(band, r, x_band)
-        core_solve(tridiagonal, r, x_tri)
-        if not np.abs(x_tri - x_band).max() <= 1e-11 * np.abs(x_band).max():
-            return None
-    return g, f, h
+        core_solve(candidate, r, x_other)
+        if not np.abs(x_other - x_band).max() <= 1e-11 * np.abs(x_band).max():
+            return False
+    return True
 
 
 def _band_factors(matrix: np.ndarray) -> tuple:
@@ -207,6 +246,9 @@ def core_solve(band: tuple, r: np.ndarray, x: np.ndarray) -> None:
         if kl == -2:
             tridiagonal_solve(g, f, h, first_block[b], lo, hi, r, x)
             continue
+        if kl == -3:
+            scalar_tridiagonal_solve(lower, upper, inverse_diagonal, lo, hi, r, x)
+            continue
         for i in range(lo, hi):
             x[i] = r[i]
         for j in range(lo, hi):
@@ -223,6 +265,21 @@ def core_solve(band: tuple, r: np.ndarray, x: np.ndarray) -> None:
             xj, column, above = x[j], upper[j, u_all - m:], x[j - m:j]
             for k in range(m):
                 above[k] -= column[k] * xj
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def scalar_tridiagonal_solve(lower, upper, inverse_diagonal, lo, hi, r, x):
+    """x[lo:hi] = A⁻¹ r[lo:hi] for the factors of :func:`scalar_tridiagonal` (in column 0 of ``lower``, the last of
+    ``upper``): y_i = (r_i − A[i, i−1] y_{i−1}) / m_i forward, x_i = y_i − (A[i, i+1] / m_i) x_{i+1} back."""
+    last = upper.shape[1] - 1
+    y = r[lo] * inverse_diagonal[lo]
+    x[lo] = y
+    for i in range(lo + 1, hi):
+        y = (r[i] - lower[i, 0] * y) * inverse_diagonal[i]
+        x[i] = y
+    for i in range(hi - 2, lo - 1, -1):
+        y = x[i] - upper[i, last] * y
+        x[i] = y
 
 
 @njit(cache=True, fastmath=FAST, inline="always")

@@ -165,6 +165,8 @@ def condensed_solve_cost(solver, core_fused: bool = False) -> Cost:
             blocks_of_8 = np.ceil(size / 8.0)
             cost += Cost.of(2.0 * 8.0 * (size + 8.0 * (blocks_of_8 - 1) + size - 8.0),
                             8.0 * 8.0 * (size + 16.0 * (blocks_of_8 - 1)), 8)
+        if kl == -3:    # tridiagonal, row by row: three flops a row forward, two back, each waiting for the last
+            cost += Cost.of(5.0 * size, 24.0 * size, 1)
         if kl >= 0:     # a band: the forward and the back substitution
             cost += Cost.of(2.0 * size * kl, 8.0 * size * kl, max(kl, 1)) + Cost.of(2.0 * size * ku + size,
                                                                                     8.0 * size * (ku + 1), max(ku, 1))
