@@ -213,18 +213,7 @@ def test_settled_solve_on_a_core_of_uncoupled_parts_equals_a_dense_solve():
     a[0][np.ix_(core, core)] *= part[:15, None] == part[None, :15]
     solver = hub_leaf_solver(a, hubs, leaves)
     assert list(np.diff(solver.base_band[6])) == [5, 5, 5]
-    dofs = np.array([2, 3, 5, leaves[0][1][0], leaves[0][1][3]])
-    contact = contact_set(solver, dofs)
-    work, contact_work, basis = workspace(solver), contact_workspace(contact), np.zeros(5)
-    for theta in rng.uniform(0, 2 * np.pi, 3):
-        harmonic_basis_into(theta, basis)
-        factor_at(basis, solver.arrays(), work)
-        rhs = np.zeros(a.shape[1])
-        rhs[dofs] = rng.standard_normal(dofs.size)
-        x = np.full(a.shape[1], np.nan)
-        solve_settled(rhs, x, solver.arrays(), work, contact.arrays(), contact_work)
-        dense = np.linalg.solve(np.tensordot(basis, a, 1), rhs)
-        np.testing.assert_allclose(x, dense, rtol=1e-11, atol=1e-13 * np.abs(dense).max())
+    assert_contact_solves_like_dense(solver, a, np.array([2, 3, 5, leaves[0][1][0], leaves[0][1][3]]), rng)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -252,22 +241,27 @@ def test_solve_restricted_to_contact_dofs_equals_a_dense_solve_there(seed):
     a, hubs, leaves = random_multi_hub_matrix(rng)
     solver = hub_leaf_solver(a, hubs, leaves)
     dofs = np.array([1, 3, 5, leaves[0][1][0], leaves[0][1][2], leaves[1][0][1]])
-    contact = contact_set(solver, dofs)
+    contact = assert_contact_solves_like_dense(solver, a, dofs, rng)
     assert list(contact.leaves) == [1, 2] and list(contact.leaf_hub_group) == [0, 1] and list(contact.leaf_counts) == [2, 1]
+
+
+def assert_contact_solves_like_dense(solver, a, dofs, rng):
+    """Right-hand sides on ``dofs`` at three angles: the restricted solve equals numpy's dense solve there, the settled
+    force's solve (from base⁻¹'s columns) on every DOF; returns the contact set."""
+    contact = contact_set(solver, dofs)
     work, contact_work, basis = workspace(solver), contact_workspace(contact), np.zeros(5)
     for theta in rng.uniform(0, 2 * np.pi, 3):
         harmonic_basis_into(theta, basis)
         factor_at(basis, solver.arrays(), work)
         rhs = np.zeros(a.shape[1])
         rhs[dofs] = rng.standard_normal(dofs.size)
-        x = np.full(a.shape[1], np.nan)
-        solve_on_contact(rhs, x, solver.arrays(), work, contact.arrays(), contact_work)
         dense = np.linalg.solve(np.tensordot(basis, a, 1), rhs)
+        x, everywhere = np.full(a.shape[1], np.nan), np.full(a.shape[1], np.nan)
+        solve_on_contact(rhs, x, solver.arrays(), work, contact.arrays(), contact_work)
         np.testing.assert_allclose(x[dofs], dense[dofs], rtol=1e-11, atol=1e-13 * np.abs(dense).max())
-        # the settled force's solve: the same right-hand side, the solution on every DOF from base⁻¹'s columns
-        everywhere = np.full(a.shape[1], np.nan)
         solve_settled(rhs, everywhere, solver.arrays(), work, contact.arrays(), contact_work)
         np.testing.assert_allclose(everywhere, dense, rtol=1e-11, atol=1e-13 * np.abs(dense).max())
+    return contact
 
 
 def test_a_leaf_on_another_hub_or_terms_between_hubs_break_the_structure():
