@@ -13,14 +13,16 @@ References, none produced by the code under test:
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from bladerub.model.assembly import build_model
 from bladerub.model.system import load_system
-from bladerub.solvers.floquet import (floquet_modes, growth_rate, onset_speed, state_basis,
-                                      rotating_frame_modes, rotating_frame_variation,
-                                      to_fixed_frame, vibrating_modes)
+from bladerub.solvers.floquet import (TurnedPattern, floquet_modes, growth_rate, onset_speed, state_basis,
+                                      rotating_frame_matrices, rotating_frame_modes, rotating_frame_variation,
+                                      rotating_frame_variation_entries, to_fixed_frame, vibrating_modes)
 from bladerub.studies.mode_content import lateral_pairs
 from bladerub.units import RPM
 
@@ -105,6 +107,34 @@ def test_rig_equations_are_constant_in_the_rotating_frame_and_not_in_the_fixed_o
     harmonics = rig.equation_harmonics(speed)[:3]
     assert np.abs(harmonics[0][1:]).max() > 1e-3  # the fixed-frame mass varies with θ (blade-disk coupling)
     assert rotating_frame_variation(*harmonics, speed, lateral_pairs(rig)) < 1e-14
+
+
+@pytest.mark.parametrize("kyy_over_kxx", [1.0, 0.6])
+def test_the_harmonics_on_their_entries_give_the_dense_rotating_frame_check_and_matrices(kyy_over_kxx):
+    """The sparse path (RotorModel.harmonic_entries, rotating_frame_variation_entries, TurnedPattern) against the
+    dense one on the (5, n, n) harmonics, on two stages of blades, with isotropic and anisotropic bearings
+    (where the check is far from zero)."""
+    system = load_system("two-stage")
+    system = dataclasses.replace(system, bearings=tuple(dataclasses.replace(b, kyy=kyy_over_kxx * b.kxx)
+                                                        for b in system.bearings))
+    model = build_model(system)
+    pairs, n = lateral_pairs(model), model.n_dof
+    rows, cols = model.harmonic_pattern
+    speeds = (0.0, 400.0, -250.0)
+    dense = [model.equation_harmonics(v)[:3] for v in speeds]
+    entries = [model.harmonic_entries(v)[:3] for v in speeds]
+    for d, e in zip(dense, entries):   # nothing outside the pattern, the same values on it
+        for h, values in zip(d, e):
+            outside = np.ones((n, n), bool)
+            outside[rows, cols] = False
+            assert np.abs(h[:, outside]).max(initial=0.0) == 0.0 and np.array_equal(h[:, rows, cols], values)
+    variation = rotating_frame_variation_entries(rows, cols, n, *zip(*entries), pairs)
+    assert variation == pytest.approx(rotating_frame_variation(*zip(*dense), 400.0, pairs), rel=1e-12, abs=1e-15)
+    assert (variation > 1e-5) == (kyy_over_kxx != 1.0)
+    turning = TurnedPattern(rows, cols, n, pairs)
+    for v, d, e in zip(speeds, dense, entries):
+        for got, want in zip(turning.matrices(*e, v), rotating_frame_matrices(*d, v, pairs, 0.0)):
+            assert np.abs(turning.csr(got).toarray() - want).max() <= 1e-14 * np.abs(want).max()
 
 
 @pytest.mark.parametrize("rpm", [1000.0, 3000.0, 6000.0])

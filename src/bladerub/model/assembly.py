@@ -10,6 +10,7 @@ its own coordinates, so that a time integrator can update it cheaply.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -105,27 +106,64 @@ class RotorModel:
         time-varying equations a time integration or a Floquet analysis solves.
         """
         n = self.n_dof
-        zeta, eta = self.rayleigh
-        mass_h, damping_h, stiffness_h, force_h = np.zeros((5, n, n)), np.zeros((5, n, n)), np.zeros((5, n, n)), np.zeros((5, n))
-        mass_h[CONST] = self._reduce(self.mass_const)
-        stiffness_h[CONST] = self._reduce(self.stiffness_const)
-        damping_h[CONST] = (self._reduce(self.damping_const + speed * self.gyroscopic_per_speed)
-                            + eta * self.stiffness(0.0))
+        rows, cols, _ = self._harmonic_pattern
+        *entries, force_h = self.harmonic_entries(speed, acceleration)
+        dense = []
+        for values in entries:
+            h = np.zeros((5, n, n))
+            h[:, rows, cols] = values
+            dense.append(h)
+        return (*dense, force_h)
+
+    @cached_property
+    def _harmonic_pattern(self):
+        """The entries (rows, columns, row by row) that M, D, K's harmonics can hold on the free DOFs: the
+        constant matrices' nonzeros and every body's block; and each body's (kept local DOFs, places)."""
+        n = self.n_dof
+        occupied = np.zeros((n, n), dtype=bool)
+        for a in (self.mass_const, self.stiffness_const, self.damping_const, self.gyroscopic_per_speed):
+            occupied |= self._reduce(a) != 0.0
         position = np.full(len(self.dofs_full), -1)
         position[self.free] = np.arange(n)
-        for body, idx in self.bodies:
+        blocks = []
+        for _, idx in self.bodies:
             pos = position[idx]
             keep = np.flatnonzero(pos >= 0)
-            grid, sub = np.ix_(pos[keep], pos[keep]), np.ix_(keep, keep)
+            occupied[np.ix_(pos[keep], pos[keep])] = True
+            blocks.append((keep, pos[keep]))
+        rows, cols = np.nonzero(occupied)
+        place = np.full((n, n), -1)
+        place[rows, cols] = np.arange(len(rows))
+        return rows, cols, tuple((keep, pos, place[np.ix_(pos, pos)]) for keep, pos in blocks)
+
+    @property
+    def harmonic_pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows and columns of harmonic_entries's entries (row by row)."""
+        return self._harmonic_pattern[:2]
+
+    def harmonic_entries(self, speed: float, acceleration: float = 0.0):
+        """equation_harmonics's M, D, K on their pattern's entries only ((5, entries) each, on the rows and
+        columns of ``harmonic_pattern``) and its force (5, n): a rotor's matrices are mostly zeros, and
+        dense (5, n, n) arrays cost their allocation and page faults; the same values as equation_harmonics's."""
+        rows, cols, blocks = self._harmonic_pattern
+        zeta, eta = self.rayleigh
+        fr, fc = self.free[rows], self.free[cols]
+        mass, damping, stiffness = (np.zeros((5, len(rows))) for _ in range(3))
+        force = np.zeros((5, self.n_dof))
+        mass[CONST] = self.mass_const[fr, fc]
+        stiffness[CONST] = self.stiffness_const[fr, fc]
+        damping[CONST] = (self.damping_const[fr, fc] + speed * self.gyroscopic_per_speed[fr, fc]
+                          + eta * self.stiffness(0.0)[rows, cols])
+        for (body, _), (keep, pos, places) in zip(self.bodies, blocks):
+            sub = np.ix_(range(5), keep, keep)
             mh, dh, kh, fh = (shift_harmonics(x, body.angle) for x in body.equation_harmonics(speed, acceleration))
-            every = (slice(None),)   # all five harmonics at once
-            mass_h[every + grid] += mh[every + sub]
-            damping_h[every + grid] += dh[every + sub]
-            stiffness_h[every + grid] += kh[every + sub]
-            force_h[:, pos[keep]] += fh[:, keep]
+            mass[:, places] += mh[sub]
+            damping[:, places] += dh[sub]
+            stiffness[:, places] += kh[sub]
+            force[:, pos] += fh[:, keep]
         # Rayleigh's mass-proportional part follows the blade angle with the mass
-        damping_h += zeta * mass_h
-        return mass_h, damping_h, stiffness_h, force_h
+        damping += zeta * mass
+        return mass, damping, stiffness, force
 
 
 def _dof_table(system: System) -> DofTable:

@@ -123,6 +123,55 @@ def rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed: float, pairs:
     return tuple(_times_rotation(x.T, pairs, angle, 0).T for x in (turned_m, turned_d, turned_k))
 
 
+def csr_entries(values: np.ndarray, rows: np.ndarray, cols: np.ndarray, n: int) -> scipy.sparse.csr_matrix:
+    """An n × n CSR matrix of the values on the entries (rows, cols) (duplicates summed), without its zeros."""
+    out = scipy.sparse.csr_matrix((values, (rows, cols)), shape=(n, n))
+    out.eliminate_zeros()
+    return out
+
+
+class TurnedPattern:
+    """rotating_frame_matrices at θ = 0 (where the turned coordinates are the model's) on entries: for
+    harmonics given on their entries (rows, cols) of n × n, (5, entries) each (RotorModel.harmonic_entries),
+    the turned matrices' entries (``rows``, ``cols``, row by row) and their values at a speed.
+
+    At θ = 0, R = I, and R′ and R″ act on the pairs' columns only: X R′ moves column y to x and −x to y,
+    X R″ is −X on the pairs' columns; the terms are added in the dense function's order.
+    """
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int, pairs: np.ndarray):
+        partner = np.full(n, -1)
+        partner[pairs[:, 0]], partner[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
+        sign = np.zeros(n)
+        sign[pairs[:, 0]], sign[pairs[:, 1]] = -1.0, 1.0
+        self.paired = np.flatnonzero(partner[cols] >= 0)
+        self.flip = sign[cols[self.paired]]
+        place, where = np.unique(np.concatenate([rows * n + cols, rows[self.paired] * n + partner[cols[self.paired]]]),
+                                 return_inverse=True)
+        self.rows, self.cols, self.n = place // n, place % n, n
+        self.own, self.first = where[:len(rows)], where[len(rows):]
+
+    def _spread(self, values: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(self.rows))
+        out[self.own] = values
+        return out
+
+    def matrices(self, mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, speed: float):
+        """M̃, D̃, K̃'s values on the entries at the speed, from the harmonics' (5, entries) values."""
+        at_rest = basis_at(0.0)
+        m, d, k = (at_rest @ h for h in (mass, damping, stiffness))
+        m_paired, d_paired = m[self.paired], d[self.paired]
+        turned_d, turned_k = self._spread(d), self._spread(k)
+        turned_d[self.first] += 2.0 * speed * (m_paired * self.flip)
+        turned_k[self.first] += speed * (d_paired * self.flip)
+        turned_k[self.own[self.paired]] += speed**2 * -m_paired
+        return self._spread(m), turned_d, turned_k
+
+    def csr(self, values: np.ndarray) -> scipy.sparse.csr_matrix:
+        """The n × n CSR matrix of values on the entries."""
+        return csr_entries(values, self.rows, self.cols, self.n)
+
+
 def _times_rotation(a: np.ndarray, pairs: np.ndarray, angle: float, derivative: int) -> np.ndarray:
     """a @ R(θ) or a @ the θ-derivative of R (a rotation by θ of every (x, y) pair, identity elsewhere: q = R p),
     the pairs' columns combined in place of a dense product."""
@@ -146,33 +195,51 @@ def rotating_frame_variation(mass_h, damping_h, stiffness_h, speed: float, pairs
     the harmonics only). Several speeds' harmonics, each argument a sequence of (5, n, n) arrays, give the
     worst of them, each speed's against its own largest, in one pass (not stacked: no copies of the dense arrays).
     """
-    n = (mass_h if isinstance(mass_h, np.ndarray) else mass_h[0]).shape[-1]
+    groups = []
+    for stacked in (mass_h, damping_h, stiffness_h):
+        blocks = [stacked] if isinstance(stacked, np.ndarray) else list(stacked)
+        # the pattern of all harmonics at once: one pass over an n × n map instead of nonzero on (5, n, n)
+        pattern = np.zeros(blocks[0].shape[1:], dtype=bool)
+        for block in blocks:
+            pattern |= np.any(block != 0.0, axis=0)
+        rows, cols = np.nonzero(pattern)
+        groups.append((rows, cols, [block[:, rows, cols] for block in blocks]))
+    return _variation(pattern.shape[0], groups, pairs)
+
+
+def rotating_frame_variation_entries(rows: np.ndarray, cols: np.ndarray, n: int, mass, damping, stiffness,
+                                     pairs: np.ndarray) -> float:
+    """rotating_frame_variation of harmonics given on their entries (rows, cols) of an n × n pattern: each
+    argument a sequence of (5, entries) arrays, one per speed (RotorModel.harmonic_entries)."""
+    return _variation(n, [(rows, cols, [*mass, *damping, *stiffness])], pairs)   # one pattern for all
+
+
+def _variation(n: int, groups, pairs: np.ndarray) -> float:
+    """The largest varying coefficient over the largest, for (rows, cols, [(5, entries) per speed]) groups."""
     sign = np.zeros(n, dtype=int)
     sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
     worst = 0.0
-    for stacked in (mass_h, damping_h, stiffness_h):
-        place, coefficients = _in_pair_coordinates(stacked, pairs)
+    for rows, cols, values in groups:
+        place, coefficients = _in_pair_coordinates(n, rows, cols, np.concatenate(values), pairs)
         allowed = sign[place // n] - sign[place % n]
-        for c in coefficients.reshape(-1, 5, coefficients.shape[1]):
-            exponentials = {0: c[0], 1: 0.5 * (c[1] - 1j * c[2]), -1: 0.5 * (c[1] + 1j * c[2]),
-                            2: 0.5 * (c[3] - 1j * c[4]), -2: 0.5 * (c[3] + 1j * c[4])}
-            scale = max(float(np.abs(x).max(initial=0.0)) for x in exponentials.values())
-            if scale > 0:
-                varying = max(float(np.abs(x[allowed != k]).max(initial=0.0)) for k, x in exponentials.items())
-                worst = max(worst, varying / scale)
+        c = coefficients.reshape(-1, 5, coefficients.shape[1])
+        # the exponentials' coefficients of k = 0, 1, -1, 2, -2, each speed's and matrix's against its own largest
+        size = np.abs(np.stack([c[:, 0], 0.5 * (c[:, 1] - 1j * c[:, 2]), 0.5 * (c[:, 1] + 1j * c[:, 2]),
+                                0.5 * (c[:, 3] - 1j * c[:, 4]), 0.5 * (c[:, 3] + 1j * c[:, 4])], axis=1))
+        scale = size.max(axis=(1, 2), initial=0.0)
+        varying = np.where(allowed != np.array([0, 1, -1, 2, -2])[:, None], size, 0.0).max(axis=(1, 2), initial=0.0)
+        worst = max(worst, float(np.max(varying[scale > 0] / scale[scale > 0], initial=0.0)))
     return worst
 
 
-def _in_pair_coordinates(harmonics, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tᴴ X_h T for each harmonic (an (h, n, n) array, or a sequence of them taken as stacked), T the unitary
-    change to z = (x + iy)/√2 (x's place) and z̄ (y's place).
+def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray,
+                         pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tᴴ X_h T for each harmonic X_h, given on its entries (rows, cols) of n × n as ``values`` (h, entries),
+    T the unitary change to z = (x + iy)/√2 (x's place) and z̄ (y's place).
 
-    Only the nonzero entries (a rotor's matrices are mostly zeros): returns their places
-    (row·n + column) and values (h, place). Row x goes to z and z̄ with 1/√2, row y with ±i/√2;
-    column x likewise with 1/√2 and column y with ∓i/√2.
+    Returns the places (row·n + column) and values (h, place). Row x goes to z and z̄ with 1/√2, row y
+    with ±i/√2; column x likewise with 1/√2 and column y with ∓i/√2.
     """
-    blocks = [harmonics] if isinstance(harmonics, np.ndarray) else list(harmonics)
-    n = blocks[0].shape[1]
     r = 1.0 / np.sqrt(2.0)
     partner = np.full(n, -1)
     partner[pairs[:, 0]], partner[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
@@ -184,22 +251,20 @@ def _in_pair_coordinates(harmonics, pairs: np.ndarray) -> tuple[np.ndarray, np.n
     row_c1 = np.where(is_x, r, np.where(is_y, 1j * r, 1.0))
     row_c2 = np.where(is_x, r, np.where(is_y, -1j * r, 0.0))
     col_c1, col_c2 = np.conj(row_c1), np.conj(row_c2)
-    # the pattern of all harmonics at once: one pass over an n × n map instead of nonzero on (5, n, n)
-    pattern = np.zeros((n, n), dtype=bool)
-    for block in blocks:
-        pattern |= np.any(block != 0.0, axis=0)
-    rows, cols = np.nonzero(pattern)
-    values = np.concatenate([block[:, rows, cols] for block in blocks])
-    out_place, out_value = [], []
+    out_place, out_entry, out_weight = [], [], []
     for rt, rc in ((first, row_c1), (second, row_c2)):
         for ct, cc in ((first, col_c1), (second, col_c2)):
-            ok = (rt[rows] >= 0) & (ct[cols] >= 0)
+            ok = np.flatnonzero((rt[rows] >= 0) & (ct[cols] >= 0))
             out_place.append(rt[rows[ok]] * n + ct[cols[ok]])
-            out_value.append(values[:, ok] * (rc[rows[ok]] * cc[cols[ok]]))
+            out_entry.append(ok)
+            out_weight.append(rc[rows[ok]] * cc[cols[ok]])
     place, where = np.unique(np.concatenate(out_place), return_inverse=True)
-    weights = np.concatenate(out_value, axis=1)
-    summed = np.array([np.bincount(where, w.real, len(place)) + 1j * np.bincount(where, w.imag, len(place))
-                       for w in weights])
+    entry, weight = np.concatenate(out_entry), np.concatenate(out_weight)
+    # the change as a sparse (places × entries) map, its real and imaginary parts apart (real products)
+    shape = (len(place), len(rows))
+    flat = np.ascontiguousarray(values.T)
+    summed = (scipy.sparse.csr_matrix((weight.real, (where, entry)), shape=shape) @ flat
+              + 1j * (scipy.sparse.csr_matrix((weight.imag, (where, entry)), shape=shape) @ flat)).T
     return place, summed
 
 

@@ -25,7 +25,8 @@ import numpy as np
 import scipy.sparse
 
 from ..model.assembly import RotorModel
-from ..solvers.floquet import ROTATING_FRAME_TOLERANCE, PeriodicModes, rotating_frame_matrices, rotating_frame_variation
+from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, csr_entries,
+                               TurnedPattern, rotating_frame_variation_entries)
 from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, arnoldi_start, nearest_eigenpairs, normalised, quadratic_eigenproblem
 from ..solvers.tracking import Follower, Pencil
 from .mode_content import (CONSTANT_SAMPLES, HarmonicWeight, fixed_frame_exponents, lateral_pairs,
@@ -79,19 +80,26 @@ def speed_polynomial(model: RotorModel, top_speed: float) -> SpeedPolynomial | N
         return None
     s = top_speed if top_speed > 0 else 1.0
     pairs = lateral_pairs(model)
-    harmonics = {v: model.equation_harmonics(v)[:3] for v in (0.0, s, -s)}
+    # the harmonics on their entries only (a tenth of the dense (5, n, n) arrays on the rig)
+    rows, cols = model.harmonic_pattern
+    n = model.n_dof
+    harmonics = {v: model.harmonic_entries(v)[:3] for v in (0.0, s, -s)}
+    masses, dampings, stiffnesses = zip(*harmonics.values())
+    if all(np.array_equal(m, masses[0]) for m in masses):
+        masses = masses[:1]   # M's harmonics, the same at every speed, checked once
     # the three speeds checked in one pass
-    if rotating_frame_variation(*zip(*harmonics.values()), s, pairs) > ROTATING_FRAME_TOLERANCE:
+    if rotating_frame_variation_entries(rows, cols, n, masses, dampings, stiffnesses, pairs) > ROTATING_FRAME_TOLERANCE:
         return None
-    turned = {v: rotating_frame_matrices(*h, v, pairs, 0.0) for v, h in harmonics.items()}
-    (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = turned[0.0], turned[s], turned[-s]
-    csr = scipy.sparse.csr_matrix
+    turning = TurnedPattern(rows, cols, n, pairs)
+    (m0, d0, k0), (_, d_up, k_up), (_, d_down, k_down) = (turning.matrices(*harmonics[v], v) for v in (0.0, s, -s))
+    csr = turning.csr
     poly = SpeedPolynomial(csr(m0), (csr(d0), csr((d_up - d_down) / (2 * s))),
                            (csr(k0), csr((k_up - k_down) / (2 * s)), csr((k_up + k_down - 2 * k0) / (2 * s**2))),
-                           tuple(csr(h) for h in harmonics[0.0][0]))
+                           tuple(csr_entries(h, rows, cols, n) for h in harmonics[0.0][0]))
     check = CHECK_SPEED * s
-    for got, want in zip(poly.at(check), rotating_frame_matrices(*model.equation_harmonics(check)[:3], check, pairs, 0.0)):
-        if np.abs(got.toarray() - want).max() > POLYNOMIAL_TOLERANCE * np.abs(want).max():
+    fresh = turning.matrices(*model.harmonic_entries(check)[:3], check)
+    for got, want in zip(poly.at(check), fresh):
+        if np.abs((got - csr(want)).data).max(initial=0.0) > POLYNOMIAL_TOLERANCE * np.abs(want).max():
             return None
     return poly
 
