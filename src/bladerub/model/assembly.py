@@ -136,6 +136,12 @@ class RotorModel:
         place[rows, cols] = np.arange(len(rows))
         return rows, cols, tuple((keep, pos, place[np.ix_(pos, pos)]) for keep, pos in blocks)
 
+    @cached_property
+    def _rest_stiffness_entries(self) -> np.ndarray:
+        """K at rest on the harmonics' entries (Rayleigh's stiffness-proportional damping): the same at every speed."""
+        rows, cols, _ = self._harmonic_pattern
+        return self.stiffness(0.0)[rows, cols]
+
     @property
     def harmonic_pattern(self) -> tuple[np.ndarray, np.ndarray]:
         """The rows and columns of harmonic_entries's entries (row by row)."""
@@ -153,7 +159,7 @@ class RotorModel:
         mass[CONST] = self.mass_const[fr, fc]
         stiffness[CONST] = self.stiffness_const[fr, fc]
         damping[CONST] = (self.damping_const[fr, fc] + speed * self.gyroscopic_per_speed[fr, fc]
-                          + eta * self.stiffness(0.0)[rows, cols])
+                          + eta * self._rest_stiffness_entries)
         for (body, _), (keep, pos, places) in zip(self.bodies, blocks):
             sub = np.ix_(range(5), keep, keep)
             mh, dh, kh, fh = (shift_harmonics(x, body.angle) for x in body.equation_harmonics(speed, acceleration))

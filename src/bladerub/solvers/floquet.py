@@ -218,27 +218,29 @@ def _variation(n: int, groups, pairs: np.ndarray) -> float:
     """The largest varying coefficient over the largest, for (rows, cols, [(5, entries) per speed]) groups."""
     sign = np.zeros(n, dtype=int)
     sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
+    exponents = np.array([0, 1, -1, 2, -2])[:, None]
     worst = 0.0
     for rows, cols, values in groups:
-        place, coefficients = _in_pair_coordinates(n, rows, cols, np.concatenate(values), pairs)
-        allowed = sign[place // n] - sign[place % n]
-        c = coefficients.reshape(-1, 5, coefficients.shape[1])
-        # the exponentials' coefficients of k = 0, 1, -1, 2, -2, each speed's and matrix's against its own largest
-        size = np.abs(np.stack([c[:, 0], 0.5 * (c[:, 1] - 1j * c[:, 2]), 0.5 * (c[:, 1] + 1j * c[:, 2]),
-                                0.5 * (c[:, 3] - 1j * c[:, 4]), 0.5 * (c[:, 3] + 1j * c[:, 4])], axis=1))
-        scale = size.max(axis=(1, 2), initial=0.0)
-        varying = np.where(allowed != np.array([0, 1, -1, 2, -2])[:, None], size, 0.0).max(axis=(1, 2), initial=0.0)
-        worst = max(worst, float(np.max(varying[scale > 0] / scale[scale > 0], initial=0.0)))
+        place, real_part, imaginary_part = _in_pair_coordinates(n, rows, cols, pairs)
+        varying = sign[place // n] - sign[place % n] != exponents   # (exponent, place)
+        # one speed's matrix at a time: small arrays, each against its own largest coefficient
+        for block in values:
+            flat = np.ascontiguousarray(block.T)
+            c = (real_part @ flat + 1j * (imaginary_part @ flat)).T
+            size = np.abs(np.stack([c[0], 0.5 * (c[1] - 1j * c[2]), 0.5 * (c[1] + 1j * c[2]),
+                                    0.5 * (c[3] - 1j * c[4]), 0.5 * (c[3] + 1j * c[4])]))
+            scale = float(size.max(initial=0.0))
+            if scale > 0:
+                worst = max(worst, float(size[varying].max(initial=0.0)) / scale)
     return worst
 
 
-def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray,
-                         pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tᴴ X_h T for each harmonic X_h, given on its entries (rows, cols) of n × n as ``values`` (h, entries),
-    T the unitary change to z = (x + iy)/√2 (x's place) and z̄ (y's place).
+def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, pairs: np.ndarray):
+    """Tᴴ X T for X given on its entries (rows, cols) of n × n, T the unitary change to z = (x + iy)/√2
+    (x's place) and z̄ (y's place), as a linear map of the entries' values.
 
-    Returns the places (row·n + column) and values (h, place). Row x goes to z and z̄ with 1/√2, row y
-    with ±i/√2; column x likewise with 1/√2 and column y with ∓i/√2.
+    Returns the places (row·n + column) and the map's real and imaginary parts, sparse (places × entries).
+    Row x goes to z and z̄ with 1/√2, row y with ±i/√2; column x likewise with 1/√2 and column y with ∓i/√2.
     """
     r = 1.0 / np.sqrt(2.0)
     partner = np.full(n, -1)
@@ -260,12 +262,9 @@ def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, values: np.
             out_weight.append(rc[rows[ok]] * cc[cols[ok]])
     place, where = np.unique(np.concatenate(out_place), return_inverse=True)
     entry, weight = np.concatenate(out_entry), np.concatenate(out_weight)
-    # the change as a sparse (places × entries) map, its real and imaginary parts apart (real products)
     shape = (len(place), len(rows))
-    flat = np.ascontiguousarray(values.T)
-    summed = (scipy.sparse.csr_matrix((weight.real, (where, entry)), shape=shape) @ flat
-              + 1j * (scipy.sparse.csr_matrix((weight.imag, (where, entry)), shape=shape) @ flat)).T
-    return place, summed
+    return (place, scipy.sparse.csr_matrix((weight.real, (where, entry)), shape=shape),
+            scipy.sparse.csr_matrix((weight.imag, (where, entry)), shape=shape))
 
 
 def rotating_frame_modes(mass_h, damping_h, stiffness_h, speed: float, pairs: np.ndarray,
