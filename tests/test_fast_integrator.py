@@ -249,6 +249,9 @@ def assert_contact_solves_like_dense(solver, a, dofs, rng):
     """Right-hand sides on ``dofs`` at three angles: the restricted solve equals numpy's dense solve there, the settled
     force's solve (from base⁻¹'s columns) on every DOF; returns the contact set."""
     contact = contact_set(solver, dofs)
+    # the iteration's loops over the contact DOFs go by their runs of consecutive DOFs: together, the DOFs once each
+    covered = np.concatenate([np.arange(first, last) for first, last in contact.dof_runs])
+    assert np.array_equal(covered, np.unique(dofs)) and np.all(contact.dof_runs[1:, 0] > contact.dof_runs[:-1, 1])
     work, contact_work, basis = workspace(solver), contact_workspace(contact), np.zeros(5)
     for theta in rng.uniform(0, 2 * np.pi, 3):
         harmonic_basis_into(theta, basis)

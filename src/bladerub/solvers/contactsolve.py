@@ -36,11 +36,12 @@ class ContactSet:
     core_hub_columns: np.ndarray  # (n_h + k, n_h): the rows of base⁻¹E on them
     core_columns: np.ndarray  # (n_h + k, n_c): base⁻¹'s columns of them over the whole core, each zero off its block
     column_span: np.ndarray   # int64 (n_h + k, 2): the block of the core each column lies in
+    dof_runs: np.ndarray      # int64 (n_runs, 2): dofs as runs of consecutive DOFs [first, last)
 
     def arrays(self) -> tuple:
         return (self.dofs, self.leaves, self.leaf_hub_group, self.leaf_dofs, self.leaf_local, self.leaf_counts,
                 self.leaf_inverse, self.hub_gain, self.core_dofs, self.core_inverse, self.core_hub_columns,
-                self.core_columns, self.column_span)
+                self.core_columns, self.column_span, self.dof_runs)
 
 
 def contact_set(solver: HubLeafSolver, dofs: np.ndarray) -> ContactSet:
@@ -76,13 +77,17 @@ def contact_set(solver: HubLeafSolver, dofs: np.ndarray) -> ContactSet:
         core_solve(solver.base_band, unit, columns[:, k])
     blocks = solver.base_band[6]
     block_of = np.searchsorted(blocks, positions, side="right") - 1
+    breaks = np.flatnonzero(np.diff(dofs) != 1) + 1
+    runs = np.stack([dofs[np.r_[0, breaks]], dofs[np.r_[breaks - 1, dofs.size - 1]] + 1], axis=1) if dofs.size else \
+        np.zeros((0, 2))
     return ContactSet(dofs=dofs, leaves=leaves, leaf_hub_group=groups.astype(np.int64), leaf_dofs=leaf_dofs,
                       leaf_local=leaf_local, leaf_counts=np.array([m.size for m in members], dtype=np.int64),
                       leaf_inverse=inverse, hub_gain=gain, core_dofs=solver.core[positions],
                       core_inverse=np.ascontiguousarray(columns[positions]),
                       core_hub_columns=np.ascontiguousarray(solver.hub_columns[:, positions].T),
                       core_columns=np.ascontiguousarray(columns.T),
-                      column_span=np.stack([blocks[block_of], blocks[block_of + 1]], axis=1).astype(np.int64))
+                      column_span=np.stack([blocks[block_of], blocks[block_of + 1]], axis=1).astype(np.int64),
+                      dof_runs=runs.astype(np.int64))
 
 
 def contact_workspace(contact: ContactSet) -> tuple:
@@ -99,7 +104,7 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
     w_theta, delta, lu, pivot = work[1], work[2], work[3], work[4]
     s, x_hub = work[8], work[10]
     (_, leaves, leaf_hub_group, leaf_dofs, leaf_local, leaf_counts, inverse, hub_gain, core_dofs, core_inverse,
-     core_hub_columns, _, _) = contact
+     core_hub_columns, _, _, _) = contact
     r_c, x_c, g_r, y = contact_work
     n_h, k = hub.size, core_dofs.size
     basis = work[11]      # factor_at's trigonometric functions: the first five are the harmonic basis

@@ -154,7 +154,7 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     this call, if any), the iteration takes Newton's step on the penetrations from there on
     (:mod:`bladerub.solvers.contactnewton`). Returns (converged, in contact).
     """
-    dofs = contact[0]
+    dofs, runs = contact[0], contact[13]   # the contact DOFs, and as runs of consecutive DOFs (vectorised loops)
     in_contact = touching
     use_newton, change = False, 0.0
     # each pass corrects a by the last iterate's force (on entry, the one that ``touching`` found), then takes the
@@ -172,14 +172,20 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
                             solver, work, contact, contact_work, newton, stats)
             use_newton = True
         elif touching or it > 0:
-            for c in dofs:
-                a[c] = x_base[c] + x_g[c]
+            for r in range(runs.shape[0]):
+                lo, hi = runs[r, 0], runs[r, 1]
+                a_r, base_r, x_r = a[lo:hi], x_base[lo:hi], x_g[lo:hi]
+                for i in range(hi - lo):
+                    a_r[i] = base_r[i] + x_r[i]
         if it > 0:
             last_change = change
         if it == max_iter:
             break
-        for c in dofs:
-            q[c] = q_pred[c] + c_q * a[c]
+        for r in range(runs.shape[0]):
+            lo, hi = runs[r, 0], runs[r, 1]
+            q_r, pred_r, a_r = q[lo:hi], q_pred[lo:hi], a[lo:hi]
+            for i in range(hi - lo):
+                q_r[i] = pred_r[i] + c_q * a_r[i]
         touching = _rub_counted(theta, omega, q, geometry, g_new, diagnostics, n_blades, stats)
         in_contact = in_contact or touching
         stats[ITERATIONS] += 1
