@@ -112,13 +112,17 @@ def _count_touching(diagnostics, stats):
 
 
 @njit(cache=True, inline="always")
-def _take_force(g, g_new, rows):
-    """g ← g_new on ``rows``; returns the force's largest change and largest value there."""
+def _take_force(g, g_new, runs):
+    """g ← g_new on ``runs`` (of consecutive DOFs [first, last)); returns the force's largest change and largest
+    value there."""
     change, size = 0.0, 0.0
-    for c in rows:
-        change = max(change, abs(g_new[c] - g[c]))
-        size = max(size, abs(g_new[c]))
-        g[c] = g_new[c]
+    for r in range(runs.shape[0]):
+        lo, hi = runs[r, 0], runs[r, 1]
+        g_r, new_r = g[lo:hi], g_new[lo:hi]
+        for i in range(hi - lo):
+            change = max(change, abs(new_r[i] - g_r[i]))
+            size = max(size, abs(new_r[i]))
+            g_r[i] = new_r[i]
     return change, size
 
 
@@ -189,7 +193,7 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
         touching = _rub_counted(theta, omega, q, geometry, g_new, diagnostics, n_blades, stats)
         in_contact = in_contact or touching
         stats[ITERATIONS] += 1
-        change, size = _take_force(g, g_new, dofs)
+        change, size = _take_force(g, g_new, runs)
         if _settled(change, size, tol, use_newton, last_change, contraction):
             if touching:
                 solve_settled(g, x_g, solver, work, contact, contact_work)
@@ -207,7 +211,7 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, geometry, n_blades,
                      basis, corr, correction, solver, work, c_q, c_v, tol, max_iter, touching, stats, newton,
-                     contraction, contact, contact_work, every_dof):
+                     contraction, contact, contact_work, every_dof, every_run):
     """Contact force and acceleration iterated together where the speed varies: returns (converged, in contact).
 
     Newton's step on the penetrations as in _iterate_contact, on all DOFs, its Z from the frozen matrix."""
@@ -226,7 +230,7 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
         touching = _rub_counted(theta, omega, q, geometry, g_new, diagnostics, n_blades, stats)
         in_contact = in_contact or touching
         stats[ITERATIONS] += 1
-        change, size = _take_force(g, g_new, every_dof)
+        change, size = _take_force(g, g_new, every_run)
         # a = A*⁻¹ (rhs + g − (A(t) − A*) a): contact and speed mismatch in one fixed point
         residual_into(basis, corr, a, a, correction, e)
         for i in range(n):
@@ -255,9 +259,9 @@ def _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g
 
 def step_workspace(n: int, n_blades: int) -> tuple:
     """advance's scratch: the harmonic basis, the speed's coefficients and their correction, q and v predicted,
-    x_base, x_g, e, g, g_new (n each), the rub diagnostics, every DOF's index."""
+    x_base, x_g, e, g, g_new (n each), the rub diagnostics, every DOF's index and every DOF as one run."""
     return (np.zeros(5), np.zeros(4), np.zeros(4), *(np.zeros(n) for _ in range(7)), np.zeros((3, n_blades)),
-            np.arange(n, dtype=np.int64))
+            np.arange(n, dtype=np.int64), np.array([[0, n]], dtype=np.int64))
 
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
@@ -284,7 +288,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     dt, gamma, beta, tol, max_iter, limit = params[0], params[1], params[2], params[3], int(params[4]), params[5]
     contraction = params[6]
     n = q.size
-    basis, coeff, corr, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, every_dof = scratch
+    basis, coeff, corr, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, every_dof, every_run = scratch
     c_q = beta * dt * dt
     c_v = gamma * dt
     varying = correction[1].size + correction[8][1].size > 0
@@ -318,7 +322,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
             converged, in_contact = _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new,
                                                      diagnostics, geometry, n_blades, basis, corr, correction, solver,
                                                      work, c_q, c_v, tol, max_iter, touching, stats, newton,
-                                                     contraction, contact, contact_work, every_dof)
+                                                     contraction, contact, contact_work, every_dof, every_run)
         else:
             converged, in_contact, first, last_change = True, touching, 0, np.inf
             if not touching:
