@@ -172,7 +172,8 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
     where = np.concatenate([np.full(len(f[2]), n) for n, f in enumerate(found)])
     vectors = np.hstack([f[3] for f in found])
     mean_mass = poly.mass_harmonics[0].toarray()
-    exponent, conjugated, energies = fixed_frame_exponents(lam, vectors, speed, HarmonicWeight(mean_mass, pairs))
+    mean_weight = HarmonicWeight(mean_mass, pairs)
+    exponent, conjugated, energies = fixed_frame_exponents(lam, vectors, speed, mean_weight)
     keep = (exponent.imag > 0.0) & (-exponent.real < OVERDAMPED_RATIO * np.abs(exponent))
     chosen = []
     for n in range(len(found)):
@@ -180,8 +181,8 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
         chosen.append(mine[np.argsort(np.abs(exponent[mine]), kind="stable")][:count])
     take = np.concatenate(chosen)
     shaft = model.dofs.part == "shaft"
-    shaft_mass = None if shaft.all() else HarmonicWeight(mean_mass * np.outer(shaft, shaft), pairs)
-    content = rotating_frame_content(lam[take], vectors[:, take], speed[take], energies[:, take], model, poly.mass,
-                                     shaft_mass)
-    shapes = np.where(conjugated[take], np.conj(vectors[:, take]), vectors[:, take])
+    shaft_mass = None if shaft.all() else mean_weight.on_dofs(shaft)
+    taken = np.ascontiguousarray(vectors[:, take])   # the rows are read apart below (a column gather is F-ordered)
+    content = rotating_frame_content(lam[take], taken, speed[take], energies[:, take], model, poly.mass, shaft_mass)
+    shapes = np.where(conjugated[take], np.conj(taken), taken)
     return [len(c) for c in chosen], "rotating-frame", mode_fields(model, exponent[take], speed[take], content, shapes)

@@ -27,6 +27,8 @@ their own rotating frames). From P's harmonics (mass-weighted, θ-mean mass) com
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import scipy.sparse
 
@@ -216,11 +218,27 @@ class HarmonicWeight:
         xx, xy, yx, yy = (weight[np.ix_(r, c)] for r in (x, y) for c in (x, y))
         self.on_pairs = tuple(scipy.sparse.csr_matrix(xx + yy + s * xy + np.conj(s) * yx) for s in (1j, -1j))
 
+    def on_dofs(self, kept: np.ndarray) -> "HarmonicWeight":
+        """W on the DOFs ``kept`` alone (a DOF mask holding every pair; W's rows and columns off it zeroed): the
+        pairs' blocks stay W's own (shared), so that c∓1's energies are W's; c₀'s block is cut to the DOFs kept
+        off the pairs (see centre_energies)."""
+        if not kept[self.pairs].all():
+            raise ValueError("the kept DOFs must hold every pair")
+        restricted = copy.copy(self)
+        inside = kept[self.single]
+        restricted.single = self.single[inside]
+        restricted.outside = self.outside[inside][:, inside]
+        return restricted
+
+    def centre_energies(self, vectors: np.ndarray) -> np.ndarray:
+        """(m,): the energies of c₀ (φ off the pairs) for each column φ."""
+        single = vectors[self.single]
+        return np.real(np.einsum("ij,ij->j", np.conj(single), real_times(self.outside, single)))
+
     def energies(self, vectors: np.ndarray) -> np.ndarray:
         """(3, m): the energies of c₋₁, c₀, c₁ for each column φ."""
         out = np.empty((3, vectors.shape[1]))
-        single = vectors[self.single]
-        out[1] = np.real(np.einsum("ij,ij->j", np.conj(single), real_times(self.outside, single)))
+        out[1] = self.centre_energies(vectors)
         a, b = vectors[self.pairs[:, 0]], vectors[self.pairs[:, 1]]
         for h, sign, weight in ((0, -1.0, self.on_pairs[0]), (2, 1.0, self.on_pairs[1])):
             z = 0.5 * (a + sign * 1j * b)
@@ -244,7 +262,8 @@ def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarr
                            model: RotorModel, rotating_mass, shaft_mass: HarmonicWeight | None) -> dict:
     """What describe_modes takes from the samples of P(θ) = R(θ)φ, in closed form from φ and P's three
     harmonics (rotating-frame eigenpairs (λ, φ), Im λ ≥ 0; ``total``: the harmonics' θ-mean-mass energies from
-    fixed_frame_exponents, ``shaft_mass`` the θ-mean mass on the shaft's DOFs alone, None where the rotor is
+    fixed_frame_exponents, ``shaft_mass`` the θ-mean mass on the shaft's DOFs alone (HarmonicWeight.on_dofs of
+    the θ-mean mass's, whose pairs' blocks it shares), None where the rotor is
     all shaft).
 
     - the energy of a group of DOFs made of whole pairs (all that the shares sum) is the same at
@@ -258,7 +277,9 @@ def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarr
     """
     pairs = lateral_pairs(model)
     energy = np.real(np.conj(vectors) * real_times(rotating_mass, vectors)).T
-    on_shaft = total if shaft_mass is None else shaft_mass.energies(vectors)
+    on_shaft = total
+    if shaft_mass is not None:   # the pairs are the shaft's: only c₀'s energy differs from the whole rotor's
+        on_shaft = np.stack([total[0], shaft_mass.centre_energies(vectors), total[2]])
     share = on_shaft.sum(axis=0) / total.sum(axis=0)
     seen = np.abs(lam[None, :] + 1j * np.array([-1, 0, 1])[:, None] * speed[None, :]) / (2 * np.pi)   # (3, m)
     # the harmonics holding STATIONARY_SHARE of the shaft's content, strongest first, each frequency once
