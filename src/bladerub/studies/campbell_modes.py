@@ -184,5 +184,6 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
     shaft_mass = None if shaft.all() else mean_weight.on_dofs(shaft)
     taken = np.ascontiguousarray(vectors[:, take])   # the rows are read apart below (a column gather is F-ordered)
     content = rotating_frame_content(lam[take], taken, speed[take], energies[:, take], model, poly.mass, shaft_mass)
-    shapes = np.where(conjugated[take], np.conj(taken), taken)
-    return [len(c) for c in chosen], "rotating-frame", mode_fields(model, exponent[take], speed[take], content, shapes)
+    flipped = conjugated[take]
+    taken.imag[:, flipped] = -taken.imag[:, flipped]   # conjugated in place: the content read taken before
+    return [len(c) for c in chosen], "rotating-frame", mode_fields(model, exponent[take], speed[take], content, taken)

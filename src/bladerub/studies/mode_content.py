@@ -37,7 +37,7 @@ from ..model.assembly import RotorModel, undamped_frequencies
 from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, basis_at, floquet_modes, harmonic_content,
                                rotating_frame_modes, rotating_frame_variation, state_basis, times_transpose, to_rotating_frame,
                                vibrating_modes)
-from ..solvers.modal import quadratic_eigenproblem, real_times
+from ..solvers.modal import as_real, quadratic_eigenproblem, real_times
 
 METHODS = ("auto", "rotating-frame", "floquet", "frozen")
 STATIONARY_SHARE = 0.05
@@ -233,7 +233,7 @@ class HarmonicWeight:
     def centre_energies(self, vectors: np.ndarray) -> np.ndarray:
         """(m,): the energies of c₀ (φ off the pairs) for each column φ."""
         single = vectors[self.single]
-        return np.real(np.einsum("ij,ij->j", np.conj(single), real_times(self.outside, single)))
+        return column_inner(single, real_times(self.outside, single))
 
     def energies(self, vectors: np.ndarray) -> np.ndarray:
         """(3, m): the energies of c₋₁, c₀, c₁ for each column φ."""
@@ -242,8 +242,15 @@ class HarmonicWeight:
         a, b = vectors[self.pairs[:, 0]], vectors[self.pairs[:, 1]]
         for h, sign, weight in ((0, -1.0, self.on_pairs[0]), (2, 1.0, self.on_pairs[1])):
             z = 0.5 * (a + sign * 1j * b)
-            out[h] = np.real(np.einsum("ij,ij->j", np.conj(z), weight @ z))
+            out[h] = column_inner(z, weight @ z)
         return out
+
+
+def column_inner(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Re(x_jᴴ y_j) of each column pair, on the real views (as_real): no conjugated copy of x, whose
+    megabyte-sized temporaries cost the diagram's description more in page faults than in arithmetic."""
+    parts = np.einsum("ij,ij->j", as_real(x), as_real(y))
+    return parts[0::2] + parts[1::2]
 
 
 def fixed_frame_exponents(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarray, mean_mass: HarmonicWeight):
@@ -276,7 +283,9 @@ def rotating_frame_content(lam: np.ndarray, vectors: np.ndarray, speed: np.ndarr
     Conjugating a mode (fixed_frame_exponents) changes none of these; its shape is conjugated by the caller.
     """
     pairs = lateral_pairs(model)
-    energy = np.real(np.conj(vectors) * real_times(rotating_mass, vectors)).T
+    weighted = as_real(real_times(rotating_mass, vectors))
+    weighted *= as_real(vectors)   # Re(φ̄ ⊙ M̃φ) = re·re + im·im, in place
+    energy = (weighted[:, 0::2] + weighted[:, 1::2]).T
     on_shaft = total
     if shaft_mass is not None:   # the pairs are the shaft's: only c₀'s energy differs from the whole rotor's
         on_shaft = np.stack([total[0], shaft_mass.centre_energies(vectors), total[2]])
