@@ -22,7 +22,7 @@ install: $(STAMP)
 demo: $(STAMP)
 	@echo "== natural modes of the test rig at rest"
 	$(BIN)/bladerub modes test-rig
-	@echo "== Campbell diagram, mode shapes, and case 4 (the first run compiles the step loop, about 5 s)"
+	@echo "== Campbell diagram, mode shapes, and case 4 (the first run compiles the step loop: about a minute)"
 	$(BIN)/bladerub campbell test-rig --speeds-rpm 0:3000:50 --orders 1:24:1 --max-hz 700 --out out/campbell.png
 	$(BIN)/bladerub mode-shapes test-rig --out out/mode-shapes.png
 	OPENBLAS_NUM_THREADS=1 $(BIN)/bladerub simulate case4 --out out/case4
