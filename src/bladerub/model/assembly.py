@@ -134,7 +134,23 @@ class RotorModel:
         rows, cols = np.nonzero(occupied)
         place = np.full((n, n), -1)
         place[rows, cols] = np.arange(len(rows))
-        return rows, cols, tuple((keep, pos, place[np.ix_(pos, pos)]) for keep, pos in blocks)
+        # per body, the kept block's flat indices into its (5, local, local) harmonics and the pattern's
+        # places, row by row: one gather and one scatter per matrix instead of np.ix_ ones
+        return rows, cols, tuple(
+            (keep, pos, place[np.ix_(pos, pos)].ravel(), (keep[:, None] * len(idx) + keep[None, :]).ravel())
+            for (keep, pos), (_, idx) in zip(blocks, self.bodies))
+
+    @cached_property
+    def _speed_free_entries(self):
+        """What harmonic_entries takes at every speed: M's harmonics (the bodies' are speed-free), and the
+        constant K, D and gyroscopic matrices, on the pattern's entries."""
+        rows, cols, blocks = self._harmonic_pattern
+        fr, fc = self.free[rows], self.free[cols]
+        mass = np.zeros((5, len(rows)))
+        mass[CONST] = self.mass_const[fr, fc]
+        for (body, _), (_, _, places, flat) in zip(self.bodies, blocks):
+            mass[:, places] += shift_harmonics(body.mass.reshape(5, -1)[:, flat], body.angle)
+        return mass, self.stiffness_const[fr, fc], self.damping_const[fr, fc], self.gyroscopic_per_speed[fr, fc]
 
     @cached_property
     def _rest_stiffness_entries(self) -> np.ndarray:
@@ -153,20 +169,18 @@ class RotorModel:
         dense (5, n, n) arrays cost their allocation and page faults; the same values as equation_harmonics's."""
         rows, cols, blocks = self._harmonic_pattern
         zeta, eta = self.rayleigh
-        fr, fc = self.free[rows], self.free[cols]
-        mass, damping, stiffness = (np.zeros((5, len(rows))) for _ in range(3))
+        mass_h, stiffness_c, damping_c, gyroscopic_c = self._speed_free_entries
+        mass = mass_h.copy()
+        damping, stiffness = np.zeros((5, len(rows))), np.zeros((5, len(rows)))
         force = np.zeros((5, self.n_dof))
-        mass[CONST] = self.mass_const[fr, fc]
-        stiffness[CONST] = self.stiffness_const[fr, fc]
-        damping[CONST] = (self.damping_const[fr, fc] + speed * self.gyroscopic_per_speed[fr, fc]
-                          + eta * self._rest_stiffness_entries)
-        for (body, _), (keep, pos, places) in zip(self.bodies, blocks):
-            sub = np.ix_(range(5), keep, keep)
-            mh, dh, kh, fh = (shift_harmonics(x, body.angle) for x in body.equation_harmonics(speed, acceleration))
-            mass[:, places] += mh[sub]
-            damping[:, places] += dh[sub]
-            stiffness[:, places] += kh[sub]
-            force[:, pos] += fh[:, keep]
+        stiffness[CONST] = stiffness_c
+        damping[CONST] = damping_c + speed * gyroscopic_c + eta * self._rest_stiffness_entries
+        for (body, _), (keep, pos, places, flat) in zip(self.bodies, blocks):
+            # the turn to the disk angle is entry by entry, so it is taken on the kept entries only
+            _, dh, kh, fh = body.equation_harmonics(speed, acceleration)
+            damping[:, places] += shift_harmonics(dh.reshape(5, -1)[:, flat], body.angle)
+            stiffness[:, places] += shift_harmonics(kh.reshape(5, -1)[:, flat], body.angle)
+            force[:, pos] += shift_harmonics(fh[:, keep], body.angle)
         # Rayleigh's mass-proportional part follows the blade angle with the mass
         damping += zeta * mass
         return mass, damping, stiffness, force
