@@ -129,7 +129,9 @@ def test_the_harmonics_on_their_entries_give_the_dense_rotating_frame_check_and_
             outside[rows, cols] = False
             assert np.abs(h[:, outside]).max(initial=0.0) == 0.0 and np.array_equal(h[:, rows, cols], values)
     variation = rotating_frame_variation_entries(rows, cols, n, *zip(*entries), pairs)
-    assert variation == pytest.approx(rotating_frame_variation(*zip(*dense), 400.0, pairs), rel=1e-12, abs=1e-15)
+    # the worst speed's, each against its own largest
+    assert variation == pytest.approx(max(rotating_frame_variation(*d, v, pairs) for v, d in zip(speeds, dense)),
+                                      rel=1e-12, abs=1e-15)
     assert (variation > 1e-5) == (kyy_over_kxx != 1.0)
     turning = TurnedPattern(rows, cols, n, pairs)
     for v, d, e in zip(speeds, dense, entries):

@@ -118,7 +118,8 @@ class RotorModel:
     @cached_property
     def _harmonic_pattern(self):
         """The entries (rows, columns, row by row) that M, D, K's harmonics can hold on the free DOFs: the
-        constant matrices' nonzeros and every body's block; and each body's (kept local DOFs, places)."""
+        constant matrices' nonzeros and every body's block; and each body's (kept local DOFs, their free DOFs,
+        places in the pattern, flat indices into its local harmonics)."""
         n = self.n_dof
         occupied = np.zeros((n, n), dtype=bool)
         for a in (self.mass_const, self.stiffness_const, self.damping_const, self.gyroscopic_per_speed):
@@ -142,21 +143,17 @@ class RotorModel:
 
     @cached_property
     def _speed_free_entries(self):
-        """What harmonic_entries takes at every speed: M's harmonics (the bodies' are speed-free), and the
-        constant K, D and gyroscopic matrices, on the pattern's entries."""
+        """What harmonic_entries takes at every speed: M's harmonics (the bodies' are speed-free), the
+        constant K, D and gyroscopic matrices, and K at rest (Rayleigh's stiffness-proportional damping), on
+        the pattern's entries."""
         rows, cols, blocks = self._harmonic_pattern
         fr, fc = self.free[rows], self.free[cols]
         mass = np.zeros((5, len(rows)))
         mass[CONST] = self.mass_const[fr, fc]
         for (body, _), (_, _, places, flat) in zip(self.bodies, blocks):
             mass[:, places] += shift_harmonics(body.mass.reshape(5, -1)[:, flat], body.angle)
-        return mass, self.stiffness_const[fr, fc], self.damping_const[fr, fc], self.gyroscopic_per_speed[fr, fc]
-
-    @cached_property
-    def _rest_stiffness_entries(self) -> np.ndarray:
-        """K at rest on the harmonics' entries (Rayleigh's stiffness-proportional damping): the same at every speed."""
-        rows, cols, _ = self._harmonic_pattern
-        return self.stiffness(0.0)[rows, cols]
+        return (mass, self.stiffness_const[fr, fc], self.damping_const[fr, fc], self.gyroscopic_per_speed[fr, fc],
+                self.stiffness(0.0)[rows, cols])
 
     @property
     def harmonic_pattern(self) -> tuple[np.ndarray, np.ndarray]:
@@ -169,12 +166,12 @@ class RotorModel:
         dense (5, n, n) arrays cost their allocation and page faults; the same values as equation_harmonics's."""
         rows, cols, blocks = self._harmonic_pattern
         zeta, eta = self.rayleigh
-        mass_h, stiffness_c, damping_c, gyroscopic_c = self._speed_free_entries
+        mass_h, stiffness_c, damping_c, gyroscopic_c, rest_stiffness = self._speed_free_entries
         mass = mass_h.copy()
         damping, stiffness = np.zeros((5, len(rows))), np.zeros((5, len(rows)))
         force = np.zeros((5, self.n_dof))
         stiffness[CONST] = stiffness_c
-        damping[CONST] = damping_c + speed * gyroscopic_c + eta * self._rest_stiffness_entries
+        damping[CONST] = damping_c + speed * gyroscopic_c + eta * rest_stiffness
         for (body, _), (keep, pos, places, flat) in zip(self.bodies, blocks):
             # the turn to the disk angle is entry by entry, so it is taken on the kept entries only
             _, dh, kh, fh = body.equation_harmonics(speed, acceleration)

@@ -192,19 +192,14 @@ def rotating_frame_variation(mass_h, damping_h, stiffness_h, speed: float, pairs
     0 elsewhere), and entry (i, j) of the turned X(θ) = Σ_k C_k e^{ikθ} (k = -2 … 2) holds
     (C_k)_ij e^{i(k + s_j - s_i)θ}: constant exactly where (C_k)_ij vanishes for every k ≠ s_i - s_j.
     The largest such coefficient over the largest of all is returned (``speed`` enters through
-    the harmonics only). Several speeds' harmonics, each argument a sequence of (5, n, n) arrays, give the
-    worst of them, each speed's against its own largest, in one pass (not stacked: no copies of the dense arrays).
+    the harmonics only).
     """
     groups = []
-    for stacked in (mass_h, damping_h, stiffness_h):
-        blocks = [stacked] if isinstance(stacked, np.ndarray) else list(stacked)
+    for harmonics in (mass_h, damping_h, stiffness_h):
         # the pattern of all harmonics at once: one pass over an n × n map instead of nonzero on (5, n, n)
-        pattern = np.zeros(blocks[0].shape[1:], dtype=bool)
-        for block in blocks:
-            pattern |= np.any(block != 0.0, axis=0)
-        rows, cols = np.nonzero(pattern)
-        groups.append((rows, cols, [block[:, rows, cols] for block in blocks]))
-    return _variation(pattern.shape[0], groups, pairs)
+        rows, cols = np.nonzero(np.any(harmonics != 0.0, axis=0))
+        groups.append((rows, cols, [harmonics[:, rows, cols]]))
+    return _variation(mass_h.shape[1], groups, pairs)
 
 
 def rotating_frame_variation_entries(rows: np.ndarray, cols: np.ndarray, n: int, mass, damping, stiffness,
