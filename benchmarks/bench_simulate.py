@@ -22,10 +22,14 @@ ratio, so that a load that comes and goes affects both sides of a pair alike.
 
 ``ceiling_steps_per_s`` is how fast the step would run if each of its flops ran at the speed this
 machine reaches on a compiled dense matrix-vector product of the length of the loop that flop is in
-(``matvec_gflops_by_size``, measured here): the flops (``flops_per_step``) counted from the
-structures the kernels traverse by :mod:`bladerub.solvers.stepcost`, with the contact work the loop
-counted in these runs. ``ceiling_gflops`` is the rate that implies; ``fraction_of_ceiling`` is
-steps_per_s over the ceiling. ``max_rel_diff`` compares the two integrators over
+(``matvec_gflops_by_size``, measured here on square size × size products, the best of several
+interleaved rounds): the flops (``flops_per_step``) counted from the structures the kernels traverse
+by :mod:`bladerub.solvers.stepcost`, with the contact work the loop counted in these runs.
+``ceiling_gflops`` is the rate that implies; ``fraction_of_ceiling`` is steps_per_s over the ceiling.
+A step's products are not square: most are a few rows of a long loop. ``chained_ceiling_steps_per_s``
+runs that same kernel on the step's own shapes (each loop length's flops as rows of that length, every
+shape on its own matrix, all of them one after another, as a step does): what a step made of nothing
+but the ceiling's products would reach; ``fraction_of_chained_ceiling`` is steps_per_s over it. ``max_rel_diff`` compares the two integrators over
 the reference's steps, channel by channel (largest difference over the channel's largest value).
 ``peak_rss_mb`` is the peak memory of a separate process running ``simulate`` on case 4 for
 ``--memory-duration`` seconds of physical time with the compiled integrator.
@@ -81,36 +85,75 @@ def _matvec_repeated(a, x, y, repeats):
 
 
 RATES: dict[int, float] = {}
+# a load on this shared machine only ever slows a product, in spells of a second or more: each size is
+# timed in several rounds, every round over all the sizes a ceiling needs, and its best round kept
+RATE_ROUNDS, RATE_ROUND_SECONDS = 7, 0.02
 
 
-def matvec_gflops(size: int, seconds: float = 0.05, tries: int = 3) -> float:
-    """The GFLOP/s of a compiled dense size × size matrix-vector product, operands in cache (CPU time): the best
-    of ``tries`` runs, since a load on the machine only ever slows it."""
-    rng = np.random.default_rng(0)
-    a, x, y = rng.standard_normal((size, size)), rng.standard_normal(size), np.zeros(size)
+def _timed_repeats(a, x, y, seconds: float) -> int:
+    """How many products take at least ``seconds`` of CPU time (compiling the kernel first)."""
+    repeats = 64
     _matvec_repeated(a, x, y, 10)
-    repeats, best = 1000, 0.0
-    for _ in range(tries):
-        while True:
+    while True:
+        start = time.process_time()
+        _matvec_repeated(a, x, y, repeats)
+        if time.process_time() - start >= seconds:
+            return repeats
+        repeats *= 2
+
+
+def measure_matvec_rates(sizes, rounds: int = RATE_ROUNDS, seconds: float = RATE_ROUND_SECONDS) -> dict[int, float]:
+    """The GFLOP/s of a compiled dense size × size matrix-vector product for each size, operands in cache (CPU
+    time): the best of ``rounds`` interleaved rounds of about ``seconds`` each."""
+    rng = np.random.default_rng(0)
+    operands = {size: (rng.standard_normal((size, size)), rng.standard_normal(size), np.zeros(size))
+                for size in sizes}
+    repeats = {size: _timed_repeats(*operands[size], seconds) for size in sizes}
+    best = dict.fromkeys(sizes, 0.0)
+    for _ in range(rounds):
+        for size in sizes:
             start = time.process_time()
-            _matvec_repeated(a, x, y, repeats)
+            _matvec_repeated(*operands[size], repeats[size])
             spent = time.process_time() - start
-            if spent >= seconds:
-                break
-            repeats *= 2
-        best = max(best, 2.0 * size * size * repeats / spent / 1e9)
+            best[size] = max(best[size], 2.0 * size * size * repeats[size] / spent / 1e9)
     return best
 
 
 def ceiling_seconds(lengths) -> float:
     """A step's time with each (flops, loop length) pair at the dense matrix-vector rate of that length."""
-    total = 0.0
-    for flops, length in lengths:
-        size = int(min(max(round(length), 2), 512))
-        if size not in RATES:
-            RATES[size] = matvec_gflops(size)
-        total += flops / (RATES[size] * 1e9)
-    return total
+    sized = [(flops, int(min(max(round(length), 2), 512))) for flops, length in lengths]
+    missing = sorted({size for _, size in sized} - RATES.keys())
+    RATES.update(measure_matvec_rates(missing))
+    return sum(flops / (RATES[size] * 1e9) for flops, size in sized)
+
+
+@njit(cache=False, fastmath=FAST)
+def _chained_products(values, offsets, rows, cols, x, y, steps):
+    """A step made of nothing but the ceiling's own dense products, one after another, each on its own matrix."""
+    for _ in range(steps):
+        for k in range(rows.size):
+            r, c = rows[k], cols[k]
+            dense_matvec(values[offsets[k]:offsets[k] + r * c].reshape((r, c)), x, y, r, c)
+        x[0] += 1e-300 * y[0]
+
+
+def chained_ceiling_seconds(lengths, steps: int = 20_000, rounds: int = RATE_ROUNDS) -> float:
+    """A step's time if each (flops, loop length) pair were a dense product of rows of that length (as many
+    rows as its flops need), all of them one after another: the ceiling's own kernel on the step's shapes,
+    its matrices as large as the step's, the best of ``rounds`` runs of ``steps`` such steps (CPU time)."""
+    sized = [(flops, int(min(max(round(length), 2), 512))) for flops, length in lengths if flops > 0]
+    cols = np.array([size for _, size in sized], dtype=np.int64)
+    rows = np.array([max(1, round(flops / (2 * size))) for flops, size in sized], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(rows * cols)[:-1]]).astype(np.int64)
+    rng = np.random.default_rng(0)
+    values, x, y = rng.standard_normal(int((rows * cols).sum())), rng.standard_normal(cols.max()), np.zeros(rows.max())
+    _chained_products(values, offsets, rows, cols, x, y, 10)
+    best = np.inf
+    for _ in range(rounds):
+        start = time.process_time()
+        _chained_products(values, offsets, rows, cols, x, y, steps)
+        best = min(best, (time.process_time() - start) / steps)
+    return best
 
 
 def stiff_contact_system(factor: float) -> System:
@@ -159,7 +202,8 @@ def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, p
         slow.append(ref_s / reference_steps)
     cost = step_cost(stepper, stepper.stats)
     steps_per_s = 1.0 / float(np.median(fast))
-    ceiling = 1.0 / ceiling_seconds(cost.pop("lengths"))
+    lengths = cost.pop("lengths")
+    ceiling, chained_ceiling = 1.0 / ceiling_seconds(lengths), 1.0 / chained_ceiling_seconds(lengths)
     return {
         "dt_s": dt,
         "n_dof": rotor.n_dof,
@@ -177,6 +221,8 @@ def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, p
         "ceiling_steps_per_s": ceiling,
         "fraction_of_ceiling": steps_per_s / ceiling,
         "ceiling_gflops": ceiling * cost["flops_per_step"] / 1e9,
+        "chained_ceiling_steps_per_s": chained_ceiling,
+        "fraction_of_chained_ceiling": steps_per_s / chained_ceiling,
         "gflops": steps_per_s * cost["flops_per_step"] / 1e9,
         **cost,
         "max_rel_diff": max_relative_difference(fast_rows[:len(ref_rows)], ref_rows),
@@ -305,6 +351,8 @@ def main(argv=None) -> int:
               f"{r['solves_per_step']:.2f} solves per step")
         print(f"  ceiling  : {r['ceiling_steps_per_s']:10,.0f} steps/s ({r['ceiling_gflops']:.1f} GFLOP/s); the loop "
               f"runs at {r['fraction_of_ceiling']:.0%} of it ({r['gflops']:.1f} GFLOP/s)")
+        print(f"  chained  : {r['chained_ceiling_steps_per_s']:10,.0f} steps/s, the ceiling's own products on the step's "
+              f"shapes one after another; the loop runs at {r['fraction_of_chained_ceiling']:.0%} of it")
         print(f"  largest relative difference over {r['reference_steps']:,} steps: {r['max_rel_diff']:.2e}")
     print(f"40-element shaft over 10-element, cost per step: {result['cost_40_over_10_elements']:.2f}")
     print(f"two-stage steps/s over case 4's: {result['two_stage_over_case4_steps_per_s']:.2f}")
