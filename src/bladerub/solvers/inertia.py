@@ -58,7 +58,15 @@ class HermitianInertia:
     def negative_count(self, entries: np.ndarray) -> int:
         """The number of negative eigenvalues of the Hermitian matrix with these entries on the pattern, or -1
         where a pivot came out exactly zero (the count would not be the inertia)."""
-        self.data[:] = entries[self.select]
+        self.data[:] = self.ordered(entries)
+        return self.negative_count_as_written()
+
+    def ordered(self, entries: np.ndarray) -> np.ndarray:
+        """Entries on the pattern (the last axis) in the factorisation's order: as ``data`` holds them."""
+        return entries[..., self.select]
+
+    def negative_count_as_written(self) -> int:
+        """negative_count of the matrix whose entries the caller wrote into ``data`` (in the order of ``ordered``)."""
         diagonal = _private_u_diagonal(self) if _superlu is not None else None
         if diagonal is None:
             diagonal = _public_u_diagonal(self)

@@ -84,7 +84,7 @@ DENSE_INVERSE_LIMIT = 300
 
 class Pencil:
     """M, D(Ω) = Σ Ω^p D_p, K(Ω) = Σ Ω^p K_p (real scipy.sparse coefficients), for following modes along Ω:
-    the products a speed needs from one sparse product of all coefficients, stacked, per block of vectors,
+    the products a speed needs from one sparse product of M, D(Ω), K(Ω) stacked, per block of vectors,
     and the matrices at a speed on one symmetric sparsity pattern (the Hermitian Q(iω) from its entries,
     the coefficients' symmetric and skew parts made once)."""
 
@@ -93,11 +93,10 @@ class Pencil:
         coefficients = (mass,) + tuple(damping) + tuple(stiffness)
         self.powers = (len(damping), len(stiffness))
         self.mass = scipy.sparse.csr_matrix(mass)
-        self.stacked = scipy.sparse.vstack(coefficients).tocsr()
-        if np.iscomplexobj(self.stacked.data):   # energy_quotient and the corrections' real products rely on it
-            raise TypeError("Pencil: the coefficients must be real")
         # the common pattern: every place where a coefficient or its transpose has an entry
         nonzero = [scipy.sparse.coo_matrix(c) for c in coefficients]
+        if any(np.iscomplexobj(c.data) for c in nonzero):   # energy_quotient and the real products rely on it
+            raise TypeError("Pencil: the coefficients must be real")
         nonzero = [(c.row[c.data != 0], c.col[c.data != 0], c.data[c.data != 0]) for c in nonzero]
         keys = np.unique(np.concatenate([np.concatenate([r * n + k, k * n + r]) for r, k, _ in nonzero]))
         rows = keys // n
@@ -110,6 +109,14 @@ class Pencil:
         sign = np.ones((len(coefficients), 1))
         sign[1:1 + len(damping)] = -1.0
         self.hermitian_entries = 0.5 * (self.entries + sign * transposed)
+        # M, D(Ω), K(Ω) stacked on the common pattern, (3n × n) CSR: its entries rewritten where the speed changes,
+        # so that a speed's products are one sparse product, with no combination of the coefficients' products
+        # after it (a followed speed multiplies three blocks at one speed)
+        size = len(self.indices)
+        self._at_speed = scipy.sparse.csr_matrix(
+            (np.zeros(3 * size), np.tile(self.indices, 3),
+             np.concatenate([self.indptr[:-1] + k * size for k in range(3)] + [[3 * size]])), shape=(3 * n, n))
+        self._at_speed_of = None
 
     def _weights(self, speed: float) -> np.ndarray:
         """Rows: M, D, K as combinations of the coefficients (M, D_0 …, K_0 …)."""
@@ -125,17 +132,25 @@ class Pencil:
         a complex block is multiplied as its real view, each column's real and imaginary parts side by side)."""
         if np.iscomplexobj(x):
             return self.products(as_real(x), speed).view(np.complex128)
-        blocks = (self.stacked @ x).reshape(-1, self.n * x.shape[1])
-        return (self._weights(speed) @ blocks).reshape(3, self.n, x.shape[1])
+        if speed != self._at_speed_of:
+            np.dot(self._weights(speed), self.entries, out=self._at_speed.data.reshape(3, -1))
+            self._at_speed_of = speed
+        return (self._at_speed @ x).reshape(3, self.n, x.shape[1])
 
     def at(self, speed: float):
         """M, D, K at the speed (CSR, on the common pattern)."""
         entries = self._weights(speed) @ self.entries
         return tuple(scipy.sparse.csr_matrix((e, self.indices, self.indptr), shape=(self.n, self.n)) for e in entries)
 
+    def _hermitian_weights(self, omega: float, speed: float) -> np.ndarray:
+        """K_s − ω²M + iωG's real and imaginary parts as combinations of the coefficients' symmetric and skew
+        parts (rows)."""
+        m, g, k_s = self._weights(speed)
+        return np.stack([k_s - omega**2 * m, omega * g])
+
     def _hermitian_entries(self, omega: float, speed: float) -> np.ndarray:
-        m, g, k_s = self._weights(speed) @ self.hermitian_entries
-        return k_s - omega**2 * m + 1j * omega * g
+        real, imaginary = self._hermitian_weights(omega, speed) @ self.hermitian_entries
+        return real + 1j * imaginary
 
     def hermitian(self, omega: float, speed: float) -> scipy.sparse.csr_matrix:
         """K_s − ω²M + iωG at the speed (module docstring), CSR: the matrix whose entries undamped_count counts
@@ -144,14 +159,19 @@ class Pencil:
                                        shape=(self.n, self.n))
 
     @cached_property
-    def _inertia(self) -> HermitianInertia:
-        return HermitianInertia(self.indices, self.indptr, self.n)
+    def _inertia(self):
+        """The count's factorisation and the coefficients' Hermitian parts in its entries' order, (entries, parts)."""
+        inertia = HermitianInertia(self.indices, self.indptr, self.n)
+        return inertia, np.ascontiguousarray(inertia.ordered(self.hermitian_entries).T)
 
     def undamped_count(self, omega: float, speed: float) -> int:
         """The number of negative eigenvalues of K_s − ω²M + iωG at the speed: of the undamped gyroscopic
         system's eigenfrequencies below ω (module docstring), or -1 where the LDLᴴ met a zero pivot
         (inertia.HermitianInertia)."""
-        return self._inertia.negative_count(self._hermitian_entries(omega, speed))
+        inertia, parts = self._inertia
+        # the entries written in the factor's order as one real product into their real view
+        np.dot(parts, self._hermitian_weights(omega, speed).T, out=inertia.data.view(np.float64).reshape(-1, 2))
+        return inertia.negative_count_as_written()
 
 
 class Follower:
@@ -205,30 +225,35 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     ``margin``, and those above it that pass the check, and the vectors carried to the next speed; or None where
     the check or the count fails (module docstring). ``mass_solve`` and ``static_solve``: b ↦ A⁻¹b for M and for
     the symmetric stiffness at rest (constant_solve)."""
-    previous, weighted = np.hstack(previous[0::2]), np.hstack(previous[1::2])
-    basis = m_orthonormal(np.hstack([previous.real, previous.imag]), pencil.mass,
-                          np.hstack([weighted.real, weighted.imag]))
+    x, mx, c, mc = previous
+    # the basis's vectors and their M products: real parts, then imaginary ones (x before c in each)
+    basis = m_orthonormal(np.concatenate([x.real, c.real, x.imag, c.imag], axis=1), pencil.mass,
+                          np.concatenate([mx.real, mc.real, mx.imag, mc.imag], axis=1))
     n, p = basis.shape
     on_basis = pencil.products(basis, speed)
+    projected = basis.T @ on_basis[1:]   # D and K projected
     state = np.zeros((2 * p, 2 * p))
     state[:p, p:] = np.eye(p)
-    state[p:, :p] = -(basis.T @ on_basis[2])
-    state[p:, p:] = -(basis.T @ on_basis[1])
+    np.negative(projected[1], out=state[p:, :p])
+    np.negative(projected[0], out=state[p:, p:])
     ritz = _ritz_pairs(state, p)
     if ritz is None or len(ritz[1]) < count + 1:
         return None
     ritz, keep, coordinates = ritz
-    m = min(len(keep), previous.shape[1] + CORRECTED_RITZ_EXTRA)
+    m = min(len(keep), x.shape[1] + c.shape[1] + CORRECTED_RITZ_EXTRA)
     uncorrected = m < len(keep)
     keep, coordinates = keep[:m], coordinates[:, :m]
     lam = ritz[keep]
-    # the Ritz vectors and their products from the basis's, in one real product; then each correction's own
+    # the Ritz vectors and their products (M x, D x, K x stacked) from the basis's, in one real product; then each
+    # correction's own
     both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ as_real(coordinates)
-    x, mx, dx, kx = both.view(np.complex128).reshape(4, n, m)
+    both = both.view(np.complex128).reshape(4, n, m)
+    x, products = both[0], both[1:]
     for _ in range(CORRECTIONS):
-        x = x - _solve(static_solve, lam**2 * mx + lam * dx + kx)
-        mx, dx, kx = pencil.products(x, speed)
-    lam, rho = energy_quotient(lam, x, mx, dx, kx, mass_solve)
+        x = x - _solve(static_solve, _combined(products, lam**2, lam))
+        products = pencil.products(x, speed)
+    lam, rho = energy_quotient(lam, x, products, mass_solve)
+    mx = products[0]
     rest = np.ones(len(ritz), dtype=bool)
     rest[keep] = False
     others = np.concatenate([lam, np.conj(lam), ritz[rest]])
@@ -303,16 +328,26 @@ def _solve(solve, b: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(solve(as_real(b))).view(np.complex128)
 
 
-def energy_quotient(lam, x, mx, dx, kx, mass_solve):
+def _combined(products: np.ndarray, to_mass: np.ndarray, to_damping: np.ndarray) -> np.ndarray:
+    """a M x + b D x + K x, column by column, from the stacked (M x, D x, K x) (3, n, m) and the columns' a, b."""
+    combined = to_mass * products[0]
+    combined += to_damping * products[1]
+    combined += products[2]
+    return combined
+
+
+def energy_quotient(lam, x, products, mass_solve):
     """The Rayleigh quotient μ of z = (x, λx) for the first-order operator in the energy inner product
     ⟨(u, v), (u', v')⟩ = u'ᴴK_s u + v'ᴴMv (K_s = (K + Kᵀ)/2), and the relative residual ‖Az − μz‖/‖z‖,
-    for each column, from the products M x, D x, K x (M, D, K real: xᴴK_s x = Re xᴴK x, as xᴴKᵀx is
-    the conjugate of xᴴK x)."""
-    xkx_full = np.einsum("ij,ij->j", np.conj(x), kx)
+    for each column, from the products M x, D x, K x stacked (3, n, m) (M, D, K real: xᴴK_s x = Re xᴴK x, as
+    xᴴKᵀx is the conjugate of xᴴK x)."""
+    xmx, xdx, xkx_full = np.einsum("ij,kij->kj", np.conj(x), products)
     xkx = np.real(xkx_full)
-    xmx = np.real(np.einsum("ij,ij->j", np.conj(x), mx))
-    norm = xkx + np.abs(lam) ** 2 * xmx
-    mu = (lam * xkx - np.conj(lam) * (xkx_full + lam * np.einsum("ij,ij->j", np.conj(x), dx))) / norm
-    g = kx + lam * dx + mu * lam * mx
-    residual = np.abs(lam - mu) ** 2 * xkx + np.real(np.einsum("ij,ij->j", np.conj(g), _solve(mass_solve, g)))
+    norm = xkx + np.abs(lam) ** 2 * np.real(xmx)
+    mu = (lam * xkx - np.conj(lam) * (xkx_full + lam * xdx)) / norm
+    g = _combined(products, mu * lam, lam)
+    # Re gᴴM⁻¹g over the real views: each column's real and imaginary parts side by side
+    inverse_mass_g = _solve(mass_solve, g)
+    squared = np.einsum("ij,ij->j", as_real(g), as_real(inverse_mass_g)).reshape(-1, 2).sum(axis=1)
+    residual = np.abs(lam - mu) ** 2 * xkx + squared
     return mu, np.sqrt(np.abs(residual) / norm)
