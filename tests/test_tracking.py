@@ -188,27 +188,11 @@ def test_the_count_lies_above_every_mode_asked_not_only_in_a_gap_above_the_follo
     assert found is None
 
 
-@pytest.mark.parametrize("entry", ["private", "public", "changed"])
-def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalues(entry, monkeypatch):
-    """inertia.HermitianInertia (SuperLU's LDLᴴ in an order made once) against the eigenvalues of the same
+def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalues():
+    """inertia.HermitianInertia (the compiled LDLᴴ in an order made once) against the eigenvalues of the same
     matrices (LAPACK's eigvalsh): random indefinite Hermitian matrices on one sparse pattern, shifted across
-    their spectrum; and a matrix whose every leading pivot is zero in any order (no count). Through SciPy's
-    private SuperLU entry point, through the public splu where SciPy has no such entry point, and where its
-    signature changed (the count then goes on by splu)."""
-    from types import SimpleNamespace
-
-    from bladerub.solvers import inertia as inertia_module
+    their spectrum; and a matrix whose every leading pivot is zero in any order (no count)."""
     from bladerub.solvers.inertia import HermitianInertia
-
-    def changed_signature(*args, **kwargs):
-        raise TypeError("gstrf() got an unexpected keyword argument")
-
-    if entry == "public":
-        monkeypatch.setattr(inertia_module, "_superlu", None)
-    elif entry == "changed":
-        monkeypatch.setattr(inertia_module, "_superlu", SimpleNamespace(gstrf=changed_signature))
-    elif inertia_module._superlu is None:
-        pytest.skip("this SciPy has no private SuperLU entry point")
 
     rng = np.random.default_rng(3)
     n = 60
@@ -224,5 +208,3 @@ def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalu
         assert inertia.negative_count(shifted.data) == np.sum(spectrum < shift)
     swap = scipy.sparse.csr_matrix(np.array([[0.0, 1.0], [1.0, 0.0]]))
     assert HermitianInertia(swap.indices, swap.indptr, 2).negative_count(swap.data.astype(complex)) == -1
-    if entry == "changed":
-        assert inertia_module._superlu is None

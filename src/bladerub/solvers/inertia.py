@@ -3,15 +3,14 @@ solver's count, tracking.py).
 
 By Sylvester's law of inertia a congruence A = L D Lᴴ (L unit lower triangular, D real diagonal) keeps the
 number of negative eigenvalues, so that it is the number of negative pivots in D. The factorisation is
-SuperLU's without pivoting (diagonal pivots, symmetric mode) in a fill-reducing order fixed by the pattern
-alone: SuperLU's own minimum degree on A + Aᵀ, found once per pattern, the matrices then handed over in that
-order with SuperLU told to keep it (it would otherwise order every matrix again: measured on the test rig,
-0.42 against 0.56 ms a count on a loaded machine). SuperLU is called as splu calls it, but handing back its
-factors as plain CSC arrays: splu builds L and U as sparse matrices (checked) when either is read, which in
-a Campbell diagram took 0.125 ms of a 0.33 ms count on the rig, to read U's diagonal. Where SuperLU had to leave the diagonal (a pivot exactly
-zero: ω an eigenfrequency, or a singular leading block in that order) there is no count. A compiled LDLᴴ
-(numba) took 0.05 ms, but importing numba and loading the kernel cost the first diagram of a process
-about 0.5 s, more than it saved on a diagram (10–20 ms on the rig's 50 speeds).
+without pivoting (diagonal pivots) in a fill-reducing order fixed by the pattern alone (SuperLU's own minimum
+degree on A + Aᵀ, found once per pattern), compiled (ldlkernels.py: up-looking along the elimination tree,
+which is made once with the order). Where a pivot comes out exactly zero (ω an eigenfrequency, or a singular
+leading block in that order) there is no count. Until the twelfth round this was SuperLU's LU with diagonal
+pivots in symmetric mode, the same factorisation and the same counts (checked at every speed of the rig's and
+the 48-element rotor's diagrams): 0.30–0.43 ms a count inside the rig's diagram, 0.11 compiled (0.11 and
+0.04 ms called in a loop). What it costs instead: importing numba and loading the kernels, about 0.33 s of
+CPU in a process's first tracked diagram (docs/performance.md); no other modal path imports numba.
 """
 
 from __future__ import annotations
@@ -19,22 +18,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
-# what splu calls (module docstring): the same factorisation, with the factors handed back as arrays. It is
-# SciPy's private module, so a SciPy that moves or changes it gets the public splu instead (a slower count,
-# the same factorisation and the same numbers)
-try:
-    from scipy.sparse.linalg._dsolve import _superlu
-except ImportError:   # pragma: no cover - depends on the installed SciPy
-    _superlu = None
-
-# SuperLU without pivoting: a diagonal pivot is taken unless it is zero, the column order as given (splu's
-# options for permc_spec="NATURAL", diag_pivot_thresh=0.0, SymmetricMode)
-LDL_OPTIONS = {"DiagPivotThresh": 0.0, "ColPerm": "NATURAL", "PanelSize": None, "Relax": None, "SymmetricMode": True}
-
-
-def _csc_arrays(arrays, shape=None):
-    """SuperLU's factors as their (data, indices, indptr), over-allocated: entries up to indptr[-1]."""
-    return arrays
 
 
 class HermitianInertia:
@@ -42,6 +25,8 @@ class HermitianInertia:
     ``indptr``, n × n): given each matrix as its entries on that pattern (row i, column j: A_ij)."""
 
     def __init__(self, indices: np.ndarray, indptr: np.ndarray, n: int):
+        from .ldlkernels import elimination_tree, negative_pivots   # numba: the tracked solver's alone (docstring)
+
         order = fill_reducing_order(indices, indptr, n)
         position = np.empty(n, dtype=np.int64)
         position[order] = np.arange(n)
@@ -53,7 +38,16 @@ class HermitianInertia:
         # its CSC arrays, the entries overwritten by each count
         self.n = n
         self.data = np.zeros(len(indices), dtype=complex)
-        self.rows, self.start = rows[self.select].astype(np.intc), start.astype(np.intc)
+        self.rows, self.start = rows[self.select], start
+        # the elimination tree and L's columns, once; the factor's entries and the workspace, rewritten by each count
+        self.parent, counts, self._flag = (np.empty(n, dtype=np.int64) for _ in range(3))
+        elimination_tree(n, self.start, self.rows, self.parent, counts, self._flag)
+        self.column_start = np.concatenate([[0], np.cumsum(counts)])
+        self._l_rows = np.empty(self.column_start[-1], dtype=np.int64)
+        self._l_values = np.empty(self.column_start[-1], dtype=complex)
+        self._filled, self._pattern = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        self._y, self._pivots = np.zeros(n, dtype=complex), np.empty(n)
+        self._negative_pivots = negative_pivots
 
     def negative_count(self, entries: np.ndarray) -> int:
         """The number of negative eigenvalues of the Hermitian matrix with these entries on the pattern, or -1
@@ -67,45 +61,9 @@ class HermitianInertia:
 
     def negative_count_as_written(self) -> int:
         """negative_count of the matrix whose entries the caller wrote into ``data`` (in the order of ``ordered``)."""
-        diagonal = _private_u_diagonal(self) if _superlu is not None else None
-        if diagonal is None:
-            diagonal = _public_u_diagonal(self)
-        if len(diagonal) != self.n:
-            return -1
-        return int(np.sum(diagonal.real < 0.0))
-
-
-def _private_u_diagonal(matrix: HermitianInertia):
-    """U's diagonal by SuperLU's own entry point, or None where it left the diagonal or the entry point is not
-    the one this was written for (then the caller takes :func:`_public_u_diagonal`)."""
-    global _superlu
-    try:
-        factor = _superlu.gstrf(matrix.n, len(matrix.data), matrix.data, matrix.rows, matrix.start,
-                                csc_construct_func=_csc_arrays, ilu=False, options=LDL_OPTIONS)
-        data, rows, start = factor.U
-    except RuntimeError:   # exactly singular
-        return np.zeros(0)
-    except (TypeError, ValueError, AttributeError):   # another SciPy's private signature: use splu from now on
-        _superlu = None
-        return None
-    if not np.array_equal(factor.perm_r, factor.perm_c):
-        return np.zeros(0)
-    data, rows = data[:start[-1]], rows[:start[-1]]
-    return data[rows == np.repeat(np.arange(matrix.n), np.diff(start))]
-
-
-def _public_u_diagonal(matrix: HermitianInertia):
-    """U's diagonal by splu with the same options (its factors as checked sparse matrices), or an empty array
-    where SuperLU left the diagonal."""
-    a = scipy.sparse.csc_matrix((matrix.data, matrix.rows, matrix.start), shape=(matrix.n, matrix.n))
-    try:
-        factor = scipy.sparse.linalg.splu(a, permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                                          options={"SymmetricMode": True})
-    except RuntimeError:   # exactly singular
-        return np.zeros(0)
-    if not np.array_equal(factor.perm_r, factor.perm_c):
-        return np.zeros(0)
-    return factor.U.diagonal()
+        return int(self._negative_pivots(self.n, self.start, self.rows, self.data, self.parent, self.column_start,
+                                   self._l_rows, self._l_values, self._filled, self._y, self._pattern, self._flag,
+                                   self._pivots))
 
 
 def fill_reducing_order(indices: np.ndarray, indptr: np.ndarray, n: int) -> np.ndarray:

@@ -27,8 +27,8 @@ the vectors it carried (step 3), M-orthonormalised (m ≤ 2T real vectors, T cou
 4. the count: by Sylvester's law of inertia, the number of negative eigenvalues of the Hermitian
    Q(iω) = K_s − ω²M + iωG (K_s, G: the symmetric part of K and the skew part of D, the undamped
    gyroscopic system) is the number of its eigenfrequencies below ω where K_s > 0 (Duffin's
-   minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (SuperLU with diagonal
-   pivots in a minimum-degree order made once: inertia.py) at an ω in the widest gap of at least SEPARATION
+   minimax principle for gyroscopic systems); taken from a sparse LDLᴴ (compiled, diagonal
+   pivots, in a minimum-degree order made once: inertia.py) at an ω in the widest gap of at least SEPARATION
    between followed modes above the modes asked, its middle (the geometric mean of its sides) √(1 +
    SEPARATION) or more above the highest |λ| asked, so that a mode missing among those asked is below ω
    as surely as the followed ones on either side are on their sides; it must equal the number of
