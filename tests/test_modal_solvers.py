@@ -146,14 +146,18 @@ def dense_diagram(request):
     return model, campbell(model, BENCH_SPEEDS, count=14, solver="dense")
 
 
-@pytest.mark.parametrize("solver", ["sparse", "reduced", "tracked"])
+@pytest.mark.parametrize("solver", ["sparse", "reduced", "tracked", "tracked, sparse factors"])
 def test_campbell_by_each_fast_solver_is_the_dense_one_branch_by_branch(dense_diagram, solver, monkeypatch):
     """At the benchmark's 50 speeds (benchmarks/bench_modal.py), the default (sparse), the reduced and the
     tracked solver: each branch's frequency within 1e-6 of the dense solve's (the sparse and reduced ones
     within 1e-6 of the lowest frequency; the tracked one, whose check bounds each frequency relative to
     itself, within 1e-6 of its own), the same families, whirl and nodal diameters in the same branches;
     the reduction answers every speed itself, the tracked solver all but a few (the first, and where its
-    check sends one to the sparse solve)."""
+    check sends one to the sparse solve). The tracked solver also with its constant solves by sparse LU
+    factors, as beyond tracking.DENSE_INVERSE_LIMIT DOFs, in place of dense inverses."""
+    if solver == "tracked, sparse factors":
+        solver = "tracked"
+        monkeypatch.setattr(tracking, "DENSE_INVERSE_LIMIT", 0)
     model, dense = dense_diagram
     answered = []
     checked, followed = modal.reduced_eigenpairs, tracking.followed_eigenpairs

@@ -27,7 +27,7 @@ NO_REFCOUNT = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
 KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/densekernels.py", "solvers/hubsolve.py",
                   "solvers/contactsolve.py", "solvers/contactnewton.py", "solvers/harmonicresidual.py",
                   "solvers/leafresidual.py", "solvers/coreresidual.py", "solvers/fastnewmark.py",
-                  "solvers/ldlkernels.py")
+                  "solvers/ldlkernels.py", "solvers/followkernels.py")
 
 
 def kernel_cache_dir() -> Path:

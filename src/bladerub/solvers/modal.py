@@ -256,12 +256,14 @@ def m_orthonormal(vectors: np.ndarray, mass, weighted: np.ndarray | None = None)
     adding less than DIRECTION_CUTOFF (relative, the columns scaled to unit M-norm first) dropped.
     ``weighted``: M @ vectors, where the caller has it."""
     weighted = mass @ vectors if weighted is None else weighted
-    norm = np.real(np.einsum("ij,ij->j", np.conj(vectors), weighted))
-    scale = 1.0 / np.sqrt(np.maximum(norm, np.finfo(float).tiny))
-    vectors = vectors * scale
-    w, v = np.linalg.eigh((np.conj(vectors.T) @ weighted) * scale)
+    gram = (vectors.conj().T if np.iscomplexobj(vectors) else vectors.T) @ weighted
+    # the columns scaled to unit M-norm on the Gram matrix's two sides, and in the combination taken
+    scale = 1.0 / np.sqrt(np.maximum(np.real(np.diagonal(gram)), np.finfo(float).tiny))
+    gram *= scale[:, None]
+    gram *= scale
+    w, v = np.linalg.eigh(gram)
     keep = w > DIRECTION_CUTOFF * w.max()
-    return vectors @ (v[:, keep] / np.sqrt(w[keep]))
+    return vectors @ (v[:, keep] * (scale[:, None] / np.sqrt(w[keep])))
 
 
 def modal_loads(modes: np.ndarray, *terms: np.ndarray) -> list[np.ndarray]:

@@ -50,6 +50,7 @@ the exact spectrum, as in the reduced solver.
 
 from __future__ import annotations
 
+import functools
 from functools import cached_property
 
 import numpy as np
@@ -80,6 +81,14 @@ SEPARATION = 0.02
 # inverses (measured, 34 right-hand sides, one thread: 0.02 ms against SuperLU's 0.07-0.11 ms at 137 DOF, 0.13
 # against 0.14 at 293), beyond it by their sparse LU factors
 DENSE_INVERSE_LIMIT = 300
+
+
+@functools.cache
+def _kernels():
+    """followkernels (numba), imported at the first followed speed: no other modal path imports numba."""
+    from . import followkernels
+
+    return followkernels
 
 
 class Pencil:
@@ -132,10 +141,17 @@ class Pencil:
         a complex block is multiplied as its real view, each column's real and imaginary parts side by side)."""
         if np.iscomplexobj(x):
             return self.products(as_real(x), speed).view(np.complex128)
+        at_speed = self.at_speed(speed)
+        out = np.empty((3 * self.n, x.shape[1]))
+        _kernels().stacked_product(at_speed.data, at_speed.indices, at_speed.indptr, np.ascontiguousarray(x), out)
+        return out.reshape(3, self.n, x.shape[1])
+
+    def at_speed(self, speed: float) -> scipy.sparse.csr_matrix:
+        """M, D, K at the speed stacked, (3n × n) CSR on the common pattern (the same matrix, rewritten)."""
         if speed != self._at_speed_of:
             np.dot(self._weights(speed), self.entries, out=self._at_speed.data.reshape(3, -1))
             self._at_speed_of = speed
-        return (self._at_speed @ x).reshape(3, self.n, x.shape[1])
+        return self._at_speed
 
     def at(self, speed: float):
         """M, D, K at the speed (CSR, on the common pattern)."""
@@ -247,13 +263,15 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     # the Ritz vectors and their products (M x, D x, K x stacked) from the basis's, in one real product; then each
     # correction's own
     both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ as_real(coordinates)
-    both = both.view(np.complex128).reshape(4, n, m)
-    x, products = both[0], both[1:]
+    # each correction in place on both's real view: x ← x − K̂⁻¹(λ²M + λD + K)x, then its products
+    kernels, at_speed = _kernels(), pencil.at_speed(speed)
+    x, products, residual = both[:n], both[n:].reshape(3, n, 2 * m), np.empty((n, 2 * m))
     for _ in range(CORRECTIONS):
-        x = x - _solve(static_solve, _combined(products, lam**2, lam))
-        products = pencil.products(x, speed)
+        kernels.combined_into(products, lam**2, lam, residual)
+        step = np.ascontiguousarray(static_solve(residual))
+        kernels.corrected_into(x, step, at_speed.data, at_speed.indices, at_speed.indptr, both[n:])
     lam, rho = energy_quotient(lam, x, products, mass_solve)
-    mx = products[0]
+    x, mx = x.view(np.complex128), products[0].view(np.complex128)
     rest = np.ones(len(ritz), dtype=bool)
     rest[keep] = False
     others = np.concatenate([lam, np.conj(lam), ritz[rest]])
@@ -323,31 +341,11 @@ def constant_solve(matrix):
     return scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(matrix)).solve
 
 
-def _solve(solve, b: np.ndarray) -> np.ndarray:
-    """A real solve (constant_solve) applied to complex right-hand sides, as their real view (as_real)."""
-    return np.ascontiguousarray(solve(as_real(b))).view(np.complex128)
-
-
-def _combined(products: np.ndarray, to_mass: np.ndarray, to_damping: np.ndarray) -> np.ndarray:
-    """a M x + b D x + K x, column by column, from the stacked (M x, D x, K x) (3, n, m) and the columns' a, b."""
-    combined = to_mass * products[0]
-    combined += to_damping * products[1]
-    combined += products[2]
-    return combined
-
-
 def energy_quotient(lam, x, products, mass_solve):
     """The Rayleigh quotient μ of z = (x, λx) for the first-order operator in the energy inner product
     ⟨(u, v), (u', v')⟩ = u'ᴴK_s u + v'ᴴMv (K_s = (K + Kᵀ)/2), and the relative residual ‖Az − μz‖/‖z‖,
-    for each column, from the products M x, D x, K x stacked (3, n, m) (M, D, K real: xᴴK_s x = Re xᴴK x, as
-    xᴴKᵀx is the conjugate of xᴴK x)."""
-    xmx, xdx, xkx_full = np.einsum("ij,kij->kj", np.conj(x), products)
-    xkx = np.real(xkx_full)
-    norm = xkx + np.abs(lam) ** 2 * np.real(xmx)
-    mu = (lam * xkx - np.conj(lam) * (xkx_full + lam * xdx)) / norm
-    g = _combined(products, mu * lam, lam)
-    # Re gᴴM⁻¹g over the real views: each column's real and imaginary parts side by side
-    inverse_mass_g = _solve(mass_solve, g)
-    squared = np.einsum("ij,ij->j", as_real(g), as_real(inverse_mass_g)).reshape(-1, 2).sum(axis=1)
-    residual = np.abs(lam - mu) ** 2 * xkx + squared
-    return mu, np.sqrt(np.abs(residual) / norm)
+    for each column, from the real views (modal.as_real) of x (n, 2m) and of M x, D x, K x stacked (3, n, 2m)
+    (M, D, K real: xᴴK_s x = Re xᴴK x, as xᴴKᵀx is the conjugate of xᴴK x; the sums compiled: followkernels)."""
+    kernels = _kernels()
+    mu, xkx, norm, g = kernels.quotient_terms(x, products, lam)
+    return mu, kernels.residual_norms(g, np.ascontiguousarray(mass_solve(g)), lam, mu, xkx, norm)
