@@ -136,13 +136,14 @@ class Pencil:
         weights[2, 1 + nd:] = speed ** np.arange(nk)
         return weights
 
-    def products(self, x: np.ndarray, speed: float) -> np.ndarray:
+    def products(self, x: np.ndarray, speed: float, out: np.ndarray | None = None) -> np.ndarray:
         """M x, D x, K x at the speed, stacked: (3, n, columns), for real or complex x (the coefficients are real:
-        a complex block is multiplied as its real view, each column's real and imaginary parts side by side)."""
+        a complex block is multiplied as its real view, each column's real and imaginary parts side by side);
+        ``out``: where to write them, a C-ordered (3n, columns) block for a real x."""
         if np.iscomplexobj(x):
             return self.products(as_real(x), speed).view(np.complex128)
         at_speed = self.at_speed(speed)
-        out = np.empty((3 * self.n, x.shape[1]))
+        out = np.empty((3 * self.n, x.shape[1])) if out is None else out
         _kernels().stacked_product(at_speed.data, at_speed.indices, at_speed.indptr, np.ascontiguousarray(x), out)
         return out.reshape(3, self.n, x.shape[1])
 
@@ -246,7 +247,9 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     basis = m_orthonormal(np.concatenate([x.real, c.real, x.imag, c.imag], axis=1), pencil.mass,
                           np.concatenate([mx.real, mc.real, mx.imag, mc.imag], axis=1))
     n, p = basis.shape
-    on_basis = pencil.products(basis, speed)
+    stacked = np.empty((4 * n, p))   # the basis and its M, D, K products, for the Ritz vectors' in one product
+    stacked[:n] = basis
+    on_basis = pencil.products(basis, speed, out=stacked[n:])
     projected = basis.T @ on_basis[1:]   # D and K projected
     state = np.zeros((2 * p, 2 * p))
     state[:p, p:] = np.eye(p)
@@ -262,7 +265,7 @@ def followed_eigenpairs(pencil: Pencil, speed: float, previous: np.ndarray, coun
     lam = ritz[keep]
     # the Ritz vectors and their products (M x, D x, K x stacked) from the basis's, in one real product; then each
     # correction's own
-    both = np.concatenate([basis[None], on_basis]).reshape(4 * n, p) @ as_real(coordinates)
+    both = stacked @ as_real(coordinates)
     # each correction in place on both's real view: x ← x − K̂⁻¹(λ²M + λD + K)x, then its products
     kernels, at_speed = _kernels(), pencil.at_speed(speed)
     x, products, residual = both[:n], both[n:].reshape(3, n, 2 * m), np.empty((n, 2 * m))
