@@ -328,11 +328,11 @@ def count_agrees(pencil: Pencil, speed: float, omega: float, below: int) -> bool
 def _independent(x: np.ndarray, mx: np.ndarray) -> bool:
     """Whether no two of the corrected vectors were drawn to one mode: the smallest eigenvalue of their
     normalised M-Gram matrix above INDEPENDENCE (the modes of a lightly damped rotor are nearly M-orthogonal):
-    that matrix less INDEPENDENCE·I has a Cholesky factor."""
+    that matrix less INDEPENDENCE·I has a Cholesky factor, as has the Gram matrix G less INDEPENDENCE·diag(G)
+    (the same congruence by diag(G)^-1/2)."""
     gram = np.conj(x.T) @ mx
-    scale = 1.0 / np.sqrt(np.real(np.diag(gram)))
-    shifted = gram * scale[:, None] * scale[None, :] - INDEPENDENCE * np.eye(len(scale))
-    return scipy.linalg.lapack.zpotrf(shifted, lower=1)[1] == 0
+    gram[np.diag_indices_from(gram)] *= 1.0 - INDEPENDENCE
+    return scipy.linalg.lapack.zpotrf(gram, lower=1, overwrite_a=1)[1] == 0
 
 
 def constant_solve(matrix):
