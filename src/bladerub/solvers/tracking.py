@@ -331,7 +331,7 @@ def _independent(x: np.ndarray, mx: np.ndarray) -> bool:
     that matrix less INDEPENDENCE·I has a Cholesky factor, as has the Gram matrix G less INDEPENDENCE·diag(G)
     (the same congruence by diag(G)^-1/2)."""
     gram = np.conj(x.T) @ mx
-    gram[np.diag_indices_from(gram)] *= 1.0 - INDEPENDENCE
+    gram.reshape(-1)[::len(gram) + 1] *= 1.0 - INDEPENDENCE   # its diagonal, in place
     return scipy.linalg.lapack.zpotrf(gram, lower=1, overwrite_a=1)[1] == 0
 
 
