@@ -394,6 +394,38 @@ def test_leaf_rows_through_their_inverses_then_the_condensed_solve_equal_a_dense
         np.testing.assert_allclose(x, expected, rtol=1e-11, atol=1e-12)
 
 
+def test_alike_leaves_rows_taken_four_at_a_time_equal_the_one_by_one_products_bit_for_bit_and_a_dense_solve():
+    # five alike leaves and one other on a hub: the first four alike ones' products are taken together, the fifth
+    # and the sixth one by one; the batch must give what the leaf-by-leaf products give, to the bit
+    rng = np.random.default_rng(31)
+    shape = dict(n_core=9, hubs=((2, 3, 4),), leaf_sizes=((5, 5, 5, 5, 5, 3),))
+    a, hubs, leaves = random_multi_hub_matrix(rng, **shape)
+    d, k = (random_multi_hub_matrix(rng, **shape)[0] for _ in range(2))
+    for x in (a, d, k):
+        own = x[0][np.ix_(leaves[0][0], leaves[0][0])].copy()
+        for leaf in leaves[0][1:5]:
+            x[0][np.ix_(leaf, leaf)] = own
+    n = a.shape[1]
+    terms = [(0, d, k, None), (2, 0.5 * d, None, None)]
+    coeff = np.array([1.0, 0.7, 1.3, -0.4])
+    solver = hub_leaf_solver(a, hubs, leaves)
+    rows = LeafResidual.from_terms(terms, solver)
+    assert list(rows.block_batch) == [4, 0, 0, 0, 1, 1] * 2
+    one_by_one = replace(rows, block_batch=np.ones_like(rows.block_batch))
+    basis, batched, single = np.zeros(5), np.zeros(solver.leaf.size), np.zeros(solver.leaf.size)
+    for theta in rng.uniform(0, 2 * np.pi, 3):
+        q, v = rng.standard_normal(n), rng.standard_normal(n)
+        harmonic_basis_into(theta, basis)
+        leaf_residual_into(basis, coeff, q, v, rows.arrays(), batched)
+        leaf_residual_into(basis, coeff, q, v, one_by_one.arrays(), single)
+        assert np.array_equal(batched, single)
+        dense = -sum(coeff[p] * ((np.tensordot(basis, d_p, 1) @ v if d_p is not None else 0.0)
+                                 + (np.tensordot(basis, k_p, 1) @ q if k_p is not None else 0.0))
+                     for p, d_p, k_p, _ in terms)
+        expected = np.concatenate([np.linalg.solve(a[0][np.ix_(leaf, leaf)], dense[leaf]) for leaf in leaves[0]])
+        np.testing.assert_allclose(batched, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
 def test_core_rows_are_not_fused_where_a_core_block_is_banded_or_a_row_besides_the_hubs_depends_on_the_angle():
     rng = np.random.default_rng(8)
     a, hubs, leaves = random_multi_hub_matrix(rng, n_core=60, band=2)      # a long narrow block: not inverted

@@ -35,6 +35,9 @@ class LeafResidual:
     block_harmonic: np.ndarray  # int64 (n_blocks,)
     block_leaf: np.ndarray     # int64 (n_blocks,)
     block_index: np.ndarray    # int64 (n_blocks,): which of ``blocks`` each applies (identical blades share one)
+    # BATCH at the first of BATCH consecutive blocks that apply one matrix with one weight to as many leaves of one
+    # size (alike blades: their products taken together, :func:`_batched_block`), 0 at the others, 1 at a lone block
+    block_batch: np.ndarray    # int64 (n_blocks,)
     blocks: np.ndarray         # (n_unique, m, 2m): A_b⁻¹ [D K] on the leaf's own DOFs, (v, q) interleaved
     column_term: np.ndarray    # int64 (n_columns,)
     column_harmonic: np.ndarray  # int64 (n_columns,)
@@ -122,12 +125,24 @@ class LeafResidual:
             if not same:
                 unique.append(block)
         block_keys = np.array(block_keys, dtype=np.int64).reshape(-1, 3)
+        sizes = np.diff(leaf_start)[block_keys[:, 2]] if block_keys.size else np.zeros(0, dtype=np.int64)
+        block_batch = np.ones(len(block_keys), dtype=np.int64)
+        s = 0
+        while s + BATCH <= len(block_keys):
+            span = slice(s, s + BATCH)
+            alike = (np.all(np.array(block_index[span]) == block_index[s]) and np.all(sizes[span] == sizes[s])
+                     and np.all(block_keys[span, :2] == block_keys[s, :2]))
+            if alike:
+                block_batch[span] = 0
+                block_batch[s] = BATCH
+            s += BATCH if alike else 1
         column_keys = np.array(column_keys, dtype=np.int64).reshape(-1, 3)
         force_keys = np.array(force_keys, dtype=np.int64).reshape(-1, 2)
         hub_keys = np.array(hub_keys, dtype=np.int64).reshape(-1, 5)
         return cls(leaf=leaf, leaf_start=leaf_start,
                    block_term=block_keys[:, 0].copy(), block_harmonic=block_keys[:, 1].copy(),
                    block_leaf=block_keys[:, 2].copy(), block_index=np.array(block_index, dtype=np.int64),
+                   block_batch=block_batch,
                    blocks=np.array(unique, dtype=float).reshape(len(unique), m, 2 * m),
                    column_term=column_keys[:, 0].copy(), column_harmonic=column_keys[:, 1].copy(),
                    column_dof=column_keys[:, 2].copy(), column_span=np.array(spans, dtype=np.int64).reshape(-1, 2),
@@ -141,7 +156,7 @@ class LeafResidual:
 
     def arrays(self) -> tuple:
         return (self.leaf, self.leaf_start, self.block_term, self.block_harmonic, self.block_leaf, self.block_index,
-                self.blocks, self.column_term, self.column_harmonic, self.column_dof, self.column_span, self.columns,
+                self.block_batch, self.blocks, self.column_term, self.column_harmonic, self.column_dof, self.column_span, self.columns,
                 self.force_term, self.force_harmonic, self.forces, self.interleaved, self.product,
                 self.hub_term, self.hub_harmonic, self.hub_row, self.hub_span, self.hub_values, self.hub_load)
 
@@ -175,12 +190,60 @@ def _apply_leaf_inverses(solver: HubLeafSolver, x: np.ndarray) -> np.ndarray:
     return out
 
 
+# alike blades' products taken BATCH at a time: each row of their shared block read once for the four
+BATCH = 4
+
+
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
+def _batched_block(matrix, w, size, f0, f1, f2, f3, z, y):
+    """y_l −= w · matrix[:size, :2 size] (v_l, q_l) for the four leaves starting at f0 … f3 (the (v, q) of each
+    interleaved in z), each row of the matrix read once for the four: case 4's four 18 × 36 products 0.43 → 0.19 µs.
+
+    The same sums in the same order as :func:`bladerub.solvers.densekernels.dense_matvec` takes them leaf by leaf
+    (four sums sharing one operand over the columns; its last size mod 4 rows one sum a row), so the same bits."""
+    cols = 2 * size
+    z0, z1, z2, z3 = z[2 * f0:2 * f0 + cols], z[2 * f1:2 * f1 + cols], z[2 * f2:2 * f2 + cols], z[2 * f3:2 * f3 + cols]
+    y0, y1, y2, y3 = y[f0:f0 + size], y[f1:f1 + size], y[f2:f2 + size], y[f3:f3 + size]
+    whole = size - size % 4
+    for i in range(whole):
+        row = matrix[i]
+        a0 = a1 = a2 = a3 = 0.0
+        for j in range(cols):
+            m = row[j]
+            a0 += m * z0[j]
+            a1 += m * z1[j]
+            a2 += m * z2[j]
+            a3 += m * z3[j]
+        y0[i] -= w * a0
+        y1[i] -= w * a1
+        y2[i] -= w * a2
+        y3[i] -= w * a3
+    for i in range(whole, size):
+        row = matrix[i]
+        a0 = 0.0
+        for j in range(cols):
+            a0 += row[j] * z0[j]
+        a1 = 0.0
+        for j in range(cols):
+            a1 += row[j] * z1[j]
+        a2 = 0.0
+        for j in range(cols):
+            a2 += row[j] * z2[j]
+        a3 = 0.0
+        for j in range(cols):
+            a3 += row[j] * z3[j]
+        y0[i] -= w * a0
+        y1[i] -= w * a1
+        y2[i] -= w * a2
+        y3[i] -= w * a3
+
+
 @njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def leaf_residual_into(basis, coeff, q, v, arrays, y):
     """y = A_LL⁻¹ (f − D v − K q) on the leaves, in the leaf vector's order; the hubs' rows' terms in their leaves'
     columns into the arrays' ``hub_load``."""
-    (leaf, leaf_start, block_term, block_harmonic, block_leaf, block_index, blocks, column_term, column_harmonic,
-     column_dof, column_span, columns, force_term, force_harmonic, forces, z, product, hub_term, hub_harmonic, hub_row,
+    (leaf, leaf_start, block_term, block_harmonic, block_leaf, block_index, block_batch, blocks, column_term,
+     column_harmonic, column_dof, column_span, columns, force_term, force_harmonic, forces, z, product, hub_term, hub_harmonic, hub_row,
      hub_span, hub_values, hub_load) = arrays
     n_l = leaf.size
     for l in range(n_l):
@@ -200,9 +263,15 @@ def leaf_residual_into(basis, coeff, q, v, arrays, y):
         for i in range(hi - lo):
             target[i] -= d[i] * wv + k[i] * wq
     for s in range(block_term.size):
+        if block_batch[s] == 0:
+            continue
         b = block_leaf[s]
         first, size = leaf_start[b], leaf_start[b + 1] - leaf_start[b]
         w = coeff[block_term[s]] * basis[block_harmonic[s]]
+        if block_batch[s] == BATCH:
+            _batched_block(blocks[block_index[s]], w, size, leaf_start[block_leaf[s]], leaf_start[block_leaf[s + 1]],
+                           leaf_start[block_leaf[s + 2]], leaf_start[block_leaf[s + 3]], z, y)
+            continue
         dense_matvec(blocks[block_index[s]], z[2 * first:2 * first + 2 * size], product, size, 2 * size)
         target = y[first:first + size]
         for i in range(size):

@@ -66,15 +66,17 @@ def residual_cost(residual) -> Cost:
 
 def leaf_residual_cost(leaf_residual) -> Cost:
     """The leaves' rows through A_LL⁻¹ (:mod:`bladerub.solvers.leafresidual`): each block's m rows of 2m values
-    (padded ones included), each hub column's two values a leaf row, each force's one; the (v, q) gather."""
+    (padded ones included; a batch of alike leaves reads its shared block once), each hub column's two values a leaf
+    row, each force's one; the (v, q) gather."""
     n_blocks, m = leaf_residual.block_term.size, leaf_residual.blocks.shape[1]
     sizes = np.diff(leaf_residual.leaf_start)[leaf_residual.block_leaf].astype(float)
     block_values = float(np.sum(2.0 * sizes * sizes))
+    read_values = float(np.sum((2.0 * sizes * sizes)[leaf_residual.block_batch > 0]))
     spans = np.diff(leaf_residual.column_span, axis=1).ravel().astype(float)
     n_l = float(leaf_residual.leaf.size)
     forces = float(leaf_residual.forces.shape[0]) * n_l
     hub_spans = 2.0 * np.diff(leaf_residual.hub_span, axis=1).ravel().astype(float)
-    return (Cost.of(2.0 * block_values + 3.0 * float(sizes.sum()), 8.0 * block_values, 2.0 * m if n_blocks else 1.0)
+    return (Cost.of(2.0 * block_values + 3.0 * float(sizes.sum()), 8.0 * read_values, 2.0 * m if n_blocks else 1.0)
             + Cost.of(4.0 * float(spans.sum()), 16.0 * float(spans.sum()), _weighted_mean(spans))
             + Cost.of(2.0 * forces, 8.0 * forces, max(n_l, 1.0)) + Cost.of(0.0, 8.0 * n_l, max(n_l, 1.0))
             + Cost.of(2.0 * float(hub_spans.sum()) + 3.0 * hub_spans.size, 8.0 * float(hub_spans.sum()),
