@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bladerub.model.system import load_system
-from bladerub.contact.law import PENETRATION, RubLaw, normal_force, rub_forces, stays_clear
+from bladerub.contact.law import PENETRATION, RubLaw, normal_force, rub_forces, rub_forces_bounded, stays_clear
 from bladerub.model.case import BUILTIN_CASES
 from bladerub.contact.rubbing_rotor import RubbingRotor
 
@@ -78,3 +78,27 @@ def test_a_blade_bound_clear_of_the_casing_is_found_out_of_contact_by_the_rub_la
         if clear:
             assert not touching and (there[PENETRATION] < 0).all()
     assert any(verdicts) and not all(verdicts)   # both outcomes met: the bound is neither vacuous nor always off
+
+
+def test_the_bounded_rub_law_gives_the_exact_force_and_penetrations_that_bound_the_exact_ones_from_above():
+    # rub_forces_bounded skips the sine and cosine of a blade a bound shows clear: the force and the touching blades'
+    # diagnostics must be rub_forces' to the bit, a skipped blade's penetration a negative bound above the exact one
+    rotor = RubbingRotor(load_system(BUILTIN_CASES["case4"].system), BUILTIN_CASES["case4"])
+    geometry, n = rotor.geometry.arrays(), rotor.mass_h.shape[1]
+    rng = np.random.default_rng(11)
+    q0 = rotor.static_state()[0]
+    exact, bounded, at_exact, at_bounded = np.zeros(n), np.zeros(n), np.zeros((3, 4)), np.zeros((3, 4))
+    skipped = touched = 0
+    for i in range(400):
+        q = q0 + rng.standard_normal(n) * 10.0 ** rng.uniform(-6, -4)
+        theta = rng.uniform(0.0, 2 * np.pi) + (2 * np.pi * rng.integers(1, 10**5) if i % 2 else 0.0)
+        touching = rub_forces(theta, 100.0, q, geometry, exact, at_exact)
+        assert rub_forces_bounded(theta, np.cos(theta), np.sin(theta), 100.0, q, geometry, bounded,
+                                  at_bounded) == touching
+        assert np.array_equal(bounded, exact) and np.array_equal(at_bounded[1:], at_exact[1:])
+        differ = at_bounded[PENETRATION] != at_exact[PENETRATION]
+        assert np.all(at_bounded[PENETRATION][differ] < 0.0)
+        assert np.all(at_bounded[PENETRATION][differ] >= at_exact[PENETRATION][differ])
+        skipped += differ.sum()
+        touched += touching
+    assert touched > 0 and skipped > 400       # both kinds met; most blades face away from the casing's near side

@@ -85,7 +85,8 @@ def normal_force(delta: np.ndarray | float, law: RubLaw, speed: float) -> np.nda
 
 
 # columns of RubGeometry.blade_real
-GAP, ANGLE, COS_STAGGER, LENGTH, ROOT_RADIUS, BENDING_STIFFNESS, MASS_PER_LENGTH, CASING_STIFFNESS, FRICTION = range(9)
+(GAP, ANGLE, COS_STAGGER, LENGTH, ROOT_RADIUS, BENDING_STIFFNESS, MASS_PER_LENGTH, CASING_STIFFNESS, FRICTION,
+ COS_ANGLE, SIN_ANGLE) = range(11)
 # rows of the contact diagnostics
 PENETRATION, NORMAL, TANGENTIAL = range(3)
 
@@ -104,7 +105,7 @@ class RubGeometry:
     blade_start: np.ndarray    # int64 (n_blades,)
     blade_modes: np.ndarray    # int64 (n_blades,)
     rubbing: np.ndarray        # int64 (n_blades,)
-    blade_real: np.ndarray     # float64 (n_blades, 9), columns GAP … FRICTION
+    blade_real: np.ndarray     # float64 (n_blades, 11), columns GAP … SIN_ANGLE
     tip: np.ndarray            # float64 (n_blades, n_max): φ(L)
     k_axial_force: np.ndarray  # float64 (n_blades, n_max, n_max)
     eccentricity: np.ndarray   # float64 (n_blades, 2)
@@ -141,15 +142,51 @@ def rub_forces(theta: float, speed: float, q: np.ndarray, geometry: tuple, force
 
     ``diagnostics`` receives each blade's penetration, F_n and F_t (rows PENETRATION, NORMAL, TANGENTIAL).
     """
+    return _rub_forces(theta, 0.0, 0.0, False, speed, q, geometry, force, diagnostics)
+
+
+@njit(cache=True, **NO_REFCOUNT)
+def rub_forces_bounded(theta: float, cos_theta: float, sin_theta: float, speed: float, q: np.ndarray,
+                       geometry: tuple, force: np.ndarray, diagnostics: np.ndarray) -> bool:
+    """:func:`rub_forces`, the same force bit for bit, but a blade that a bound shows clear of its casing skips its
+    sine and cosine (most blades at most evaluations: they face away from the casing's near side), its
+    penetration in ``diagnostics`` being that bound instead: above the exact one, below zero (what
+    :func:`stays_clear` may start from; the rows recorded take :func:`rub_forces`' exact ones).
+
+    With ê the direction at θ + α from cos θ, sin θ (``cos_theta``, ``sin_theta``) and α's, and |e(θ + α + θZ) − ê|
+    ≤ |θZ| plus rounding, δ ≤ r·ê + (|r_x| + |r_y|)(|θZ| + ε) + φ(L)·u − g, ε covering the rounding of ê and of
+    the angle θ + α + θZ (1e-15 of its size, 1e-12 at least), and a margin of 1e-12 of the terms that of δ.
+    """
+    return _rub_forces(theta, cos_theta, sin_theta, True, speed, q, geometry, force, diagnostics)
+
+
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def _rub_forces(theta, cos_theta, sin_theta, bounded, speed, q, geometry, force, diagnostics):
+    """rub_forces' loop (inlined into both kernels, which are compiled with the same flags: the same arithmetic)."""
     blade_dofs, blade_start, blade_modes, rubbing, real, tip, k_axial_force, ecc = geometry
     force[:] = 0.0
     diagnostics[:, :] = 0.0
     touching = False
+    angle_error = 1e-15 * (abs(theta) + 10.0) + 1e-12
     for b in range(blade_start.size):
         dofs = blade_dofs[b]
         if dofs[3] < 0:   # a stage without a casing: nothing to touch
             continue
         start, n = blade_start[b], blade_modes[b]
+        if bounded:
+            rel_x, rel_y = _disk_offset(q, dofs, ecc[b])
+            u_tip = 0.0
+            for j in range(n):
+                u_tip += tip[b, j] * q[start + j]
+            twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
+            ca, sa = real[b, COS_ANGLE], real[b, SIN_ANGLE]
+            spread = abs(rel_x) + abs(rel_y)
+            bound = (rel_x * (cos_theta * ca - sin_theta * sa) + rel_y * (sin_theta * ca + cos_theta * sa)
+                     + spread * (abs(twist) + angle_error) + u_tip - real[b, GAP]
+                     + 1e-12 * (spread + abs(u_tip) + abs(real[b, GAP])))
+            if bound < 0.0:
+                diagnostics[PENETRATION, b] = bound
+                continue
         c, s, delta, _, _ = _tip_penetration(theta, q, dofs, ecc[b], start, n, real[b], tip[b])
         diagnostics[PENETRATION, b] = delta
         if rubbing[b] == 0 or not delta > 0.0:

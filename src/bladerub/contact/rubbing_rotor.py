@@ -145,7 +145,7 @@ class RubbingRotor:
         system = self.system
         n_b = len(self.blade_slices)
         n_max = max((bm.n_modes for _, bm in self.blade_slices), default=1)
-        real = np.zeros((n_b, 9))
+        real = np.zeros((n_b, 11))
         tip = np.zeros((n_b, n_max))
         k_axial_force = np.zeros((n_b, n_max, n_max))
         blade_dofs = np.zeros((n_b, 5), dtype=np.int64)
@@ -167,7 +167,8 @@ class RubbingRotor:
                 real[b] = (casing.radius - (disk_radius + blade.length), np.deg2rad(blade.angle_deg),
                            np.cos(bm.stagger), blade.length, disk_radius,
                            mat.youngs_modulus * blade.width * blade.thickness**3 / 12.0,
-                           mat.density * blade.width * blade.thickness, casing.rub_stiffness, mu)
+                           mat.density * blade.width * blade.thickness, casing.rub_stiffness, mu,
+                           np.cos(np.deg2rad(blade.angle_deg)), np.sin(np.deg2rad(blade.angle_deg)))
                 tip[b, :bm.n_modes] = bm.tip
                 k_axial_force[b, :bm.n_modes, :bm.n_modes] = bm.k_axial_force
                 blade_dofs[b] = (dd[X], dd[Y], dd[TZ], *casing_dofs)

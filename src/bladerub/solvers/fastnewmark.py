@@ -33,7 +33,7 @@ from .densekernels import FAST
 from .hubsolve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, solve_from_leaves, workspace
 from .leafresidual import LeafResidual, core_terms, leaf_residual_into
 from .coreresidual import CoreResidual, solve_from_residual
-from ..contact.law import rub_forces, stays_clear
+from ..contact.law import rub_forces, rub_forces_bounded, stays_clear
 from .contactsolve import contact_set, contact_workspace, solve_on_contact, solve_settled
 from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
 
@@ -315,7 +315,10 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
         stats[SOLVES] += 1
         for i in range(n):
             a[i] = x_base[i]
-        touching = rub_forces(theta, omega, q_pred, geometry, g, diagnostics) if n_blades > 0 else False
+        # the step's first two evaluations feed only the bound below and the contact iteration's first pass (which reads
+        # the force, not the penetrations): blades bound clear skip their sines and cosines there
+        touching = (rub_forces_bounded(theta, basis[1], basis[2], omega, q_pred, geometry, g, diagnostics)
+                    if n_blades > 0 else False)
         if n_blades > 0:
             _count_touching(diagnostics, stats)
         if varying:
@@ -334,7 +337,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
                 if n_blades > 0 and not stays_clear(q_pred, a, c_q, geometry, diagnostics):
                     for c in contact_dofs:
                         q[c] = q_pred[c] + c_q * a[c]
-                    touching = rub_forces(theta, omega, q, geometry, g, diagnostics)
+                    touching = rub_forces_bounded(theta, basis[1], basis[2], omega, q, geometry, g, diagnostics)
                     _count_touching(diagnostics, stats)
                 stats[ITERATIONS] += 1
                 if touching:
