@@ -473,3 +473,36 @@ def test_every_compiled_module_is_in_the_kernel_cache_key():
     assert compiled <= set(jit.KERNEL_MODULES)
     assert not [p.name for p in package.rglob("*.py") if "from numba import njit" in p.read_text(encoding="utf-8")
                 and p.name != "jit.py"]
+
+
+def test_a_kernel_keeps_its_own_arithmetic_whoever_compiles_it_first():
+    # numba compiles a kernel that leaves fastmath unset with its first caller's flags, and every later
+    # caller (the reference integrator's too) then gets that code; bladerub.jit.njit always sets them.
+    # (a + b) - a with a = 1e16, b = 1: 0 in IEEE arithmetic (1e16 + 1 rounds to 1e16), b reassociated.
+    import numba
+
+    from bladerub.jit import njit
+    from bladerub.solvers.densekernels import FAST
+
+    @njit
+    def cancelled(a, b):
+        return (a + b) - a
+
+    @numba.njit(fastmath=FAST)
+    def fast_caller(a, b):
+        return cancelled(a, b)
+
+    assert fast_caller(1e16, 1.0) == 0.0 and cancelled(1e16, 1.0) == 0.0
+
+
+def test_every_kernel_sets_its_arithmetic_flags():
+    import importlib
+
+    import bladerub.jit as jit
+    from numba.core.registry import CPUDispatcher
+
+    kernels = [obj for name in jit.KERNEL_MODULES if name != "jit.py"
+               for obj in vars(importlib.import_module("bladerub." + name[:-3].replace("/", "."))).values()
+               if isinstance(obj, CPUDispatcher)]
+    assert len(kernels) > 20
+    assert all({"fastmath", "error_model"} <= k.targetoptions.keys() for k in kernels)

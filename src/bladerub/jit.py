@@ -15,7 +15,6 @@ import tempfile
 from pathlib import Path
 
 import numba
-from numba import njit  # noqa: F401  (re-exported: the kernel modules take it from here)
 from numba.core.cpu import CPUTargetOptions
 
 # The step loop's kernels allocate nothing (numba refuses to compile an allocation without its runtime)
@@ -23,6 +22,22 @@ from numba.core.cpu import CPUTargetOptions
 # array taken out of a tuple or sliced only cost time: 1.2 of a 6.5 µs step (docs/performance.md).
 # ``_nrt`` is numba's own, unadvertised switch for them; a numba without it compiles them counted.
 NO_REFCOUNT = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
+
+
+def njit(*args, **options):
+    """numba's ``njit`` with the arithmetic flags always given (``fastmath`` off and Python's error model
+    unless a kernel asks otherwise).
+
+    numba compiles a kernel that leaves a flag unset with its first caller's: a kernel that a fastmath
+    step loop compiled first gets fastmath, and the cache then hands that to every later caller, the
+    reference integrator's included. The rub law's bits (and so a chaotic rubbing run's history) would
+    depend on which ran first on the machine. Kernels inlined into their caller (``inline="always"``)
+    take the caller's flags either way.
+    """
+    options.setdefault("fastmath", False)
+    options.setdefault("error_model", "python")
+    return numba.njit(*args, **options)
+
 
 KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/densekernels.py", "solvers/hubsolve.py",
                   "solvers/contactsolve.py", "solvers/contactnewton.py", "solvers/harmonicresidual.py",
