@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bladerub.model.system import load_system
-from bladerub.contact.law import NORMAL, PENETRATION, RubLaw, normal_force, rub_forces, rub_forces_bounded, stays_clear
+from bladerub.contact.law import PENETRATION, RubLaw, normal_force, rub_forces, rub_forces_bounded, stays_clear
 from bladerub.model.case import BUILTIN_CASES
 from bladerub.contact.rubbing_rotor import RubbingRotor
 
@@ -82,9 +82,7 @@ def test_a_blade_bound_clear_of_the_casing_is_found_out_of_contact_by_the_rub_la
 
 def test_the_bounded_rub_law_gives_the_exact_force_and_penetrations_that_bound_the_exact_ones_from_above():
     # rub_forces_bounded skips the sine and cosine of a blade a bound shows clear: the force and the touching blades'
-    # diagnostics must be rub_forces' (to rounding: numba compiles a kernel first called from the fastmath step loop
-    # with that loop's flags, and its cache keeps whichever came first), a skipped blade's penetration a negative bound
-    # above the exact one
+    # diagnostics must be rub_forces' to the bit, a skipped blade's penetration a negative bound above the exact one
     rotor = RubbingRotor(load_system(BUILTIN_CASES["case4"].system), BUILTIN_CASES["case4"])
     geometry, n = rotor.geometry.arrays(), rotor.mass_h.shape[1]
     rng = np.random.default_rng(11)
@@ -97,12 +95,10 @@ def test_the_bounded_rub_law_gives_the_exact_force_and_penetrations_that_bound_t
         touching = rub_forces(theta, 100.0, q, geometry, exact, at_exact)
         assert rub_forces_bounded(theta, np.cos(theta), np.sin(theta), 100.0, q, geometry, bounded,
                                   at_bounded) == touching
-        np.testing.assert_allclose(bounded, exact, rtol=1e-14, atol=1e-14 * np.abs(exact).max())
-        np.testing.assert_allclose(at_bounded[1:], at_exact[1:], rtol=1e-14)
-        assert np.array_equal(at_bounded[1:] > 0.0, at_exact[1:] > 0.0)
-        clear, bound, delta = at_exact[NORMAL] == 0.0, at_bounded[PENETRATION], at_exact[PENETRATION]
-        np.testing.assert_allclose(bound[~clear], delta[~clear], rtol=1e-14)
-        assert np.all(bound[clear] <= 0.0) and np.all(bound[clear] >= delta[clear] - 1e-15)
-        skipped += np.sum(np.abs(bound - delta) > 1e-15)
+        assert np.array_equal(bounded, exact) and np.array_equal(at_bounded[1:], at_exact[1:])
+        differ = at_bounded[PENETRATION] != at_exact[PENETRATION]
+        assert np.all(at_bounded[PENETRATION][differ] < 0.0)
+        assert np.all(at_bounded[PENETRATION][differ] >= at_exact[PENETRATION][differ])
+        skipped += differ.sum()
         touched += touching
     assert touched > 0 and skipped > 400       # both kinds met; most blades face away from the casing's near side

@@ -148,11 +148,10 @@ def rub_forces(theta: float, speed: float, q: np.ndarray, geometry: tuple, force
 @njit(cache=True, **NO_REFCOUNT)
 def rub_forces_bounded(theta: float, cos_theta: float, sin_theta: float, speed: float, q: np.ndarray,
                        geometry: tuple, force: np.ndarray, diagnostics: np.ndarray) -> bool:
-    """:func:`rub_forces`, the same arithmetic for the force (bit for bit where both kernels are compiled with the same
-    flags: numba compiles a kernel that the fastmath step loop calls first with the loop's flags), but a blade that a
-    bound shows clear of its casing skips its sine and cosine (most blades at most evaluations: they face away from
-    the casing's near side), its penetration in ``diagnostics`` being that bound instead: above the exact one, below
-    zero (what :func:`stays_clear` may start from; the rows recorded take :func:`rub_forces`' exact ones).
+    """:func:`rub_forces`, the same force bit for bit, but a blade that a bound shows clear of its casing skips its
+    sine and cosine (most blades at most evaluations: they face away from the casing's near side), its
+    penetration in ``diagnostics`` being that bound instead: above the exact one, below zero (what
+    :func:`stays_clear` may start from; the rows recorded take :func:`rub_forces`' exact ones).
 
     With ê the direction at θ + α from cos θ, sin θ (``cos_theta``, ``sin_theta``) and α's, and |e(θ + α + θZ) − ê|
     ≤ |θZ| plus rounding, δ ≤ r·ê + (|r_x| + |r_y|)(|θZ| + ε) + φ(L)·u − g, ε covering the rounding of ê and of
