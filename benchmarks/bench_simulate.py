@@ -28,8 +28,8 @@ by :mod:`bladerub.solvers.stepcost`, with the contact work the loop counted in t
 ``ceiling_gflops`` is the rate that implies; ``fraction_of_ceiling`` is steps_per_s over the ceiling.
 A step's products are not square: most are a few rows of a long loop. ``chained_ceiling_steps_per_s``
 runs that same kernel on the step's own shapes (each loop length's flops as rows of that length, every
-shape on its own matrix, all of them one after another, as a step does): what a step made of nothing
-but the ceiling's products would reach; ``fraction_of_chained_ceiling`` is steps_per_s over it. ``max_rel_diff`` compares the two integrators over
+shape on its own matrix, all of them one after another, as a step does; the best of rounds spread over
+the run): what a step made of nothing but the ceiling's products would reach; ``fraction_of_chained_ceiling`` is steps_per_s over it. ``max_rel_diff`` compares the two integrators over
 the reference's steps, channel by channel (largest difference over the channel's largest value).
 ``peak_rss_mb`` is the peak memory of a separate process running ``simulate`` on case 4 for
 ``--memory-duration`` seconds of physical time with the compiled integrator.
@@ -137,10 +137,10 @@ def _chained_products(values, offsets, rows, cols, x, y, steps):
         x[0] += 1e-300 * y[0]
 
 
-def chained_ceiling_seconds(lengths, steps: int = 20_000, rounds: int = RATE_ROUNDS) -> float:
-    """A step's time if each (flops, loop length) pair were a dense product of rows of that length (as many
-    rows as its flops need), all of them one after another: the ceiling's own kernel on the step's shapes,
-    its matrices as large as the step's, the best of ``rounds`` runs of ``steps`` such steps (CPU time)."""
+def chained_step(lengths, steps: int = 20_000):
+    """A timer of a step made of each (flops, loop length) pair as a dense product of rows of that length (as many
+    rows as its flops need), all of them one after another: the ceiling's own kernel on the step's shapes, its
+    matrices as large as the step's. Each call times ``steps`` such steps (CPU time) and returns a step's time."""
     sized = [(flops, int(min(max(round(length), 2), 512))) for flops, length in lengths if flops > 0]
     cols = np.array([size for _, size in sized], dtype=np.int64)
     rows = np.array([max(1, round(flops / (2 * size))) for flops, size in sized], dtype=np.int64)
@@ -148,12 +148,12 @@ def chained_ceiling_seconds(lengths, steps: int = 20_000, rounds: int = RATE_ROU
     rng = np.random.default_rng(0)
     values, x, y = rng.standard_normal(int((rows * cols).sum())), rng.standard_normal(cols.max()), np.zeros(rows.max())
     _chained_products(values, offsets, rows, cols, x, y, 10)
-    best = np.inf
-    for _ in range(rounds):
+
+    def step_seconds() -> float:
         start = time.process_time()
         _chained_products(values, offsets, rows, cols, x, y, steps)
-        best = min(best, (time.process_time() - start) / steps)
-    return best
+        return (time.process_time() - start) / steps
+    return step_seconds
 
 
 def stiff_contact_system(factor: float) -> System:
@@ -194,16 +194,21 @@ def reference_run(rotor: RubbingRotor, dt: float, n_steps: int) -> tuple[float, 
 def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, pairs: int) -> dict:
     """Paired, alternating CPU-time runs of both integrators, the step's flop count and its ceiling."""
     compiled_run(rotor, dt, 1000)            # compile (or load the cache) first
-    fast, slow = [], []
+    fast, slow, chained, chained_best = [], [], None, np.inf
     for _ in range(pairs):
         fast_s, fast_rows, stepper = compiled_run(rotor, dt, steps)
         ref_s, ref_rows = reference_run(rotor, dt, reference_steps)
         fast.append(fast_s / steps)
         slow.append(ref_s / reference_steps)
+        # a round of the chained step after each pair and more after the last, the best kept: the rounds
+        # spread over the run, so that one slow spell of the machine does not set it
+        chained = chained or chained_step(step_cost(stepper, stepper.stats)["lengths"])
+        chained_best = min(chained_best, chained())
     cost = step_cost(stepper, stepper.stats)
     steps_per_s = 1.0 / float(np.median(fast))
     lengths = cost.pop("lengths")
-    ceiling, chained_ceiling = 1.0 / ceiling_seconds(lengths), 1.0 / chained_ceiling_seconds(lengths)
+    ceiling = 1.0 / ceiling_seconds(lengths)
+    chained_ceiling = 1.0 / min(chained_best, *(chained() for _ in range(RATE_ROUNDS)))
     return {
         "dt_s": dt,
         "n_dof": rotor.n_dof,
