@@ -220,22 +220,19 @@ def _batched_block(matrix, w, size, f0, f1, f2, f3, z, y):
         y3[i] -= w * a3
     for i in range(whole, size):
         row = matrix[i]
-        a0 = 0.0
-        for j in range(cols):
-            a0 += row[j] * z0[j]
-        a1 = 0.0
-        for j in range(cols):
-            a1 += row[j] * z1[j]
-        a2 = 0.0
-        for j in range(cols):
-            a2 += row[j] * z2[j]
-        a3 = 0.0
-        for j in range(cols):
-            a3 += row[j] * z3[j]
-        y0[i] -= w * a0
-        y1[i] -= w * a1
-        y2[i] -= w * a2
-        y3[i] -= w * a3
+        y0[i] -= w * _row_dot(row, z0, cols)
+        y1[i] -= w * _row_dot(row, z1, cols)
+        y2[i] -= w * _row_dot(row, z2, cols)
+        y3[i] -= w * _row_dot(row, z3, cols)
+
+
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
+def _row_dot(row, x, cols):
+    """row[:cols] · x[:cols], one sum (dense_matvec's order for its last rows)."""
+    total = 0.0
+    for j in range(cols):
+        total += row[j] * x[j]
+    return total
 
 
 @njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
