@@ -29,8 +29,9 @@ by :mod:`bladerub.solvers.stepcost`, with the contact work the loop counted in t
 A step's products are not square: most are a few rows of a long loop. ``chained_ceiling_steps_per_s``
 runs that same kernel on the step's own shapes (each loop length's flops as rows of that length, every
 shape on its own matrix, all of them one after another, as a step does; the best of rounds spread over
-the run): what a step made of nothing but the ceiling's products would reach; ``fraction_of_chained_ceiling`` is steps_per_s over it. ``max_rel_diff`` compares the two integrators over
-the reference's steps, channel by channel (largest difference over the channel's largest value).
+the run): what a step made of nothing but the ceiling's products would reach; ``fraction_of_chained_ceiling``
+is steps_per_s over it. ``max_rel_diff`` compares the two integrators over the reference's steps,
+channel by channel (largest difference over the channel's largest value).
 ``peak_rss_mb`` is the peak memory of a separate process running ``simulate`` on case 4 for
 ``--memory-duration`` seconds of physical time with the compiled integrator.
 
