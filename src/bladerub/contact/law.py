@@ -121,18 +121,32 @@ def _disk_offset(q, dofs, eccentricity):
     return q[dofs[0]] - q[dofs[3]] + eccentricity[0], q[dofs[1]] - q[dofs[4]] + eccentricity[1]
 
 
-@njit(cache=True, **NO_REFCOUNT)
-def _tip_penetration(theta, q, dofs, eccentricity, start, n, real, tip):
-    """cos ϑ, sin ϑ, δ and the disk's offset from its casing (rel_x, rel_y) of one blade (Eqs. 21-22),
-    ϑ = θ + α + θZ."""
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def _tip_offsets(q, dofs, eccentricity, start, n, tip):
+    """One blade's θZ, the disk's offset from its casing (rel_x, rel_y) and its tip's bending φ(L)·u."""
     twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
     rel_x, rel_y = _disk_offset(q, dofs, eccentricity)
     u_tip = 0.0
     for j in range(n):
         u_tip += tip[j] * q[start + j]
+    return twist, rel_x, rel_y, u_tip
+
+
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def _penetration_at(theta, twist, rel_x, rel_y, u_tip, real):
+    """cos ϑ, sin ϑ and δ of one blade from its offsets (Eqs. 21-22), ϑ = θ + α + θZ."""
     angle = theta + real[ANGLE] + twist
     c, s = np.cos(angle), np.sin(angle)
-    return c, s, rel_x * c + rel_y * s + u_tip - real[GAP], rel_x, rel_y
+    return c, s, rel_x * c + rel_y * s + u_tip - real[GAP]
+
+
+@njit(cache=True, **NO_REFCOUNT)
+def _tip_penetration(theta, q, dofs, eccentricity, start, n, real, tip):
+    """cos ϑ, sin ϑ, δ and the disk's offset from its casing (rel_x, rel_y) of one blade (Eqs. 21-22),
+    ϑ = θ + α + θZ."""
+    twist, rel_x, rel_y, u_tip = _tip_offsets(q, dofs, eccentricity, start, n, tip)
+    c, s, delta = _penetration_at(theta, twist, rel_x, rel_y, u_tip, real)
+    return c, s, delta, rel_x, rel_y
 
 
 @njit(cache=True, **NO_REFCOUNT)
@@ -173,12 +187,8 @@ def _rub_forces(theta, cos_theta, sin_theta, bounded, speed, q, geometry, force,
         if dofs[3] < 0:   # a stage without a casing: nothing to touch
             continue
         start, n = blade_start[b], blade_modes[b]
+        twist, rel_x, rel_y, u_tip = _tip_offsets(q, dofs, ecc[b], start, n, tip[b])
         if bounded:
-            rel_x, rel_y = _disk_offset(q, dofs, ecc[b])
-            u_tip = 0.0
-            for j in range(n):
-                u_tip += tip[b, j] * q[start + j]
-            twist = q[dofs[2]] if dofs[2] >= 0 else 0.0
             ca, sa = real[b, COS_ANGLE], real[b, SIN_ANGLE]
             spread = abs(rel_x) + abs(rel_y)
             bound = (rel_x * (cos_theta * ca - sin_theta * sa) + rel_y * (sin_theta * ca + cos_theta * sa)
@@ -187,7 +197,7 @@ def _rub_forces(theta, cos_theta, sin_theta, bounded, speed, q, geometry, force,
             if bound < 0.0:
                 diagnostics[PENETRATION, b] = bound
                 continue
-        c, s, delta, _, _ = _tip_penetration(theta, q, dofs, ecc[b], start, n, real[b], tip[b])
+        c, s, delta = _penetration_at(theta, twist, rel_x, rel_y, u_tip, real[b])
         diagnostics[PENETRATION, b] = delta
         if rubbing[b] == 0 or not delta > 0.0:
             continue

@@ -164,11 +164,12 @@ class RubbingRotor:
             for blade in stage.blades.blades:
                 start, bm = self.blade_slices[b]
                 mat = blade.material
-                real[b] = (casing.radius - (disk_radius + blade.length), np.deg2rad(blade.angle_deg),
+                angle = np.deg2rad(blade.angle_deg)
+                real[b] = (casing.radius - (disk_radius + blade.length), angle,
                            np.cos(bm.stagger), blade.length, disk_radius,
                            mat.youngs_modulus * blade.width * blade.thickness**3 / 12.0,
                            mat.density * blade.width * blade.thickness, casing.rub_stiffness, mu,
-                           np.cos(np.deg2rad(blade.angle_deg)), np.sin(np.deg2rad(blade.angle_deg)))
+                           np.cos(angle), np.sin(angle))
                 tip[b, :bm.n_modes] = bm.tip
                 k_axial_force[b, :bm.n_modes, :bm.n_modes] = bm.k_axial_force
                 blade_dofs[b] = (dd[X], dd[Y], dd[TZ], *casing_dofs)

@@ -11,9 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import njit
-
-# reassociation lets the compiler vectorise the sums over a row's columns (no flag assuming finite values)
-FAST = {"reassoc", "contract", "nsz"}
+from .densekernels import FAST   # reassociation lets the compiler vectorise the sums over a row's columns
 
 
 @njit(cache=True, fastmath=FAST)
