@@ -24,7 +24,7 @@ ratio, so that a load that comes and goes affects both sides of a pair alike.
 machine reaches on a compiled dense matrix-vector product of the length of the loop that flop is in
 (``matvec_gflops_by_size``, measured here on square size × size products, the best of several
 interleaved rounds): the flops (``flops_per_step``) counted from the structures the kernels traverse
-by :mod:`bladerub.solvers.stepcost`, with the contact work the loop counted in these runs.
+by :mod:`bladerub.solvers.timestep.step_cost`, with the contact work the loop counted in these runs.
 ``ceiling_gflops`` is the rate that implies; ``fraction_of_ceiling`` is steps_per_s over the ceiling.
 A step's products are not square: most are a few rows of a long loop. ``chained_ceiling_steps_per_s``
 runs that same kernel on the step's own shapes (each loop length's flops as rows of that length, every
@@ -60,9 +60,9 @@ from numba import njit  # noqa: E402
 
 from bladerub.model.system import System, load_system, refined_shaft  # noqa: E402
 from bladerub.store import presets  # noqa: E402
-from bladerub.solvers.densekernels import FAST, dense_matvec  # noqa: E402
-from bladerub.solvers.newmark import initial_state  # noqa: E402
-from bladerub.solvers.stepcost import step_cost  # noqa: E402
+from bladerub.solvers.dense_kernels import FAST, dense_matvec  # noqa: E402
+from bladerub.solvers.timestep.newmark import initial_state  # noqa: E402
+from bladerub.solvers.timestep.step_cost import step_cost  # noqa: E402
 from bladerub.model.case import BUILTIN_CASES, RunOptions, load_case  # noqa: E402
 from bladerub.contact.rubbing_rotor import RubbingRotor  # noqa: E402
 from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded  # noqa: E402

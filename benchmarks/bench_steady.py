@@ -25,7 +25,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 from bladerub.model.case import BUILTIN_CASES, RunOptions  # noqa: E402
-from bladerub.post.signals import fault_features  # noqa: E402
+from bladerub.post.features import fault_features  # noqa: E402
 from bladerub.studies.simulate import simulate  # noqa: E402
 from bladerub.studies.steady import steady_state  # noqa: E402
 

@@ -14,7 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from bladerub.model.case import BUILTIN_CASES
-from bladerub.post.signals import fault_features
+from bladerub.post.features import fault_features
 from bladerub.store.presets import read_text
 from bladerub.studies.simulate import simulate
 

@@ -20,9 +20,10 @@ from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.errors import ConfigError
 from bladerub.model.assembly import build_model
 from bladerub.model.case import Case, RunOptions
-from bladerub.model.system import Bearing, System, load_system
+from bladerub.model.parts import Bearing
+from bladerub.model.system import System, load_system
 from bladerub.post.signals import harmonic_amplitudes
-from bladerub.solvers.modal import quadratic_eigenproblem
+from bladerub.solvers.modal.eigen import quadratic_eigenproblem
 from bladerub.store import presets
 from bladerub.studies.campbell import campbell
 from bladerub.studies.modes import natural_modes, stability_onset

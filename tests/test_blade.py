@@ -23,8 +23,8 @@ import scipy.linalg
 from scipy.optimize import brentq
 
 from bladerub.model.blade import blade_body, blade_model, rectangle_shear_coefficient
-from bladerub.model.system import Blade, Material
-from bladerub.solvers.modal import quadratic_eigenproblem
+from bladerub.model.parts import Blade, Material
+from bladerub.solvers.modal.eigen import quadratic_eigenproblem
 
 STEEL = Material(density=7800.0, youngs_modulus=2.0e11, poisson_ratio=0.3)
 LENGTH = 1.0

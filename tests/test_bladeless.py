@@ -1,7 +1,7 @@
 """A rotor without blades simulates: a plain rotor's unbalance response, against the frequency domain.
 
 The reference is the harmonic-balance steady state of the same linear time-periodic equations
-(solvers/harmonic.py), a frequency-domain solution with no time stepping; the time integration
+(solvers/periodic/forced_response.py), a frequency-domain solution with no time stepping; the time integration
 starts from the static state and must have settled onto it after the transient.
 """
 
@@ -18,8 +18,9 @@ from bladerub.errors import ConfigError
 from bladerub.model.assembly import node_dofs
 from bladerub.model.case import Case, RunOptions
 from bladerub.model.system import load_system
-from bladerub.post.signals import fault_features, harmonic_amplitudes
-from bladerub.solvers.harmonic import periodic_response
+from bladerub.post.features import fault_features
+from bladerub.post.signals import harmonic_amplitudes
+from bladerub.solvers.periodic.forced_response import periodic_response
 from bladerub.store.presets import read_text
 from bladerub.studies.simulate import simulate
 

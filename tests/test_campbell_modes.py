@@ -15,7 +15,7 @@ import pytest
 
 from bladerub.model.assembly import build_model
 from bladerub.model.system import load_system
-from bladerub.solvers.floquet import rotating_frame_matrices
+from bladerub.solvers.modal.rotating_frame import rotating_frame_matrices
 from bladerub.studies import campbell as campbell_module
 from bladerub.studies.campbell import branch_order, campbell
 from bladerub.studies.campbell_modes import speed_polynomial

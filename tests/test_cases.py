@@ -12,8 +12,9 @@ import pytest
 
 from bladerub.model.assembly import node_dofs
 from bladerub.model.system import load_system
-from bladerub.solvers.harmonic import periodic_response
-from bladerub.post.signals import fault_features, harmonic_amplitudes
+from bladerub.solvers.periodic.forced_response import periodic_response
+from bladerub.post.features import fault_features
+from bladerub.post.signals import harmonic_amplitudes
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.studies.simulate import simulate

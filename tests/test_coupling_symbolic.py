@@ -26,7 +26,7 @@ import pytest
 sp = pytest.importorskip("sympy")
 
 from bladerub.model.blade import blade_body, blade_model, shape_functions  # noqa: E402
-from bladerub.model.system import Blade, Disk, Material  # noqa: E402
+from bladerub.model.parts import Blade, Disk, Material  # noqa: E402
 from bladerub.model.disk import disk_body  # noqa: E402
 from bladerub.model.kinematics import harmonic_basis  # noqa: E402
 

@@ -97,7 +97,7 @@ def test_zero_one_test_separates_the_logistic_map_from_a_cycle():
 def test_response_figure_draws_the_poincare_section_and_full_spectrum_of_a_small_result(tmp_path):
     from bladerub.model.case import BUILTIN_CASES, RunOptions
     from bladerub.post.plotting import plot_response
-    from bladerub.post.signals import fault_features
+    from bladerub.post.features import fault_features
     from bladerub.studies.simulate import simulate
 
     from dataclasses import replace

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from bladerub.model.system import load_system, refined_shaft
-from bladerub.solvers.contactsolve import contact_set, contact_workspace, solve_on_contact, solve_settled
-from bladerub.solvers.harmonicresidual import SparseHarmonicResidual, residual_into
-from bladerub.solvers.hubsolve import (StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve,
+from bladerub.solvers.timestep.contact_solve import contact_set, contact_workspace, solve_on_contact, solve_settled
+from bladerub.solvers.timestep.harmonic_residual import SparseHarmonicResidual, residual_into
+from bladerub.solvers.timestep.hub_solve import (StructureError, factor_at, harmonic_basis_into, hub_leaf_solver, solve,
                                       solve_from_leaves, workspace)
-from bladerub.solvers.leafresidual import LeafResidual, core_terms, leaf_residual_into
-from bladerub.solvers.coreresidual import CoreResidual, solve_from_residual
+from bladerub.solvers.timestep.leaf_residual import LeafResidual, core_terms, leaf_residual_into
+from bladerub.solvers.timestep.core_residual import CoreResidual, solve_from_residual
 from bladerub.model.kinematics import harmonic_basis
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.contact.rubbing_rotor import RubbingRotor
@@ -482,7 +482,7 @@ def test_a_kernel_keeps_its_own_arithmetic_whoever_compiles_it_first():
     import numba
 
     from bladerub.jit import njit
-    from bladerub.solvers.densekernels import FAST
+    from bladerub.solvers.dense_kernels import FAST
 
     @njit
     def cancelled(a, b):

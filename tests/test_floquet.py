@@ -20,9 +20,11 @@ import pytest
 
 from bladerub.model.assembly import build_model
 from bladerub.model.system import load_system
-from bladerub.solvers.floquet import (TurnedPattern, floquet_modes, growth_rate, onset_speed, state_basis,
-                                      rotating_frame_matrices, rotating_frame_modes, rotating_frame_variation,
-                                      rotating_frame_variation_entries, to_fixed_frame, vibrating_modes)
+from bladerub.solvers.modal.periodic_modes import growth_rate, onset_speed, vibrating_modes
+from bladerub.solvers.modal.rotating_frame import (TurnedPattern, rotating_frame_matrices, rotating_frame_modes,
+                                                   rotating_frame_variation, rotating_frame_variation_entries,
+                                                   to_fixed_frame)
+from bladerub.solvers.modal.floquet import floquet_modes, state_basis
 from bladerub.studies.mode_content import lateral_pairs
 from bladerub.units import RPM
 

@@ -5,9 +5,9 @@ import pytest
 import scipy.optimize
 from scipy.integrate import solve_ivp
 
-from bladerub.solvers.continuation import continue_branch
-from bladerub.solvers.harmonic import periodic_response
-from bladerub.solvers.harmonic_balance import (HarmonicBalance, condense, forcing_vector, harmonic_amplitudes,
+from bladerub.solvers.periodic.continuation import continue_branch
+from bladerub.solvers.periodic.forced_response import periodic_response
+from bladerub.solvers.periodic.harmonic_balance import (HarmonicBalance, condense, forcing_vector, harmonic_amplitudes,
                                                linear_operator, periodic_hub, real_basis)
 
 
@@ -177,8 +177,8 @@ def test_duffing_middle_branch_is_unstable_between_its_folds():
     at the points of the continued branch: the points between the two folds are unstable through +1
     (the saddle of the classical theory), the others stable, and the bifurcations found along the
     branch are two folds at the turning points."""
-    from bladerub.solvers.harmonic_balance import derivative_matrix
-    from bladerub.solvers.stability import bifurcations, floquet_multipliers, is_stable, monodromy
+    from bladerub.solvers.periodic.harmonic_balance import derivative_matrix
+    from bladerub.solvers.periodic.stability import bifurcations, floquet_multipliers, is_stable, monodromy
 
     gamma, c, amp, h = 0.05, 0.02, 0.05, 3
 
@@ -219,7 +219,7 @@ def test_woodbury_step_on_the_contact_samples_equals_the_dense_newton_step():
     """Two coordinates, a unilateral contact on the first that also loads the second (as the rub force
     softens a blade), two contact runs a period, one wrapping round θ = 0: the low-rank step against
     the dense solve of (I − R ∂Φ/∂Z) Δ = −G."""
-    from bladerub.solvers.contact_jacobian import ContactJacobian, contact_factors, contact_runs
+    from bladerub.solvers.periodic.contact_jacobian import ContactJacobian, contact_factors, contact_runs
 
     assert [list(r) for r in contact_runs(np.array([1, 0, 0, 1, 1, 0, 1], bool))] == [[3, 4], [6, 0]]
     rng = np.random.default_rng(5)
@@ -263,8 +263,8 @@ def test_duffing_stability_verdicts_agree_with_time_integration_started_on_the_b
     its Floquet multipliers, then integrated (RK45) from its harmonic-balance state nudged by 1 %: the
     one called unstable (the middle) must leave it, the two called stable must stay, and the
     solution the middle one leaves for is one of the stable two."""
-    from bladerub.solvers.harmonic_balance import derivative_matrix
-    from bladerub.solvers.stability import floquet_multipliers, is_stable, monodromy
+    from bladerub.solvers.periodic.harmonic_balance import derivative_matrix
+    from bladerub.solvers.periodic.stability import floquet_multipliers, is_stable, monodromy
 
     gamma, c, amp, h, omega = 0.05, 0.02, 0.05, 3, 1.07
 

@@ -30,6 +30,9 @@ MAY_IMPORT = {
 }
 # a module that the rules above let a lower layer import must itself stay low
 ONLY_BASE = {"contact.law"}
+# the solvers' families (subpackages) import none of each other: only their own modules and the shared kernels
+SOLVER_FAMILIES = {"timestep", "modal", "periodic"}
+SOLVER_SHARED = {"bladerub.solvers", "bladerub.solvers.dense_kernels"}
 
 
 def module_name(path: Path) -> str:
@@ -82,10 +85,18 @@ def allowed(source: str, target: str) -> bool:
         return False
     if src is None:             # a base module imports no layer (the package's lazy API is strings)
         return False
+    if src == dst == "solvers":
+        return solver_family(source) == solver_family(target) or target in SOLVER_SHARED
     if src == dst:
         return True
     rules = MAY_IMPORT[src]
     return dst in rules or any(short_target == r or short_target.startswith(r + ".") for r in rules)
+
+
+def solver_family(module: str) -> str | None:
+    """'timestep', 'modal' or 'periodic' for a module of a solvers family; None for the shared ones."""
+    parts = module.split(".")
+    return parts[2] if len(parts) > 2 and parts[2] in SOLVER_FAMILIES else None
 
 
 SOURCES = sorted(PACKAGE.rglob("*.py"))
@@ -109,8 +120,76 @@ def test_imports_point_down(path):
 def test_the_rules_catch_an_upward_import():
     # the checker itself: a model module importing a study, a solver importing the model
     assert not allowed("bladerub.model.shaft", "bladerub.studies.simulate")
-    assert not allowed("bladerub.solvers.newmark", "bladerub.model.system")
+    assert not allowed("bladerub.solvers.timestep.newmark", "bladerub.model.system")
     assert not allowed("bladerub.post.signals", "bladerub.studies.modes")
     assert not allowed("bladerub.contact.law", "bladerub.model.system")
-    assert allowed("bladerub.solvers.fastnewmark", "bladerub.contact.law")
-    assert allowed("bladerub.studies.simulate", "bladerub.solvers.newmark")
+    assert allowed("bladerub.solvers.timestep.fast_newmark", "bladerub.contact.law")
+    assert allowed("bladerub.studies.simulate", "bladerub.solvers.timestep.newmark")
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports (at module level or inside a function)."""
+    return {module_name(path): {target for _, target in imported_modules(path) if target != module_name(path)}
+            for path in SOURCES}
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index, low, on_stack, stack, found = {}, {}, set(), [], []
+
+    def visit(node):
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for nxt in graph.get(node, ()):
+            if nxt not in index:
+                visit(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def test_no_import_cycle():
+    cycles = import_cycles(import_graph())
+    assert not cycles, "modules that import each other (imports inside functions count): " + \
+        "; ".join(" <-> ".join(c) for c in cycles)
+
+
+def test_the_cycle_check_finds_a_cycle():
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert import_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_solver_families_stay_apart():
+    assert not allowed("bladerub.solvers.timestep.newmark", "bladerub.solvers.modal.eigen")
+    assert not allowed("bladerub.solvers.periodic.harmonic_balance", "bladerub.solvers.timestep.hub_solve")
+    assert allowed("bladerub.solvers.modal.follow_kernels", "bladerub.solvers.dense_kernels")
+    assert allowed("bladerub.solvers.modal.floquet", "bladerub.solvers.modal.eigen")
+
+
+MAX_LINES = 400
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_a_long_module_says_why(path):
+    """A module over MAX_LINES lines must say in its opening docstring why it is one ("one module" and the reason)."""
+    text = path.read_text(encoding="utf-8")
+    if text.count("\n") <= MAX_LINES:
+        return
+    doc = ast.get_docstring(ast.parse(text)) or ""
+    assert "Why one module" in doc, f"{path.name}: {text.count(chr(10))} lines and no 'Why one module' paragraph"

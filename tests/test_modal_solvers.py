@@ -17,9 +17,10 @@ import pytest
 from bladerub.model.assembly import build_model
 from bladerub.model.serialise import system_to_dict
 from bladerub.model.system import System, load_system
-from bladerub.solvers import modal, tracking
-from bladerub.solvers.floquet import rotating_frame_variation
-from bladerub.solvers.modal import natural_frequency_hz, quadratic_eigenproblem
+from bladerub.solvers.modal import eigen as modal
+from bladerub.solvers.modal import tracking
+from bladerub.solvers.modal.rotating_frame import rotating_frame_variation
+from bladerub.solvers.modal.eigen import natural_frequency_hz, quadratic_eigenproblem
 from bladerub.studies.campbell import campbell
 from bladerub.studies.mode_content import lateral_pairs
 from bladerub.studies.modes import natural_modes

@@ -131,7 +131,7 @@ def test_fault_features_look_up_the_frequencies_each_sensor_sees(rig):
     (420.2 Hz), which only the fixed frame shows; a blade gauge at 400 Hz is nearest a blade-frame mode."""
     import xarray as xr
 
-    from bladerub.post.signals import fault_features
+    from bladerub.post.features import fault_features
 
     modes = natural_modes(rig, 3000.0, count=24)
     f_r, revolutions, per_rev = 50.0, 8, 64

@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.linalg
 
-from bladerub.solvers.newmark import MatrixSystem, initial_state, integrate
+from bladerub.solvers.timestep.newmark import MatrixSystem, initial_state, integrate
 
 
 class Linear(MatrixSystem):

@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 from bladerub.store import presets
 from bladerub.model.assembly import build_model, node_dofs
 from bladerub.model.system import System
-from bladerub.solvers.newmark import MatrixSystem, initial_state, integrate
+from bladerub.solvers.timestep.newmark import MatrixSystem, initial_state, integrate
 from bladerub.contact.law import RubLaw, law_limit, normal_force
 from bladerub.model.shaft import TZ
 

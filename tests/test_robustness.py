@@ -14,7 +14,7 @@ import xarray as xr
 
 from bladerub.cli import main
 from bladerub.model.system import load_system
-from bladerub.solvers.newmark import Diverged, initial_state
+from bladerub.solvers.timestep.newmark import Diverged, initial_state
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.studies.diagnosis import divergence_cause

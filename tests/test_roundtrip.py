@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from bladerub import (BUILTIN_CASES, Case, ConfigError, RunOptions, SpeedRamp, SweepGrid, System, load_case,
                       load_system, natural_modes, run_sweep, run_up, save_system, simulate, with_changes)
-from bladerub.model.system import Bearing
+from bladerub.model.parts import Bearing
 from test_properties import log_uniform, systems  # tests/ is on sys.path under pytest
 
 

@@ -10,7 +10,7 @@ import pytest
 from bladerub.model.assembly import node_dofs
 from bladerub.model.system import load_system
 from bladerub.errors import ConfigError
-from bladerub.solvers.harmonic import periodic_response
+from bladerub.solvers.periodic.forced_response import periodic_response
 from bladerub.studies.runup import SpeedRamp, run_up
 from bladerub.post.signals import order_track
 from bladerub.model.case import BUILTIN_CASES, RunOptions

@@ -14,8 +14,8 @@ import pytest
 import scipy.linalg
 import scipy.optimize
 
-from bladerub.model.system import Material, Shaft
-from bladerub.solvers.modal import natural_frequency_hz as frequency_hz, quadratic_eigenproblem
+from bladerub.model.parts import Material, Shaft
+from bladerub.solvers.modal.eigen import natural_frequency_hz as frequency_hz, quadratic_eigenproblem
 from bladerub.model.shaft import DOF_PER_NODE, cowper_shear_coefficient, element_matrices, shaft_matrices
 
 E = 2.0e11

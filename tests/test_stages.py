@@ -11,7 +11,7 @@ from bladerub.errors import ConfigError
 from bladerub.model.assembly import build_model
 from bladerub.model.case import RunOptions, load_case
 from bladerub.model.system import System, load_system
-from bladerub.post.signals import fault_features
+from bladerub.post.features import fault_features
 from bladerub.store.presets import read_text
 from bladerub.studies.modes import natural_modes
 from bladerub.studies.simulate import simulate

@@ -7,7 +7,7 @@ from bladerub.contact.law import normal_force_derivative_scalar, normal_force_sc
 from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.model.system import load_system
-from bladerub.post.signals import fault_features
+from bladerub.post.features import fault_features
 from bladerub.studies.simulate import simulate
 from bladerub.studies.steady import SteadyProblem, steady_state
 
@@ -93,7 +93,7 @@ def test_floquet_multipliers_of_the_rubless_rotor_match_its_modes_under_newmark(
     (the trapezoidal rule on a linear system: z = (1 + hλ/2)/(1 − hλ/2) per step), which is what keeps
     stiff, damped modes near |z| = 1 at a coarse step."""
     from bladerub.studies.branch import floquet_at
-    from bladerub.solvers.modal import state_matrix
+    from bladerub.solvers.modal.eigen import state_matrix
     from bladerub.units import RPM
 
     case = BUILTIN_CASES["case1"]

@@ -2,7 +2,7 @@
 
 The fixed point a ← x_base + A⁻¹ g(q_pred + β dt² a) contracts at a rate of about β dt² k_c times
 the compliance between tip and casing: a stiff contact or a long step makes it diverge, and the
-contact iteration then switches to Newton's step (bladerub.solvers.contactnewton). References: the
+contact iteration then switches to Newton's step (bladerub.solvers.timestep.contact_newton). References: the
 Newmark step of a mass hitting a linear wall solved in closed form, the compiled loop against the
 reference integrator, and the same run at smaller time steps (which the fixed point can do alone).
 """
@@ -20,7 +20,7 @@ from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.errors import ContactIterationError
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.model.system import System
-from bladerub.solvers.newmark import MatrixSystem, NewmarkState, initial_state, newmark_step
+from bladerub.solvers.timestep.newmark import MatrixSystem, NewmarkState, initial_state, newmark_step
 from bladerub.store import presets
 from bladerub.studies.runup import RunUpRotor, SpeedRamp, run_up
 from bladerub.studies.simulate import simulate

@@ -1,4 +1,4 @@
-"""The tracked solver (modes followed from speed to speed, solvers/tracking.py) against independent references.
+"""The tracked solver (modes followed from speed to speed, solvers/modal/tracking.py) against independent references.
 
 References: the full dense eigenproblem (LAPACK's QR algorithm) of the same matrices at every speed;
 for the inertia count, the eigenfrequencies of the undamped gyroscopic system (K_s, G, M) by the
@@ -18,9 +18,9 @@ import scipy.sparse
 
 from bladerub.model.assembly import build_model
 from bladerub.model.system import load_system
-from bladerub.solvers import tracking
-from bladerub.solvers.modal import state_matrix, vibrating
-from bladerub.solvers.tracking import Follower, Pencil
+from bladerub.solvers.modal import tracking
+from bladerub.solvers.modal.eigen import state_matrix, vibrating
+from bladerub.solvers.modal.tracking import Follower, Pencil
 from bladerub.studies.campbell_modes import speed_polynomial
 from bladerub.units import RPM
 
@@ -192,7 +192,7 @@ def test_inertia_of_sparse_hermitian_matrices_is_the_count_of_negative_eigenvalu
     """inertia.HermitianInertia (the compiled LDLᴴ in an order made once) against the eigenvalues of the same
     matrices (LAPACK's eigvalsh): random indefinite Hermitian matrices on one sparse pattern, shifted across
     their spectrum; and a matrix whose every leading pivot is zero in any order (no count)."""
-    from bladerub.solvers.inertia import HermitianInertia
+    from bladerub.solvers.modal.inertia import HermitianInertia
 
     rng = np.random.default_rng(3)
     n = 60

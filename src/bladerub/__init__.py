@@ -37,7 +37,7 @@ _PUBLIC = {
     "unbalance_response": "studies.unbalance",
     "poincare_section": "post.dynamics", "full_spectrum": "post.dynamics", "classify_result": "post.dynamics",
     "plot_bifurcation": "post.dynamics_plots", "plot_bode": "post.unbalance_plots", "plot_polar": "post.unbalance_plots",
-    "fault_features": "post.signals", "format_features": "post.signals",
+    "fault_features": "post.features", "format_features": "post.features",
     "plot_campbell": "post.plotting", "plot_mode_shapes": "post.plotting", "plot_response": "post.plotting",
     "plot_waterfall": "post.study_plots", "plot_rub_map": "post.study_plots",
     "plot_spectrogram": "post.runup_plots", "plot_order_tracks": "post.runup_plots",

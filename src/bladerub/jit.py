@@ -39,10 +39,10 @@ def njit(*args, **options):
     return numba.njit(*args, **options)
 
 
-KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/densekernels.py", "solvers/hubsolve.py",
-                  "solvers/contactsolve.py", "solvers/contactnewton.py", "solvers/harmonicresidual.py",
-                  "solvers/leafresidual.py", "solvers/coreresidual.py", "solvers/fastnewmark.py",
-                  "solvers/ldlkernels.py", "solvers/followkernels.py")
+KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/dense_kernels.py", "solvers/timestep/hub_solve.py",
+                  "solvers/timestep/contact_solve.py", "solvers/timestep/contact_newton.py", "solvers/timestep/harmonic_residual.py",
+                  "solvers/timestep/leaf_residual.py", "solvers/timestep/core_residual.py", "solvers/timestep/fast_newmark.py",
+                  "solvers/modal/ldl_kernels.py", "solvers/modal/follow_kernels.py")
 
 
 def kernel_cache_dir() -> Path:

@@ -17,7 +17,7 @@ RESULT_VARIABLES = ("rotor_x", "rotor_y", "rotor_theta_z")   # a plain rotor's r
 def cmd_features(args) -> int:
     import xarray as xr
 
-    from ..post.signals import fault_features, format_features
+    from ..post.features import fault_features, format_features
 
     path = Path(args.result)
     expected = "the path of a result.nc written by bladerub simulate"

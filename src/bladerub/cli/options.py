@@ -214,7 +214,7 @@ def _case_from_args(args):
 def _write_features(ds, out: Path) -> None:
     """features.json and response.png of a result in simulate's layout (each written atomically), and the table."""
     from ..post.plotting import plot_response
-    from ..post.signals import fault_features, format_features
+    from ..post.features import fault_features, format_features
     from ..store.runstore import replace_atomically
 
     features = fault_features(ds)

@@ -37,7 +37,7 @@ def cmd_steady(args) -> int:
     import warnings
     from dataclasses import replace
 
-    from ..solvers.harmonic_balance import NewtonFailed
+    from ..solvers.periodic.harmonic_balance import NewtonFailed
     from ..studies.steady import steady_state
     from ..store.runstore import replace_atomically
 

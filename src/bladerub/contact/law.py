@@ -8,6 +8,10 @@ whirl orbit, +X) and nowhere else:
 
 with g_i = R_c - (R_d + L_i) the concentric gap of blade i and g0 that of the longest blade.
 The tip receives F = -F_n e_r - F_t e_t (friction against the rotation), the casing the reaction.
+
+Why one module: the penetration, the force law and friction are compiled kernels that the step
+loop inlines into each other and into itself; the bounded law must stay next to the exact one whose
+bits it must reproduce, and the kernel cache is keyed by this file's source (``jit.KERNEL_MODULES``).
 """
 
 from __future__ import annotations

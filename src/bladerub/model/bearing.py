@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .system import Bearing
+from .parts import Bearing
 
 
 def bearing_matrices(bearing: Bearing, speed_rpm: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

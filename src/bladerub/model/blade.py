@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import Legendre
 
-from .system import Blade
+from .parts import Blade
 from .kinematics import CONST, COS, SIN, TX, TY, TZ, X, Y, Z, RotatingBody, rigid_rotating_terms
 
 

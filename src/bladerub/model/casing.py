@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .system import Casing
+from .parts import Casing
 
 
 def casing_matrices(casing: Casing, rayleigh: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .system import Disk
+from .parts import Disk
 from .kinematics import CONST, TX, TY, TZ, RotatingBody, rigid_rotating_terms
 
 

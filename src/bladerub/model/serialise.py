@@ -1,5 +1,9 @@
 """A System written back as the TOML the loader reads, and variants derived by changing one field.
 
+It knows the parts (``parts``) and the System's fields, never the System's module, which builds on
+this one for ``System.to_dict``, ``to_toml`` and ``replace``
+(so a ``system`` argument here is a System, unannotated: naming the class would import its module).
+
 ``system_to_dict(s)`` gives the tables of a system file, so that ``System.from_dict(system_to_dict(s)) == s``;
 ``save_system`` writes them with tomli-w; ``with_changes`` edits fields by their names in the file
 (``"blades.count"``, ``"casing.radius"``, ``"bearings[0].kxy"``) and loads the result again, so a
@@ -16,7 +20,7 @@ from typing import Any
 import tomli_w
 
 from ..errors import ConfigError
-from .system import BEARING_DAMPING, BEARING_STIFFNESS, Bearing, BladeSet, Material, Shaft, System
+from .parts import BEARING_DAMPING, BEARING_STIFFNESS, Bearing, BladeSet, Material, Shaft
 
 
 def _plain(value: Any) -> Any:
@@ -79,7 +83,7 @@ def _blades(blades: BladeSet, names, name_disk: bool = True) -> dict:
     return out
 
 
-def system_to_dict(system: System) -> dict:
+def system_to_dict(system) -> dict:
     """The system as the tables of its TOML file (what System.from_dict reads back to an equal System)."""
     names = system.materials
     out: dict[str, Any] = {"name": system.name}
@@ -109,12 +113,12 @@ def system_to_dict(system: System) -> dict:
     return out
 
 
-def system_toml(system: System) -> str:
+def system_toml(system) -> str:
     """The system as TOML text."""
     return tomli_w.dumps(system_to_dict(system))
 
 
-def save_system(system: System, path: str | Path) -> Path:
+def save_system(system, path: str | Path) -> Path:
     """Write the system as a TOML file that ``load_system(path)`` reads back to an equal System."""
     path = Path(path)
     try:
@@ -122,13 +126,6 @@ def save_system(system: System, path: str | Path) -> Path:
     except OSError as exc:
         raise ConfigError("path", str(path), f"a writable file ({exc.strerror or exc})") from None
     return path
-
-
-def system_text(source: str | Path | System) -> str:
-    """The TOML text of a system given as a preset name, a path or a System (what a run's inputs record)."""
-    from ..store.presets import read_text
-
-    return system_toml(source) if isinstance(source, System) else read_text(source)[0]
 
 
 _FIELD = re.compile(r"[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*")
@@ -168,10 +165,10 @@ def _set(data: dict, path: str, value: Any) -> None:
         raise ConfigError(path, value, "a field inside a table")
 
 
-def with_changes(system: System, changes: dict[str, Any]) -> System:
+def with_changes(system, changes: dict[str, Any]):
     """A variant of the system: each field named as in the file set to its value (None removes it), checked."""
     data = system_to_dict(system)
     for path, value in changes.items():
         _set(data, path, _plain(value))
-    return System.from_dict(data)
+    return type(system).from_dict(data)
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .system import Shaft
+from .parts import Shaft
 
 DOF_PER_NODE = 6
 X, Y, Z, TX, TY, TZ = range(6)

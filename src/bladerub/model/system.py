@@ -1,10 +1,8 @@
-"""The system description: validated, immutable parameter objects, loadable from TOML.
+"""The whole system: its parts (``parts``) put together, checked as one, loaded from TOML and written back.
 
-The module holds every table of the file format, with its checks, in one place (hence its length).
-
-All quantities are SI (m, kg, s, N, Pa) except where the key names another unit
-(``stagger_angle_deg``). Every check raises :class:`ConfigError` naming the field, the
-value and what is expected, so that the CLI can print one line and exit with code 2.
+``System.from_dict`` reads the tables of a system file (each part checks its own, see ``parts``;
+the system checks what spans parts: nodes, stages, the blades' tips inside their casings);
+``to_dict``, ``to_toml`` and ``replace`` go through ``serialise``, which knows the parts alone.
 """
 
 from __future__ import annotations
@@ -17,380 +15,10 @@ import numpy as np
 
 from ..errors import ConfigError
 from . import keys
-from .validate import (as_integer, as_table, field_name, no_huge_integers, no_unknown_keys, non_negative,
-                       finite_number, length_m, parse_toml, positive_number)
-
-
-# far more than any bladed disk carries; the bound keeps a typo (count = 4000000) from hanging the loader
-MAX_BLADES = 1000
-
-
-# ----------------------------------------------------------------------------- parts
-@dataclass(frozen=True)
-class Material:
-    density: float
-    youngs_modulus: float
-    poisson_ratio: float
-
-    @property
-    def shear_modulus(self) -> float:
-        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any) -> "Material":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.MATERIAL))
-        nu = finite_number(f"{path}.poisson_ratio", d.get("poisson_ratio", 0.3))
-        if not -1.0 < nu < 0.5:
-            raise ConfigError(f"{path}.poisson_ratio", nu, "a Poisson ratio in (-1, 0.5)")
-        return cls(
-            density=positive_number(f"{path}.density", d.get("density"), "kg/m^3"),
-            youngs_modulus=positive_number(f"{path}.youngs_modulus", d.get("youngs_modulus"), "Pa"),
-            poisson_ratio=nu,
-        )
-
-
-@dataclass(frozen=True)
-class Shaft:
-    """Shaft elements between consecutive nodes (node numbers start at 1)."""
-
-    element_lengths: tuple[float, ...]
-    outer_diameters: tuple[float, ...]
-    inner_diameters: tuple[float, ...]
-    material: Material
-
-    @property
-    def n_nodes(self) -> int:
-        return len(self.element_lengths) + 1
-
-    @property
-    def node_positions(self) -> tuple[float, ...]:
-        z = [0.0]
-        for length in self.element_lengths:
-            z.append(z[-1] + length)
-        return tuple(z)
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any, materials: dict[str, Material]) -> "Shaft":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.SHAFT))
-        lengths = d.get("element_lengths")
-        if not isinstance(lengths, list) or len(lengths) < 1:
-            raise ConfigError(f"{path}.element_lengths", lengths, "a list of at least one element length (m)")
-        n = len(lengths)
-        lengths = tuple(length_m(f"{path}.element_lengths[{i}]", v, "element") for i, v in enumerate(lengths))
-        outer = d.get("outer_diameters")
-        if not isinstance(outer, list) or len(outer) != n:
-            raise ConfigError(f"{path}.outer_diameters", outer, f"a list of {n} diameters (m), one per element")
-        outer = tuple(length_m(f"{path}.outer_diameters[{i}]", v, "diameter") for i, v in enumerate(outer))
-        inner = d.get("inner_diameters", [0.0] * n)
-        if not isinstance(inner, list) or len(inner) != n:
-            raise ConfigError(f"{path}.inner_diameters", inner, f"a list of {n} diameters (m), one per element")
-        inner = tuple(length_m(f"{path}.inner_diameters[{i}]", v, "diameter", allow_zero=True)
-                      for i, v in enumerate(inner))
-        for i, (di, do) in enumerate(zip(inner, outer)):
-            if di >= do:
-                raise ConfigError(f"{path}.inner_diameters[{i}]", di,
-                                  f"an inner diameter smaller than the outer diameter {do} m")
-        return cls(lengths, outer, inner, _material_ref(f"{path}.material", d.get("material"), materials))
-
-
-# a bearing coefficient: one number, or one per entry of the bearing's speeds_rpm table
-Coefficient = float | tuple[float, ...]
-BEARING_STIFFNESS = ("kxx", "kxy", "kyx", "kyy", "kz")
-BEARING_DAMPING = ("cxx", "cxy", "cyx", "cyy", "cz")
-CROSS_TERMS = ("kxy", "kyx", "cxy", "cyx")
-# the diagonal keys of the first file format, read as the direct terms
-LEGACY_BEARING_KEYS = {"kx": "kxx", "ky": "kyy", "cx": "cxx", "cy": "cyy"}
-
-
-@dataclass(frozen=True)
-class Bearing:
-    """Linear bearing at a shaft node: 2×2 lateral stiffness (N/m) and damping (N s/m), axial kz, cz.
-
-    The force on the shaft is F_X = -(kxx X + kxy Y) - (cxx Ẋ + cxy Ẏ), and so on (the convention of
-    ROSS and of API 684's tables). With ``speeds_rpm`` (ascending), any coefficient may be a table,
-    one value per speed, interpolated linearly and held at the end values outside the table.
-    """
-
-    node: int
-    kxx: Coefficient = 0.0
-    kxy: Coefficient = 0.0
-    kyx: Coefficient = 0.0
-    kyy: Coefficient = 0.0
-    kz: Coefficient = 0.0
-    cxx: Coefficient = 0.0
-    cxy: Coefficient = 0.0
-    cyx: Coefficient = 0.0
-    cyy: Coefficient = 0.0
-    cz: Coefficient = 0.0
-    speeds_rpm: tuple[float, ...] = ()
-
-    @property
-    def speed_dependent(self) -> bool:
-        return any(isinstance(getattr(self, k), tuple) for k in BEARING_STIFFNESS + BEARING_DAMPING)
-
-    @property
-    def cross_coupled(self) -> bool:
-        return any(np.any(np.asarray(getattr(self, k)) != 0.0) for k in CROSS_TERMS)
-
-    def coefficients_at(self, speed_rpm: float) -> dict[str, float]:
-        """Every coefficient at a speed (rev/min), tables interpolated linearly, held beyond their ends."""
-        out = {}
-        for k in BEARING_STIFFNESS + BEARING_DAMPING:
-            v = getattr(self, k)
-            out[k] = float(np.interp(speed_rpm, self.speeds_rpm, v)) if isinstance(v, tuple) else v
-        return out
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any, n_nodes: int) -> "Bearing":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.BEARING))
-        values: dict[str, Any] = {"node": _node(f"{path}.node", d.get("node"), n_nodes)}
-        speeds = d.get("speeds_rpm")
-        if speeds is not None:
-            if not isinstance(speeds, list) or len(speeds) < 2:
-                raise ConfigError(f"{path}.speeds_rpm", speeds, "a list of at least two speeds (rev/min), ascending")
-            speeds = tuple(non_negative(f"{path}.speeds_rpm[{i}]", v, "rev/min") for i, v in enumerate(speeds))
-            if any(b <= a for a, b in zip(speeds, speeds[1:])):
-                raise ConfigError(f"{path}.speeds_rpm", list(speeds), "speeds in strictly ascending order")
-            values["speeds_rpm"] = speeds
-        for old, new in LEGACY_BEARING_KEYS.items():
-            if old in d and new in d:
-                raise ConfigError(f"{path}.{old}", d[old], f"either {old} or {new} (the same coefficient), not both")
-        for key in BEARING_STIFFNESS + BEARING_DAMPING:
-            name = next((old for old, new in LEGACY_BEARING_KEYS.items() if new == key and old in d), key)
-            if name in d:
-                unit = "N/m" if key.startswith("k") else "N s/m"
-                values[key] = _coefficient(f"{path}.{name}", d[name], speeds, unit, cross=key in CROSS_TERMS)
-        return cls(**values)
-
-
-def _coefficient(path: str, value: Any, speeds: tuple[float, ...] | None, unit: str, cross: bool) -> Coefficient:
-    """A bearing coefficient: a number, or (with speeds_rpm) a list of one number per speed."""
-    check = (lambda p, v: finite_number(p, v)) if cross else (lambda p, v: non_negative(p, v, unit))
-    if not isinstance(value, list):
-        return check(path, value)
-    if speeds is None or len(value) != len(speeds):
-        raise ConfigError(path, value, f"a number ({unit}), or a list of one per entry of speeds_rpm"
-                                       + (f" ({len(speeds)})" if speeds else " (which is not given)"))
-    return tuple(check(f"{path}[{i}]", v) for i, v in enumerate(value))
-
-
-@dataclass(frozen=True)
-class TorsionalRestraint:
-    """The twist θZ of a node held: rigidly (stiffness None) or by a torsional spring (N m/rad)."""
-
-    node: int
-    stiffness: float | None = None
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any, n_nodes: int) -> "TorsionalRestraint":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.TORSIONAL_RESTRAINT))
-        k = d.get("stiffness")
-        return cls(_node(f"{path}.node", d.get("node"), n_nodes),
-                   None if k is None else positive_number(f"{path}.stiffness", k, "N m/rad"))
-
-
-@dataclass(frozen=True)
-class Disk:
-    """Rigid disk at a shaft node. ``radius`` is where the blade roots sit (R_d)."""
-
-    node: int
-    mass: float
-    polar_inertia: float
-    diametral_inertia: float
-    radius: float
-    eccentricity: float = 0.0
-    eccentricity_phase_deg: float = 0.0
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any, n_nodes: int) -> "Disk":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.DISK))   # its blades and casing are taken out before, by _disks_and_stages
-        return cls(
-            node=_node(f"{path}.node", d.get("node"), n_nodes),
-            mass=positive_number(f"{path}.mass", d.get("mass"), "kg"),
-            polar_inertia=positive_number(f"{path}.polar_inertia", d.get("polar_inertia"), "kg m^2"),
-            diametral_inertia=positive_number(f"{path}.diametral_inertia", d.get("diametral_inertia"), "kg m^2"),
-            radius=length_m(f"{path}.radius", d.get("radius"), "disk radius"),
-            eccentricity=length_m(f"{path}.eccentricity", d.get("eccentricity", 0.0), "eccentricity", allow_zero=True),
-            eccentricity_phase_deg=finite_number(f"{path}.eccentricity_phase_deg", d.get("eccentricity_phase_deg", 0.0)),
-        )
-
-
-@dataclass(frozen=True)
-class Blade:
-    """One uniform cantilever Timoshenko blade (rectangular section).
-
-    ``thickness`` is the dimension along the bending direction y (so I = width·thickness³/12),
-    ``width`` the other one. ``angle_deg`` is its position on the disk, ϑ_i - θ(t).
-    """
-
-    length: float
-    width: float
-    thickness: float
-    material: Material
-    stagger_angle_deg: float
-    angle_deg: float
-
-
-@dataclass(frozen=True)
-class BladeSet:
-    """The blades on one bladed disk. Per-blade overrides make e.g. one longer blade (mistuning)."""
-
-    disk: int  # index into System.disks
-    n_modes: int
-    blades: tuple[Blade, ...]
-    shear_coefficient: float | None = None  # None: Cowper's value for a rectangle
-    # the input field each blade's length came from, for error messages: blades.length or an override's
-    length_fields: tuple[str, ...] = field(default=(), compare=False, repr=False)
-
-    @property
-    def count(self) -> int:
-        return len(self.blades)
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any, materials: dict[str, Material], disk: int | None, n_disks: int) -> "BladeSet":
-        """``disk``: the index of the disk the blades sit on; None where the table names it (key ``disk``)."""
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.BLADES) - (set() if disk is None else {"disk"}))
-        count = as_integer(f"{path}.count", d.get("count", 0), 0)
-        if count > MAX_BLADES:  # each blade is built here: an unbounded count hangs the loader
-            raise ConfigError(f"{path}.count", count, f"at most {MAX_BLADES} blades")
-        if disk is None:
-            disk = as_integer(f"{path}.disk", d.get("disk", 1), 1) - 1
-            if disk >= max(n_disks, 1):
-                raise ConfigError(f"{path}.disk", disk + 1, f"the number of a disk, 1 to {n_disks}")
-        n_modes = as_integer(f"{path}.n_modes", d.get("n_modes", 4), 1)
-        if n_modes > 20:
-            raise ConfigError(f"{path}.n_modes", n_modes, "at most 20 assumed modes per field")
-        kappa = d.get("shear_coefficient")
-        if kappa is not None:
-            kappa = positive_number(f"{path}.shear_coefficient", kappa, "dimensionless")
-        blades = []
-        if count:
-            base = dict(
-                length=length_m(f"{path}.length", d.get("length"), "blade length"),
-                width=length_m(f"{path}.width", d.get("width"), "blade width"),
-                thickness=length_m(f"{path}.thickness", d.get("thickness"), "blade thickness"),
-                material=_material_ref(f"{path}.material", d.get("material"), materials),
-                stagger_angle_deg=finite_number(f"{path}.stagger_angle_deg", d.get("stagger_angle_deg", 0.0)),
-            )
-            blades = [Blade(angle_deg=360.0 * i / count, **base) for i in range(count)]
-        else:  # no blades, but what is written is still checked: a typo should not wait for count > 0
-            for key in ("length", "width", "thickness"):
-                if key in d:
-                    length_m(f"{path}.{key}", d[key], f"blade {key}")
-            if "material" in d:
-                _material_ref(f"{path}.material", d["material"], materials)
-            if "stagger_angle_deg" in d:
-                finite_number(f"{path}.stagger_angle_deg", d["stagger_angle_deg"])
-        length_fields = [f"{path}.length"] * len(blades)
-        overrides = d.get("overrides", [])
-        if not isinstance(overrides, list):
-            raise ConfigError(f"{path}.overrides", overrides, "a list of tables [[blades.overrides]]")
-        for j, o in enumerate(overrides):
-            opath = f"{path}.overrides[{j}]"
-            o = as_table(opath, o)
-            no_unknown_keys(opath, o, set(keys.BLADE_OVERRIDE))
-            i = as_integer(f"{opath}.blade", o.get("blade"), 1)
-            if i > count:
-                raise ConfigError(f"{opath}.blade", i, f"a blade number from 1 to {count}")
-            changes: dict[str, Any] = {}
-            for key in ("length", "width", "thickness"):
-                if key in o:
-                    changes[key] = length_m(f"{opath}.{key}", o[key], f"blade {key}")
-            for key in ("stagger_angle_deg", "angle_deg"):
-                if key in o:
-                    changes[key] = finite_number(f"{opath}.{key}", o[key])
-            if "material" in o:
-                changes["material"] = _material_ref(f"{opath}.material", o["material"], materials)
-            blades[i - 1] = replace(blades[i - 1], **changes)
-            if "length" in changes:
-                length_fields[i - 1] = f"{opath}.length"
-        return cls(disk=disk, n_modes=n_modes, blades=tuple(blades), shear_coefficient=kappa,
-                   length_fields=tuple(length_fields))
-
-
-@dataclass(frozen=True)
-class Casing:
-    """Two-DOF lumped casing (Eqs. 18-19) and the rub geometry.
-
-    ``contact_stiffness`` is the local stiffness of the wall or its abradable coating, k_c of the
-    rub law (Eq. 20). Without it the law takes k_c = kx, as the paper does; the penetration already
-    subtracts the casing's motion on that same mount spring, so the mount then acts twice, in series
-    (a slow push sees kx/2): see docs/rubbing.md.
-    """
-
-    mass: float
-    kx: float
-    ky: float
-    cx: float
-    cy: float
-    radius: float
-    friction_coefficient: float = 0.2
-    contact_stiffness: float | None = None
-
-    @property
-    def rub_stiffness(self) -> float:
-        """k_c of the rub law: the contact stiffness where given, else the mount's kx (the paper's choice)."""
-        return self.kx if self.contact_stiffness is None else self.contact_stiffness
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any) -> "Casing":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.CASING))
-        mu = non_negative(f"{path}.friction_coefficient", d.get("friction_coefficient", 0.2), "dimensionless")
-        if mu > 2.0:
-            raise ConfigError(f"{path}.friction_coefficient", mu, "a friction coefficient between 0 and 2")
-        contact = d.get("contact_stiffness")
-        if contact is not None:
-            contact = positive_number(f"{path}.contact_stiffness", contact, "N/m")
-        return cls(
-            mass=positive_number(f"{path}.mass", d.get("mass"), "kg"),
-            kx=positive_number(f"{path}.kx", d.get("kx"), "N/m"),
-            ky=positive_number(f"{path}.ky", d.get("ky"), "N/m"),
-            cx=non_negative(f"{path}.cx", d.get("cx", 0.0), "N s/m"),
-            cy=non_negative(f"{path}.cy", d.get("cy", 0.0), "N s/m"),
-            radius=length_m(f"{path}.radius", d.get("radius"), "casing radius"),
-            friction_coefficient=mu,
-            contact_stiffness=contact,
-        )
-
-
-@dataclass(frozen=True)
-class Stage:
-    """A bladed stage: the blades on one disk and the casing they may rub."""
-
-    blades: BladeSet
-    casing: Casing | None = None
-    # the input table the casing came from, for error messages: casing or disks[i].casing
-    casing_field: str = field(default="casing", compare=False, repr=False)
-
-    @property
-    def disk(self) -> int:
-        """Index of the stage's disk in System.disks."""
-        return self.blades.disk
-
-
-@dataclass(frozen=True)
-class Damping:
-    """Rayleigh damping: ratios ξ1, ξ2 on the first two natural frequencies (Eqs. 12-13)."""
-
-    xi1: float = 0.02
-    xi2: float = 0.02
-
-    @classmethod
-    def from_dict(cls, path: str, d: Any) -> "Damping":
-        d = as_table(path, d)
-        no_unknown_keys(path, d, set(keys.DAMPING))
-        xi = [non_negative(f"{path}.{k}", d.get(k, 0.02), "dimensionless") for k in ("xi1", "xi2")]
-        for k, v in zip(("xi1", "xi2"), xi):
-            if v >= 1.0:
-                raise ConfigError(f"{path}.{k}", v, "a damping ratio below 1")
-        return cls(*xi)
+from .parts import (Bearing, BladeSet, Casing, Damping, Disk, Material, Shaft, Stage, TorsionalRestraint,
+                    _node)
+from .serialise import system_to_dict, system_toml, with_changes
+from .validate import as_table, field_name, no_huge_integers, no_unknown_keys, parse_toml
 
 
 @dataclass(frozen=True)
@@ -481,20 +109,14 @@ class System:
     # ------------------------------------------------------------------ writing back, variants
     def to_dict(self) -> dict:
         """The system as the tables of its TOML file: ``System.from_dict(s.to_dict()) == s``."""
-        from .serialise import system_to_dict  # serialise builds on this module
-
         return system_to_dict(self)
 
     def to_toml(self) -> str:
-        from .serialise import system_toml
-
         return system_toml(self)
 
     def replace(self, path: str | None = None, value: Any = None, /, **changes: Any) -> "System":
         """A variant, checked as a file would be: ``s.replace("blades.count", 12)``,
         ``s.replace(**{"casing.radius": 0.23, "bearings[0].kxy": 1e6})``; a value None removes the field."""
-        from .serialise import with_changes
-
         return with_changes(self, ({path: value} if path is not None else {}) | changes)
 
     def _check_geometry(self) -> None:
@@ -557,20 +179,6 @@ def _disks_and_stages(d: dict, n_nodes: int, materials: dict[str, Material]) -> 
     return tuple(disks), tuple(stages)
 
 
-def _node(path: str, value: Any, n_nodes: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= n_nodes:
-        raise ConfigError(path, value, f"a node number from 1 to {n_nodes}")
-    return value
-
-
-def _material_ref(path: str, value: Any, materials: dict[str, Material]) -> Material:
-    if isinstance(value, str):
-        if value not in materials:
-            raise ConfigError(path, value, f"the name of a [materials] entry ({', '.join(sorted(materials)) or 'none defined'})")
-        return materials[value]
-    return Material.from_dict(path, value)
-
-
 # ----------------------------------------------------------------------------- I/O
 def load_system(source: str | Path | System) -> System:
     """A preset name (see :func:`bladerub.store.presets.names`), the path of a TOML file, or a System (as is)."""
@@ -581,6 +189,13 @@ def load_system(source: str | Path | System) -> System:
 
     text, origin = presets.read_text(source)
     return System.from_dict(parse_toml(text, origin))
+
+
+def system_text(source: str | Path | System) -> str:
+    """The TOML text of a system given as a preset name, a path or a System (what a run's inputs record)."""
+    from ..store import presets
+
+    return system_toml(source) if isinstance(source, System) else presets.read_text(source)[0]
 
 
 def refined_shaft(system: System, parts: int | tuple[int, ...]) -> System:

@@ -30,7 +30,7 @@ from ..contact.law import NORMAL
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.case import Case, RunOptions, recording_steps
 from ..model.system import load_system
-from ..solvers.newmark import IntegrationError, initial_state
+from ..solvers.timestep.newmark import IntegrationError, initial_state
 from .modes import natural_modes
 from .result import recorded_channels
 from .simulate import integrate_recorded

@@ -1,10 +1,10 @@
 """Branches of periodic steady states of a rubbing case over speed or δ0, with their stability.
 
-The branch is continued by pseudo-arclength (:mod:`bladerub.solvers.continuation`) on the
+The branch is continued by pseudo-arclength (:mod:`bladerub.solvers.periodic.continuation`) on the
 condensed harmonic balance of :mod:`bladerub.studies.steady`. The stability of each point
 comes from the Floquet multipliers of the one-period map of the compiled Newmark integrator
 that ``simulate`` runs, started on the harmonic-balance state: the same discrete equations,
-linearised by differences (:mod:`bladerub.solvers.stability`).
+linearised by differences (:mod:`bladerub.solvers.periodic.stability`).
 """
 
 from __future__ import annotations
@@ -20,11 +20,11 @@ from .. import __version__
 from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
 from ..model.case import Case, RunOptions
-from ..solvers.continuation import Branch, continue_branch
-from ..solvers.fastnewmark import OK, Recording
-from ..solvers.harmonic_balance import harmonic_amplitudes
-from ..solvers.newmark import initial_state
-from ..solvers.stability import bifurcations, floquet_multipliers, is_stable, monodromy
+from ..solvers.periodic.continuation import Branch, continue_branch
+from ..solvers.timestep.fast_newmark import OK, Recording
+from ..solvers.periodic.harmonic_balance import harmonic_amplitudes
+from ..solvers.timestep.newmark import initial_state
+from ..solvers.periodic.stability import bifurcations, floquet_multipliers, is_stable, monodromy
 from .simulate import compiled_stepper
 from .steady import TOP_ENERGY_WARNING, SteadyProblem, beyond_model_message, check_harmonics, largest_coordinate
 
@@ -239,7 +239,7 @@ COMPARED = (("rotor_x", 1), ("rotor_x", 4), ("rotor_x", 8), ("casing_x_acc", 4))
 
 def timed_points(case: Case, parameter: str, values, run: RunOptions | None = None, progress: bool = False):
     """``simulate`` at each parameter value, as a Dataset in the branch's layout (orders 1..40)."""
-    from ..post.signals import fault_features
+    from ..post.features import fault_features
     from .simulate import simulate
 
     key, unit = PARAMETERS[parameter]

@@ -20,8 +20,8 @@ from .. import __version__
 from ..model.assembly import RotorModel, undamped_frequencies
 from ..model.system import System
 from ..units import RPM
-from ..solvers.floquet import rotating_frame_matrices
-from ..solvers.modal import ModalBasis, modal_basis, modal_loads, real_times
+from ..solvers.modal.rotating_frame import rotating_frame_matrices
+from ..solvers.modal.eigen import ModalBasis, modal_basis, modal_loads, real_times
 from .campbell_modes import SpeedPolynomial, diagram_modes, speed_polynomial
 from .mode_content import lateral_pairs
 from .modes import at_speed, mode_table, stability_onset
@@ -86,10 +86,10 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     of the dense ones, their last digits depending on round-off, e.g. on memory layout),
     ``reduced`` (a basis of the modes at rest made once, each speed's modes checked on the full
     matrices against an error bound of 1e-6, the sparse solve at a speed that fails it:
-    solvers/modal.py; for the rotating frame's modes, method ``frozen`` is solved the sparse way
+    solvers/modal/eigen.py; for the rotating frame's modes, method ``frozen`` is solved the sparse way
     under it), ``tracked`` (each speed's modes followed from the last speed's: Rayleigh-Ritz on them,
     two static corrections, the same error bound and an inertia count of the modes below a gap above
-    those asked, the sparse solve at the first speed and wherever a check fails: solvers/tracking.py)
+    those asked, the sparse solve at the first speed and wherever a check fails: solvers/modal/tracking.py)
     or ``dense`` (the whole eigenproblem at every speed, the reference, repeatable to the last digit,
     solved and described speed by speed). The fast ones take the whole diagram at once where the
     rotating frame makes the equations constant and the bearings do not depend on the speed

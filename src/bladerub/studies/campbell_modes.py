@@ -25,10 +25,11 @@ import numpy as np
 import scipy.sparse
 
 from ..model.assembly import RotorModel
-from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, csr_entries,
-                               TurnedPattern, rotating_frame_variation_entries)
-from ..solvers.modal import OVERDAMPED_RATIO, ModalBasis, arnoldi_start, nearest_eigenpairs, normalised, quadratic_eigenproblem
-from ..solvers.tracking import Follower, Pencil
+from ..solvers.modal.periodic_modes import PeriodicModes
+from ..solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, TurnedPattern, csr_entries,
+                                            rotating_frame_variation_entries)
+from ..solvers.modal.eigen import OVERDAMPED_RATIO, ModalBasis, arnoldi_start, nearest_eigenpairs, normalised, quadratic_eigenproblem
+from ..solvers.modal.tracking import Follower, Pencil
 from .mode_content import (CONSTANT_SAMPLES, HarmonicWeight, fixed_frame_exponents, lateral_pairs,
                            rotating_frame_content)
 from .modes import describe_modes, mode_fields

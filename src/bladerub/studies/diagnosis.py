@@ -10,8 +10,8 @@ from ..contact.law import BENDING_STIFFNESS, LENGTH
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.case import RunOptions
 from ..model.kinematics import CONST
-from ..solvers.modal import state_matrix
-from ..solvers.newmark import ContactIterationError, Diverged, IntegrationError
+from ..solvers.modal.eigen import state_matrix
+from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError
 
 
 BUCKLING_SHARE = 0.5   # a rub force above this share of a blade's Euler load is named as the cause

@@ -34,10 +34,11 @@ import scipy.sparse
 
 from ..errors import ConfigError
 from ..model.assembly import RotorModel, undamped_frequencies
-from ..solvers.floquet import (ROTATING_FRAME_TOLERANCE, PeriodicModes, basis_at, floquet_modes, harmonic_content,
-                               rotating_frame_modes, rotating_frame_variation, state_basis, times_transpose, to_rotating_frame,
-                               vibrating_modes)
-from ..solvers.modal import as_real, quadratic_eigenproblem, real_times
+from ..solvers.modal.periodic_modes import PeriodicModes, basis_at, harmonic_content, times_transpose, vibrating_modes
+from ..solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, rotating_frame_modes, rotating_frame_variation,
+                                            to_rotating_frame)
+from ..solvers.modal.floquet import floquet_modes, state_basis
+from ..solvers.modal.eigen import as_real, quadratic_eigenproblem, real_times
 
 METHODS = ("auto", "rotating-frame", "floquet", "frozen")
 STATIONARY_SHARE = 0.05

@@ -15,8 +15,8 @@ from .. import __version__
 from ..model.assembly import RotorModel, build_model
 from ..model.blade import shape_functions
 from ..model.system import System, load_system
-from ..solvers.floquet import PeriodicModes, growth_rate, onset_speed
-from ..solvers.modal import damped_frequency_hz, damping_ratio, natural_frequency_hz, normalised
+from ..solvers.modal.periodic_modes import PeriodicModes, growth_rate, onset_speed
+from ..solvers.modal.eigen import damped_frequency_hz, damping_ratio, natural_frequency_hz, normalised
 from .mode_content import choose_method, frame_frequencies, nodal_diameters, per_dof_energy, periodic_modes, whirl_ratios
 from ..units import RPM
 

@@ -15,8 +15,8 @@ from ..model.assembly import node_dofs
 from ..model.bearing import bearing_matrices
 from ..model.case import casing_stage
 from ..model.kinematics import TX, TY, TZ, X, Y, Z
-from ..model.serialise import system_text
-from ..solvers.fastnewmark import Recording
+from ..model.system import system_text
+from ..solvers.timestep.fast_newmark import Recording
 from .modes import natural_modes
 
 # the recorded shaft-node signals: name, DOF, units, what it is

@@ -24,8 +24,8 @@ from ..model.case import Case, RunOptions
 from ..model.kinematics import harmonic_basis
 from ..model.system import System, load_system
 from ..post.signals import order_track
-from ..solvers.fastnewmark import ramp_state
-from ..solvers.newmark import IntegrationError, initial_state
+from ..solvers.timestep.fast_newmark import ramp_state
+from ..solvers.timestep.newmark import IntegrationError, initial_state
 from ..store.runstore import inputs_hash
 from ..units import RPM
 from .diagnosis import divergence_cause

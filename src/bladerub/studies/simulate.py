@@ -24,11 +24,11 @@ from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
 from ..model.assembly import RotorModel, build_model
 from ..model.case import Case, RunOptions, recording_steps
-from ..model.serialise import system_text
+from ..model.system import system_text
 from ..model.system import System, load_system
 from ..post.dynamics import poincare_variables
-from ..solvers.fastnewmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
-from ..solvers.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
+from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
+from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from ..store.lock import folder_lock
 from ..store.runstore import RunStore, inputs_hash
 from .diagnosis import divergence_cause

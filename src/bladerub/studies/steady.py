@@ -2,7 +2,7 @@
 
 The rubbing rotor's M, D, K and f are Fourier series in the disk angle θ (up to 2θ,
 :class:`~bladerub.contact.rubbing_rotor.RubbingRotor`), so at constant speed its steady state
-is periodic in θ and :mod:`bladerub.solvers.harmonic_balance` applies. The rub forces act on,
+is periodic in θ and :mod:`bladerub.solvers.periodic.harmonic_balance` applies. The rub forces act on,
 and depend on, only a few combinations of the DOFs (see :func:`rub_coordinates`), on which the
 linear part is condensed. The forces and their exact Jacobian come from the compiled law at the
 time samples (:func:`bladerub.contact.law.rub_samples`).
@@ -23,7 +23,7 @@ from ..contact.law import rub_samples
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.case import Case, RunOptions, casing_stage, recording_steps
 from ..model.system import load_system
-from ..solvers.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
+from ..solvers.periodic.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
                                         harmonic_amplitudes, linear_operator, periodic_hub, top_energy_fraction)
 from ..units import RPM
 from .result import recorded_channels, result_dataset

@@ -1,7 +1,7 @@
 """Unbalance response: amplitude and phase of 1× against speed, critical speeds by the half-power method.
 
 For the linear system (no rubbing) the periodic steady state at each speed comes from the
-frequency domain (:func:`bladerub.solvers.harmonic.periodic_response`, harmonic balance of the
+frequency domain (:func:`bladerub.solvers.periodic.forced_response.periodic_response`, harmonic balance of the
 time-periodic equations, exact for a linear system): x(t) = Σ_k 2 Re(Q_k e^{ikΩt}), whose 1×
 part is A cos(Ωt − φ), A = 2|Q_1|, φ the phase lag behind the shaft's reference mark (θ = 0), as
 a key-phasor measures it.
@@ -30,7 +30,7 @@ from ..model.assembly import build_model, node_dofs
 from ..model.case import Case
 from ..model.kinematics import X, Y
 from ..model.system import System, load_system
-from ..solvers.harmonic import periodic_response
+from ..solvers.periodic.forced_response import periodic_response
 
 DIRECTIONS = ("X", "Y")
 HALF_POWER = 1.0 / np.sqrt(2.0)

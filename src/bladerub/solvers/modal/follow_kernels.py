@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import njit
-from .densekernels import FAST   # reassociation lets the compiler vectorise the sums over a row's columns
+from ...jit import njit
+from ..dense_kernels import FAST   # reassociation lets the compiler vectorise the sums over a row's columns
 
 
 @njit(cache=True, fastmath=FAST)

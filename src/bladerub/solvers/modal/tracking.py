@@ -59,7 +59,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from .inertia import HermitianInertia
-from .modal import ARNOLDI_STEP, TOLERANCE, arnoldi_start, as_real, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
+from .eigen import ARNOLDI_STEP, TOLERANCE, arnoldi_start, as_real, gap_bound, m_orthonormal, nearest_eigenpairs, static_stiffness, vibrating
 
 # a sparse solve asks this many modes more than the count, so that some are followed beyond those asked
 GUARD = 2
@@ -85,10 +85,10 @@ DENSE_INVERSE_LIMIT = 300
 
 @functools.cache
 def _kernels():
-    """followkernels (numba), imported at the first followed speed: no other modal path imports numba."""
-    from . import followkernels
+    """follow_kernels (numba), imported at the first followed speed: no other modal path imports numba."""
+    from . import follow_kernels
 
-    return followkernels
+    return follow_kernels
 
 
 class Pencil:
@@ -348,7 +348,7 @@ def energy_quotient(lam, x, products, mass_solve):
     """The Rayleigh quotient μ of z = (x, λx) for the first-order operator in the energy inner product
     ⟨(u, v), (u', v')⟩ = u'ᴴK_s u + v'ᴴMv (K_s = (K + Kᵀ)/2), and the relative residual ‖Az − μz‖/‖z‖,
     for each column, from the real views (modal.as_real) of x (n, 2m) and of M x, D x, K x stacked (3, n, 2m)
-    (M, D, K real: xᴴK_s x = Re xᴴK x, as xᴴKᵀx is the conjugate of xᴴK x; the sums compiled: followkernels)."""
+    (M, D, K real: xᴴK_s x = Re xᴴK x, as xᴴKᵀx is the conjugate of xᴴK x; the sums compiled: follow_kernels)."""
     kernels = _kernels()
     mu, xkx, norm, g = kernels.quotient_terms(x, products, lam)
     return mu, kernels.residual_norms(g, np.ascontiguousarray(mass_solve(g)), lam, mu, xkx, norm)

@@ -1,15 +1,15 @@
 """The compiled Newmark loop for angle-periodic systems with rub contact.
 
-The same algorithm as :func:`bladerub.solvers.newmark.newmark_step` (predictor, acceleration solve at
+The same algorithm as :func:`bladerub.solvers.timestep.newmark.newmark_step` (predictor, acceleration solve at
 t_{n+1}, contact force iterated at fixed matrices, same convergence test), with changes
 that make it fast and leave its results equal to round-off:
 
 - the effective matrix M + γ dt D + β dt² K is solved by the hub-leaf condensation of
-  :mod:`bladerub.solvers.hubsolve`, factorised once but for a 6S × 6S block per step (S bladed stages);
+  :mod:`bladerub.solvers.timestep.hub_solve`, factorised once but for a 6S × 6S block per step (S bladed stages);
 - the right-hand side f − D v − K q is a sparse product over the harmonic terms
-  (:mod:`bladerub.solvers.harmonicresidual`);
+  (:mod:`bladerub.solvers.timestep.harmonic_residual`);
 - the contact force is iterated on the few DOFs the rub reads and loads
-  (:mod:`bladerub.solvers.contactsolve`), the settled force taking one solve on every DOF from base⁻¹'s
+  (:mod:`bladerub.solvers.timestep.contact_solve`), the settled force taking one solve on every DOF from base⁻¹'s
   columns of those DOFs;
 - the whole loop, the rub forces (:func:`bladerub.contact.law.rub_forces`) and the recording of the
   outputs at the decimated rate run compiled, in chunks of steps between which the caller
@@ -17,6 +17,10 @@ that make it fast and leave its results equal to round-off:
 
 :class:`Recording` describes outputs as rows applied to q, the velocity and the acceleration; the
 rub diagnostics (penetration, F_n, F_t of every blade) follow them in each recorded row.
+
+Why one module: the loop, its workspace layout and the recording rows are one compiled unit whose
+status codes and counters the callers read; split, every part would have to agree on the same
+array layouts across files without gaining a piece that stands alone.
 """
 
 from __future__ import annotations
@@ -26,22 +30,22 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse
 
-from ..jit import NO_REFCOUNT, njit
+from ...jit import NO_REFCOUNT, njit
 
-from .harmonicresidual import SparseHarmonicResidual, residual_into
-from .densekernels import FAST
-from .hubsolve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, solve_from_leaves, workspace
-from .leafresidual import LeafResidual, core_terms, leaf_residual_into
-from .coreresidual import CoreResidual, solve_from_residual
-from ..contact.law import rub_forces, rub_forces_bounded, stays_clear
-from .contactsolve import contact_set, contact_workspace, solve_on_contact, solve_settled
-from .contactnewton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
+from .harmonic_residual import SparseHarmonicResidual, residual_into
+from ..dense_kernels import FAST
+from .hub_solve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, solve_from_leaves, workspace
+from .leaf_residual import LeafResidual, core_terms, leaf_residual_into
+from .core_residual import CoreResidual, solve_from_residual
+from ...contact.law import rub_forces, rub_forces_bounded, stays_clear
+from .contact_solve import contact_set, contact_workspace, solve_on_contact, solve_settled
+from .contact_newton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 # what advance counts into its ``stats``: steps, steps with contact, contact iterations, full solves,
 # rub force evaluations, blades found touching over those evaluations, solves restricted to the contact
 # (Z's included), steps that switched to Newton's step on the penetrations and the iterations that took it,
-# and which of the full solves were the settled force's (contactsolve.solve_settled)
+# and which of the full solves were the settled force's (contact_solve.solve_settled)
 (STEPS, CONTACT_STEPS, ITERATIONS, SOLVES, RUB_CALLS, TOUCHING_BLADES, CONTACT_SOLVES, NEWTON_STEPS,
  NEWTON_ITERATIONS, SETTLED_SOLVES) = range(10)
 N_STATS = 10
@@ -153,10 +157,10 @@ def _iterate_contact(theta, omega, q, a, q_pred, x_base, x_g, g, g_new, diagnost
     """The contact force iterated at a constant speed: a = x_base + A⁻¹g, q = q_pred + c_q a, g = g(q).
 
     Until the force settles, only the contact DOFs (what the rub reads and loads) are followed,
-    by restricted solves; the settled force takes one solve on every DOF (contactsolve.solve_settled).
+    by restricted solves; the settled force takes one solve on every DOF (contact_solve.solve_settled).
     Where a change of the force exceeds ``contraction`` times the last (``last_change``: the one before
     this call, if any), the iteration takes Newton's step on the penetrations from there on
-    (:mod:`bladerub.solvers.contactnewton`). Returns (converged, in contact).
+    (:mod:`bladerub.solvers.timestep.contact_newton`). Returns (converged, in contact).
     """
     dofs, runs = contact[0], contact[13]   # the contact DOFs, and as runs of consecutive DOFs (vectorised loops)
     in_contact = touching
@@ -275,8 +279,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     where the speed varies, ``correction`` gives −(A(t) − A*) x and the step iterates the
     acceleration to the exact A(t) together with the contact force. DIVERGED as soon as q or v
     is not finite or some |q_i| exceeds ``limit``. The right-hand side's leaves' rows come already through A_LL⁻¹
-    from ``leaf_residual`` (:mod:`bladerub.solvers.leafresidual`), its core's through base⁻¹ from ``core_residual``
-    where that is fused (:mod:`bladerub.solvers.coreresidual`), else from ``residual``. ``stats`` (int64, N_STATS entries) counts the work done;
+    from ``leaf_residual`` (:mod:`bladerub.solvers.timestep.leaf_residual`), its core's through base⁻¹ from ``core_residual``
+    where that is fused (:mod:`bladerub.solvers.timestep.core_residual`), else from ``residual``. ``stats`` (int64, N_STATS entries) counts the work done;
     ``scratch``: :func:`step_workspace`'s arrays.
 
     Compiled without numba's reference counting (``jit.NO_REFCOUNT``), as are the kernels it calls: they allocate
@@ -396,10 +400,10 @@ class CompiledNewmark:
 
     ``terms``: (index into (1, Ω, Ω², Ω̇), D, K, f) each, D and K of shape (5, n, n) on the
     harmonic basis in θ (None for absent); ``profile``: (Ω₀, α, t_s, t_r) of :func:`ramp_state`;
-    ``hubs`` and ``leaves``: the structure for :func:`~bladerub.solvers.hubsolve.hub_leaf_solver`;
+    ``hubs`` and ``leaves``: the structure for :func:`~bladerub.solvers.timestep.hub_solve.hub_leaf_solver`;
     ``contraction``: where the contact iteration turns to Newton's step (np.inf: never; see
-    :mod:`bladerub.solvers.contactnewton`). The solver is factorised at a frozen speed (:meth:`freeze`); with a varying speed each step
-    iterates to the exact matrices. Raises :class:`bladerub.solvers.hubsolve.StructureError` if the
+    :mod:`bladerub.solvers.timestep.contact_newton`). The solver is factorised at a frozen speed (:meth:`freeze`); with a varying speed each step
+    iterates to the exact matrices. Raises :class:`bladerub.solvers.timestep.hub_solve.StructureError` if the
     matrices lack the hub-leaf structure.
     """
 

@@ -1,8 +1,8 @@
 """The leaves' rows of the Newmark step's right-hand side, taken through the leaves' inverses in the same pass.
 
 A step's first solve needs y = A_LL⁻¹ r_L of the leaves' rows r_L of f − D v − K q (then the hub
-and core, :func:`bladerub.solvers.hubsolve.solve_from_leaves`). A leaf's rows of D and K read only
-the leaf's own DOFs and its hub's (the structure :mod:`bladerub.solvers.hubsolve` checks on the
+and core, :func:`bladerub.solvers.timestep.hub_solve.solve_from_leaves`). A leaf's rows of D and K read only
+the leaf's own DOFs and its hub's (the structure :mod:`bladerub.solvers.timestep.hub_solve` checks on the
 effective matrix; checked here on D and K), and A_LL is constant, so
 
     y_b = Σ_p c_p Σ_h b_h (A_b⁻¹ f_ph,b − A_b⁻¹ [D K]_ph,bb (v_b, q_b) − Σ_j A_b⁻¹ [D K]_ph,bj (v_j, q_j)),
@@ -12,7 +12,7 @@ product of 2m columns) or a dense column (the hub's, over its leaves), all preco
 leaves' rows of the residual and their block solves (short row segments, then a product with
 each inverse) become one dense product per leaf and term. The hubs' rows of their leaves' columns,
 which read the same (v, q), are taken here too (``hub_load``); the rest of the core's rows go
-through :mod:`bladerub.solvers.harmonicresidual` or :mod:`bladerub.solvers.coreresidual`
+through :mod:`bladerub.solvers.timestep.harmonic_residual` or :mod:`bladerub.solvers.timestep.core_residual`
 (:func:`core_terms`: the terms without what is taken here).
 """
 
@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import NO_REFCOUNT, njit
-from .densekernels import FAST, dense_matvec
-from .hubsolve import HubLeafSolver, StructureError
+from ...jit import NO_REFCOUNT, njit
+from ..dense_kernels import FAST, dense_matvec
+from .hub_solve import HubLeafSolver, StructureError
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,7 @@ class LeafResidual:
     @classmethod
     def from_terms(cls, terms, solver: HubLeafSolver) -> "LeafResidual":
         """terms: (coefficient index, D (5, n, n) or None, K or None, f (5, n) or None) each, as for
-        :class:`bladerub.solvers.harmonicresidual.SparseHarmonicResidual`; the leaves and A_LL⁻¹ from ``solver``."""
+        :class:`bladerub.solvers.timestep.harmonic_residual.SparseHarmonicResidual`; the leaves and A_LL⁻¹ from ``solver``."""
         leaf, leaf_start, leaf_groups = solver.leaf, solver.leaf_start, solver.leaf_groups
         hub_dofs = solver.core[solver.hub]
         n_l, m = leaf.size, solver.leaf_inverse.shape[1]
@@ -199,7 +199,7 @@ def _batched_block(matrix, w, size, f0, f1, f2, f3, z, y):
     """y_l −= w · matrix[:size, :2 size] (v_l, q_l) for the four leaves starting at f0 … f3 (the (v, q) of each
     interleaved in z), each row of the matrix read once for the four: case 4's four 18 × 36 products 0.43 → 0.19 µs.
 
-    The same sums in the same order as :func:`bladerub.solvers.densekernels.dense_matvec` takes them leaf by leaf
+    The same sums in the same order as :func:`bladerub.solvers.dense_kernels.dense_matvec` takes them leaf by leaf
     (four sums sharing one operand over the columns; its last size mod 4 rows one sum a row), so the same bits."""
     cols = 2 * size
     z0, z1, z2, z3 = z[2 * f0:2 * f0 + cols], z[2 * f1:2 * f1 + cols], z[2 * f2:2 * f2 + cols], z[2 * f3:2 * f3 + cols]

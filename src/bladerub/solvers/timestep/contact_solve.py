@@ -3,7 +3,7 @@
 The contact force of the rub loads a handful of DOFs (each rubbing blade's disk, its casing, its
 tip coordinates) and depends on the same ones. While the step iterates the contact force, only
 those entries of A(θ)⁻¹ g matter, for a g that is zero elsewhere. With the hub-leaf structure of
-:mod:`bladerub.solvers.hubsolve` they cost little: the blocks of the leaves that hold contact DOFs,
+:mod:`bladerub.solvers.timestep.hub_solve` they cost little: the blocks of the leaves that hold contact DOFs,
 their coupling to their hub, and the core's values on the hubs and the contact DOFs, which are
 the constant base⁻¹ on those few DOFs (precomputed) plus Woodbury's correction through the hubs.
 The iteration's converged force then takes one solve on every DOF (:func:`solve_settled`), which
@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import NO_REFCOUNT, njit
-from .densekernels import FAST, core_solve, dense_matvec
-from .hubsolve import HubLeafSolver, hub_coupling_into, leaf_solves, leaves_back, woodbury_weights
+from ...jit import NO_REFCOUNT, njit
+from ..dense_kernels import FAST, core_solve, dense_matvec
+from .hub_solve import HubLeafSolver, hub_coupling_into, leaf_solves, leaves_back, woodbury_weights
 
 
 @dataclass(frozen=True)
@@ -168,7 +168,7 @@ def solve_on_contact(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple,
 def solve_settled(rhs: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple, contact: tuple,
                   contact_work: tuple) -> None:
     """x = A(θ)⁻¹ rhs on every DOF for an rhs zero off the contact DOFs (the settled contact force), as
-    :func:`bladerub.solvers.hubsolve.solve` gives it, with the core's part taken from base⁻¹'s columns of the
+    :func:`bladerub.solvers.timestep.hub_solve.solve` gives it, with the core's part taken from base⁻¹'s columns of the
     hubs and the contact DOFs in the core instead of a solve with the whole core (which a long shaft's banded
     block makes a chain of substitutions)."""
     hub, hub_groups = arrays[2], arrays[3]

@@ -23,18 +23,18 @@ the disk's twist and the tip's motion, slowly); D is taken at every iterate. The
 left for Newton where a change of the force is more than CONTRACTION times the one before it: at
 the rig's stiffness the fixed point contracts faster and Newton is never called; where it is, both iterations stop by the same test on the force, or where Newton's
 iterates have stalled at the force's rounding (STALLED). The reference integrator
-(:func:`bladerub.solvers.newmark.newmark_step`) takes the same steps in NumPy.
+(:func:`bladerub.solvers.timestep.newmark.newmark_step`) takes the same steps in NumPy.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..contact.law import PENETRATION, rub_directions, rub_slopes, rubbing_blades
-from ..jit import NO_REFCOUNT, njit
-from .contactsolve import solve_on_contact
-from .densekernels import FAST, lu_factor_in_place, lu_solve_in_place
-from .hubsolve import solve
+from ...contact.law import PENETRATION, rub_directions, rub_slopes, rubbing_blades
+from ...jit import NO_REFCOUNT, njit
+from .contact_solve import solve_on_contact
+from ..dense_kernels import FAST, lu_factor_in_place, lu_solve_in_place
+from .hub_solve import solve
 from .newmark import CONTRACTION, STALLED  # noqa: F401  (the reference integrator's switch and stall)
 
 

@@ -4,7 +4,7 @@ solver's count, tracking.py).
 By Sylvester's law of inertia a congruence A = L D Lᴴ (L unit lower triangular, D real diagonal) keeps the
 number of negative eigenvalues, so that it is the number of negative pivots in D. The factorisation is
 without pivoting (diagonal pivots) in a fill-reducing order fixed by the pattern alone (SuperLU's own minimum
-degree on A + Aᵀ, found once per pattern), compiled (ldlkernels.py: up-looking along the elimination tree,
+degree on A + Aᵀ, found once per pattern), compiled (ldl_kernels.py: up-looking along the elimination tree,
 which is made once with the order). Where a pivot comes out exactly zero (ω an eigenfrequency, or a singular
 leading block in that order) there is no count. Until the twelfth round this was SuperLU's LU with diagonal
 pivots in symmetric mode, the same factorisation and the same counts (checked at every speed of the rig's and
@@ -25,7 +25,7 @@ class HermitianInertia:
     ``indptr``, n × n): given each matrix as its entries on that pattern (row i, column j: A_ij)."""
 
     def __init__(self, indices: np.ndarray, indptr: np.ndarray, n: int):
-        from .ldlkernels import elimination_tree, negative_pivots   # numba: the tracked solver's alone (docstring)
+        from .ldl_kernels import elimination_tree, negative_pivots   # numba: the tracked solver's alone (docstring)
 
         order = fill_reducing_order(indices, indptr, n)
         position = np.empty(n, dtype=np.int64)

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import NO_REFCOUNT, njit
-from .densekernels import FAST
+from ...jit import NO_REFCOUNT, njit
+from ..dense_kernels import FAST
 
 
 def _runs(indices: np.ndarray, max_gap: int) -> list[tuple[int, int]]:

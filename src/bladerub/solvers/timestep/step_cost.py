@@ -1,12 +1,12 @@
 """Flops and bytes of the compiled Newmark step, counted from the structures its kernels run over.
 
-The counts follow the loops of :mod:`bladerub.solvers.fastnewmark` and :mod:`bladerub.solvers.hubsolve`
+The counts follow the loops of :mod:`bladerub.solvers.timestep.fast_newmark` and :mod:`bladerub.solvers.timestep.hub_solve`
 (a multiply-add is two flops; a division, square root, sine or cosine one) over the arrays they
 actually traverse, zeros filled into dense blocks included. Bytes are those of the matrix data
 and index arrays read, 8 each (the vectors stay in registers or L1). A step's count mixes the
 fixed work (predictor, residual, hub block, first solve) with the contact work, which depends on
 how often and how long the blades touch: :func:`step_cost` takes those from the loop's counters
-(the ``stats`` counters of :func:`~bladerub.solvers.fastnewmark.advance`).
+(the ``stats`` counters of :func:`~bladerub.solvers.timestep.fast_newmark.advance`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fastnewmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RUB_CALLS,
+from .fast_newmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RUB_CALLS,
                           SETTLED_SOLVES, SOLVES, STEPS, TOUCHING_BLADES)
 
 
@@ -65,7 +65,7 @@ def residual_cost(residual) -> Cost:
 
 
 def leaf_residual_cost(leaf_residual) -> Cost:
-    """The leaves' rows through A_LL⁻¹ (:mod:`bladerub.solvers.leafresidual`): each block's m rows of 2m values
+    """The leaves' rows through A_LL⁻¹ (:mod:`bladerub.solvers.timestep.leaf_residual`): each block's m rows of 2m values
     (padded ones included; a batch of alike leaves reads its shared block once), each hub column's two values a leaf
     row, each force's one; the (v, q) gather."""
     n_blocks, m = leaf_residual.block_term.size, leaf_residual.blocks.shape[1]
@@ -84,7 +84,7 @@ def leaf_residual_cost(leaf_residual) -> Cost:
 
 
 def core_residual_cost(core_residual) -> Cost:
-    """The core's rows through base⁻¹ (:mod:`bladerub.solvers.coreresidual`): each block of P_p's values, each
+    """The core's rows through base⁻¹ (:mod:`bladerub.solvers.timestep.core_residual`): each block of P_p's values, each
     force's n_c, six flops a θ-dependent hub entry; the (v, q) gather."""
     rows = np.diff(core_residual.block_rows, axis=1).ravel().astype(float)
     columns = np.diff(core_residual.block_columns, axis=1).ravel().astype(float)
@@ -128,7 +128,7 @@ def _leaf_solves_cost(solver, loaded: float | None) -> Cost:
 
 
 def settled_solve_cost(solver, contact, loaded: float | None = None) -> Cost:
-    """The settled force's solve (:func:`bladerub.solvers.contactsolve.solve_settled`): the loaded leaf blocks, the
+    """The settled force's solve (:func:`bladerub.solvers.timestep.contact_solve.solve_settled`): the loaded leaf blocks, the
     leaves' coupling to the hub and back, base⁻¹ on the hubs from the n_h + k contact columns, Woodbury's weights,
     and those columns over their blocks of the core."""
     groups, leaves = _hub_sizes(solver)
@@ -145,9 +145,9 @@ def settled_solve_cost(solver, contact, loaded: float | None = None) -> Cost:
 
 
 def condensed_solve_cost(solver, core_fused: bool = False) -> Cost:
-    """A solve from A_LL⁻¹ r_L (:func:`bladerub.solvers.hubsolve.solve_from_leaves`): the leaves' coupling to the
+    """A solve from A_LL⁻¹ r_L (:func:`bladerub.solvers.timestep.hub_solve.solve_from_leaves`): the leaves' coupling to the
     hub, the core's blocks (inverted or banded), Woodbury's correction, the leaves back; where ``core_fused``
-    (:func:`bladerub.solvers.coreresidual.solve_from_residual`), the core's inverse was applied with the residual and
+    (:func:`bladerub.solvers.timestep.core_residual.solve_from_residual`), the core's inverse was applied with the residual and
     base⁻¹E u joins the correction, which Eᵀbase⁻¹E u on the hub costs."""
     groups, leaves = _hub_sizes(solver)
     n_h, n_c = solver.hub.size, solver.core.size

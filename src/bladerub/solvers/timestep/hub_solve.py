@@ -25,7 +25,11 @@ and the products that form and apply it run over each hub's own leaves only.
 The numbers a solve works with are plain arrays in a tuple (:meth:`HubLeafSolver.arrays`) so that
 compiled step loops can call :func:`factor_at` and :func:`solve` directly. Like the step loop's other
 kernels, these two allocate nothing and are compiled without numba's reference counting
-(``jit.NO_REFCOUNT``; see :func:`bladerub.solvers.fastnewmark.advance`).
+(``jit.NO_REFCOUNT``; see :func:`bladerub.solvers.timestep.fast_newmark.advance`).
+
+Why one module: the structure check, the factorisation made once and the per-angle Woodbury solve
+share the same block layout (hub offsets, leaf ranges, the band); the compiled solve reads the
+arrays the factorisation writes, so the two are kept side by side.
 """
 
 from __future__ import annotations
@@ -34,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import NO_REFCOUNT, njit
-from .densekernels import FAST, band_lu, core_solve, coupled_blocks, dense_matvec, lu_factor_in_place, lu_solve_in_place
+from ...jit import NO_REFCOUNT, njit
+from ..dense_kernels import FAST, band_lu, core_solve, coupled_blocks, dense_matvec, lu_factor_in_place, lu_solve_in_place
 
 
 
@@ -327,7 +331,7 @@ def leaf_solves(rhs, arrays, work):
 def solve_from_leaves(hub_load: np.ndarray, x: np.ndarray, arrays: tuple, work: tuple) -> None:
     """x = A(θ)⁻¹ r as :func:`solve`, given r on the core DOFs in the core's order in ``work[5]`` (plus ``hub_load`` on
     the hub DOFs: a SparseHarmonicResidual whose order is the solver's ``core`` writes it there) and A_LL⁻¹ r_L in
-    ``work[6]`` (the leaf vector's order: :func:`bladerub.solvers.leafresidual.leaf_residual_into`)."""
+    ``work[6]`` (the leaf vector's order: :func:`bladerub.solvers.timestep.leaf_residual.leaf_residual_into`)."""
     _solve_condensed(work[5], hub_load, True, x, arrays, work)
 
 

@@ -1,18 +1,18 @@
 """The core's rows of the Newmark step's right-hand side, taken through the core's inverse in the same pass.
 
 Where every block of the constant condensed core is kept as its inverse (the rig's shaft: see
-:func:`bladerub.solvers.densekernels.band_lu`), the step's first solve, x = A(θ)⁻¹ (f − D v − K q),
+:func:`bladerub.solvers.dense_kernels.band_lu`), the step's first solve, x = A(θ)⁻¹ (f − D v − K q),
 needs base⁻¹ of the core's rows. Those rows are constant in θ but for the hubs' (the structure
-:mod:`bladerub.solvers.hubsolve` checks on the effective matrix; checked here on D and K), so
+:mod:`bladerub.solvers.timestep.hub_solve` checks on the effective matrix; checked here on D and K), so
 
     base⁻¹ r_C = Σ_p c_p (Σ_h b_h base⁻¹ f_ph − P_p (v_C, q_C)) + base⁻¹E u,   P_p = base⁻¹ [D K]_p0,CC,
 
 u being what the hubs' rows hold besides: their θ-dependent terms, their leaves' columns, and
-−B(θ) A_LL⁻¹ r_L from the leaves (:mod:`bladerub.solvers.leafresidual`). P_p is dense over each
+−B(θ) A_LL⁻¹ r_L from the leaves (:mod:`bladerub.solvers.timestep.leaf_residual`). P_p is dense over each
 block of the core (one product of its rows by the block's (v, q), interleaved), so that the core's
 short row segments and its inverse's products become one product per block; base⁻¹E u then joins
 Woodbury's correction in one pass over the hub's columns. Where some core block is solved as a
-band, the core's rows go through :mod:`bladerub.solvers.harmonicresidual` as before (``fused`` is
+band, the core's rows go through :mod:`bladerub.solvers.timestep.harmonic_residual` as before (``fused`` is
 False: the arrays are empty).
 """
 
@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import NO_REFCOUNT, njit
-from .densekernels import FAST, dense_matvec
-from .hubsolve import HubLeafSolver, hub_coupling_into, leaves_back, woodbury_weights
+from ...jit import NO_REFCOUNT, njit
+from ..dense_kernels import FAST, dense_matvec
+from .hub_solve import HubLeafSolver, hub_coupling_into, leaves_back, woodbury_weights
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class CoreResidual:
 
     @classmethod
     def from_terms(cls, terms, solver: HubLeafSolver) -> "CoreResidual":
-        """terms as for :class:`bladerub.solvers.harmonicresidual.SparseHarmonicResidual`; not ``fused`` where some
+        """terms as for :class:`bladerub.solvers.timestep.harmonic_residual.SparseHarmonicResidual`; not ``fused`` where some
         core block is not inverted or the core's rows other than the hubs' depend on θ or reach the leaves (or the
         core's rows hold no D or K)."""
         n = next(x.shape[-1] for _, *arrays in terms for x in arrays if x is not None)
@@ -124,7 +124,7 @@ class CoreResidual:
 @njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def solve_from_residual(basis, coeff, q, v, arrays, hub_load, x, solver, work):
     """x = A(θ)⁻¹ (f − D v − K q) for a ``fused`` CoreResidual, the leaves' A_LL⁻¹ r_L being in ``work[6]`` and the
-    hubs' rows' terms in their leaves' columns in ``hub_load`` (:func:`bladerub.solvers.leafresidual.leaf_residual_into`),
+    hubs' rows' terms in their leaves' columns in ``hub_load`` (:func:`bladerub.solvers.timestep.leaf_residual.leaf_residual_into`),
     the angle that of the last factor_at."""
     (block_term, block_rows, block_columns, blocks, force_term, force_harmonic, forces, hub_keys, hub_entries, z,
      product, u) = arrays

@@ -19,7 +19,7 @@ Condensation: q = A⁻¹(F + Cᵀ Φ) holds for any Φ, so only Z = C Q is unkno
 n_z (2H + 1) unknowns instead of n (2H + 1). Newton's Jacobian I − R ∂Φ/∂Z is exact: ∂Φ/∂Z is
 built from the Fourier coefficients of ∂φ/∂z along the period (:func:`aft_jacobian`, dense), or
 factored through the few samples in contact, where Newton's step is solved by Woodbury
-(:mod:`bladerub.solvers.contact_jacobian`).
+(:mod:`bladerub.solvers.periodic.contact_jacobian`).
 """
 
 from __future__ import annotations
@@ -338,7 +338,7 @@ class HarmonicBalance:
         """Newton with backtracking on |G|; returns (Z, iterations). Converged: |G| ≤ tol × max|Z_lin| × √n.
 
         Each step solves the exact Jacobian's system by Woodbury in the space of the contact samples
-        (:mod:`bladerub.solvers.contact_jacobian`), recomputed at every iterate, so samples entering or
+        (:mod:`bladerub.solvers.periodic.contact_jacobian`), recomputed at every iterate, so samples entering or
         leaving contact change the factors as they do the force.
         """
         c = self.condensed

@@ -16,10 +16,10 @@ from typing import Callable, Protocol
 import numpy as np
 import scipy.linalg
 
-from ..errors import ContactIterationError, Diverged, IntegrationError  # noqa: F401  (raised here)
+from ...errors import ContactIterationError, Diverged, IntegrationError  # noqa: F401  (raised here)
 
 # the fixed point's change of the contact force over its last change beyond which the iteration
-# takes Newton's step on the penetrations (the compiled loop's too: bladerub.solvers.contactnewton).
+# takes Newton's step on the penetrations (the compiled loop's too: bladerub.solvers.timestep.contact_newton).
 # Measured on case 4 with a contact 1000 times as stiff at dt = 4e-5 s: switching beyond 0.5 took
 # 11.8 iterations a contact step, beyond 0.1 5.1, at the same cost a step; the rig's own contact
 # contracts faster than 0.1 at every step from 1e-5 to 8e-5 s and never switches.
@@ -40,7 +40,7 @@ class TimeVaryingSystem(Protocol):
 
     def contact_force(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray: ...
 
-    # optional, for Newton's step (see bladerub.solvers.contactnewton): the contact force is
+    # optional, for Newton's step (see bladerub.solvers.timestep.contact_newton): the contact force is
     # Σ_b F_b(δ_b) loads[b], δ_b linear in q along reads[b]; contact_slopes gives each δ_b and dF_b/dδ_b
     # (out of contact, the slope where contact starts)
     # def contact_directions(self, t, q) -> tuple[np.ndarray, np.ndarray]: (loads, reads), (blades, n) each
@@ -79,7 +79,7 @@ def newmark_step(system: TimeVaryingSystem, state: NewmarkState, dt: float, gamm
                  contraction: float = CONTRACTION) -> NewmarkState:
     """One step. Where a change of the contact force exceeds ``contraction`` times the one before and the
     system gives its contact's directions, the iteration takes Newton's step on the penetrations from
-    there on (:mod:`bladerub.solvers.contactnewton`; np.inf: the fixed point throughout), and its
+    there on (:mod:`bladerub.solvers.timestep.contact_newton`; np.inf: the fixed point throughout), and its
     iterates are accepted once they stall at the force's rounding (STALLED)."""
     t = state.t + dt
     c_q, c_v = beta * dt**2, gamma * dt

@@ -1,0 +1,166 @@
+"""Floquet modes of a linear time-periodic system: the monodromy matrix over one period.
+
+The period T = 2π/Ω is integrated by a fourth-order commutator-free Magnus scheme (two matrix
+exponentials per step, all columns at once), on the θ-mean system's complex modes up to a cutoff
+(:func:`state_basis`); the multipliers give λ = log(ρ)/T and the eigenvectors P, returned as
+:class:`~.periodic_modes.PeriodicModes`. Used where the rotating frame does not make the equations
+constant (anisotropic or cross-coupled bearings).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .eigen import OVERDAMPED_RATIO
+from .periodic_modes import SAMPLES_PER_PERIOD, PeriodicModes, matrices_at, resolve_aliases
+
+# Tolerance of the Floquet frequencies: 1e-5 (tests/test_floquet.py). With these steps per period
+# the fourth-order Magnus scheme gives the test rig's frequencies to about 1e-6 at 1000 rev/min
+# and above; a strongly varying system (a 2.5:1 anisotropic Jeffcott rotor at 600 rev/min) to 2e-6.
+STEPS_PER_PERIOD = 32
+_GAUSS = 0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0
+_CF4 = (3.0 + 2.0 * np.sqrt(3.0)) / 12.0, (3.0 - 2.0 * np.sqrt(3.0)) / 12.0
+
+
+def period_order(*harmonics: np.ndarray) -> int:
+    """2 where only the 2θ harmonics vary (the equations repeat every half turn), else 1."""
+    return 2 if all(not np.any(h[1:3]) for h in harmonics) else 1
+
+
+def first_order_harmonics(mass_h, damping_h, stiffness_h) -> tuple[np.ndarray, np.ndarray]:
+    """E_h, F_h of E(θ) ẋ = F(θ) x, x = (q, q̇): E = diag(I, M), F = [[0, I], [-K, -D]]."""
+    n = mass_h.shape[1]
+    e = np.zeros((5, 2 * n, 2 * n))
+    f = np.zeros((5, 2 * n, 2 * n))
+    e[0, :n, :n] = np.eye(n)
+    f[0, :n, n:] = np.eye(n)
+    e[:, n:, n:] = mass_h
+    f[:, n:, :n] = -stiffness_h
+    f[:, n:, n:] = -damping_h
+    return e, f
+
+
+@dataclass(frozen=True)
+class StateBasis:
+    """Right and left eigenvectors (2n × r) of the θ-mean first-order system, Wᴴ E₀ V = I, and its eigenvalues."""
+
+    right: np.ndarray
+    left: np.ndarray
+    eigenvalues: np.ndarray
+
+
+def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf) -> StateBasis:
+    """The mean system's complex modes with |λ| up to 2π·cutoff_hz, gyroscopic and damping terms included.
+
+    Left out are modes far above the ones wanted and overdamped roots (damping ratio 0.99 or
+    more, which stiffness-proportional damping makes of most high modes: they vibrate at nothing
+    and would only cost); the periodic terms' coupling to them is what the reduction neglects
+    (tests/test_floquet.py measures it on the test rig).
+    """
+    e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
+    lam, left, right = scipy.linalg.eig(np.linalg.solve(e[0], f[0]), left=True, right=True)
+    keep = (np.abs(lam) <= 2.0 * np.pi * cutoff_hz) & (-lam.real < OVERDAMPED_RATIO * np.abs(lam))
+    lam, right = lam[keep], right[:, keep]
+    left = np.linalg.solve(e[0].T, left[:, keep])      # a left vector of the pencil (F₀, E₀)
+    n = mass_h.shape[1]
+    right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (mass_h[0] @ right[:n]), axis=0)))
+    left = left / np.conj(np.sum(np.conj(left) * (e[0] @ right), axis=0))
+    return StateBasis(right, left, lam)
+
+
+def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
+              samples: int = SAMPLES_PER_PERIOD, blocks: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The propagators of ẋ = A(t)x (``state_at(t)`` gives A) over each of ``blocks`` equal parts of
+    a period, (blocks, n, n), and from the start of its part to each sample time t_j = j·period/S.
+
+    Fourth-order commutator-free Magnus: Φ ← exp(h(a₂A₁ + a₁A₂)) exp(h(a₁A₁ + a₂A₂)) Φ with A
+    at the two Gauss points of each step; exact for constant A, so the stiff high modes of a
+    beam model cost no step-size restriction.
+    """
+    if steps % samples or samples % blocks:
+        raise ValueError(f"steps ({steps}) must be a multiple of samples ({samples}), samples of blocks ({blocks})")
+    h = period / steps
+    per_sample, per_block = steps // samples, steps // blocks
+    phi = np.eye(size, dtype=complex)
+    maps = np.empty((blocks, size, size), dtype=complex)
+    at_samples = np.empty((samples, size, size), dtype=complex)
+    for step in range(steps):
+        if step % per_block == 0:
+            phi = np.eye(size, dtype=complex)
+        if step % per_sample == 0:
+            at_samples[step // per_sample] = phi
+        a1, a2 = (state_at((step + c) * h) for c in _GAUSS)
+        phi = scipy.linalg.expm(h * (_CF4[1] * a1 + _CF4[0] * a2)) @ (scipy.linalg.expm(h * (_CF4[0] * a1 + _CF4[1] * a2)) @ phi)
+        if (step + 1) % per_block == 0:
+            maps[step // per_block] = phi
+    return maps, at_samples
+
+
+# multipliers (per block of the period) below this are left out: their exponents drown in round-off
+SMALLEST_MULTIPLIER = 1e-11
+# the period is cut into blocks over which no mode of the basis decays by more than e^-23, and the
+# multipliers come from the block-cyclic matrix of their propagators (whose eigenvalues are the
+# blocks-th roots of the monodromy's): heavily damped modes at low speed stay resolved
+DECAY_PER_BLOCK = 23.0
+MAX_BLOCKS = 8   # the block-cyclic eigenproblem grows as blocks × basis size
+
+
+def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasis,
+                  steps: int = STEPS_PER_PERIOD, samples: int = SAMPLES_PER_PERIOD,
+                  resolve_hz: float = np.inf) -> PeriodicModes:
+    """Floquet modes from the monodromy of the system reduced to x = V z (speed > 0).
+
+    Every exponent is returned with its alias resolved near the mean system's eigenvalue that
+    dominates its Floquet vector at t = 0 (see :func:`vibrating_modes` to keep one of each
+    pair), except those that decay by more than 1/SMALLEST_MULTIPLIER over a block. The blocks
+    (at most MAX_BLOCKS) are chosen for the modes up to ``resolve_hz``; at very low speed the most
+    heavily damped of them may still be left out. Where only 2θ terms vary, the period is half a turn.
+    """
+    n = mass_h.shape[1]
+    e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
+    w_h = np.conj(basis.left.T)
+    e_r = np.matmul(w_h, np.matmul(e, basis.right))
+    f_r = np.matmul(w_h, np.matmul(f, basis.right))
+    order = period_order(mass_h, damping_h, stiffness_h)
+    period = 2.0 * np.pi / (order * speed)
+    if np.any(e_r[1:]):
+        def state_at(t):
+            return np.linalg.solve(matrices_at(e_r, speed * t), matrices_at(f_r, speed * t))
+    else:  # a constant mass (e.g. in the rotating frame): A(θ) is a Fourier series itself
+        a_h = np.linalg.solve(e_r[0], f_r)
+
+        def state_at(t):
+            return matrices_at(a_h, speed * t)
+
+    per_period = samples // order
+    wanted = np.abs(basis.eigenvalues) <= 2.0 * np.pi * resolve_hz
+    decay = float(np.max(-basis.eigenvalues.real[wanted], initial=0.0)) * period
+    blocks = 1
+    while blocks < min(per_period, MAX_BLOCKS) and decay / blocks > DECAY_PER_BLOCK:
+        blocks *= 2
+    maps, at_samples = monodromy(state_at, e_r.shape[1], period, steps, per_period, blocks)
+    r = e_r.shape[1]
+    cyclic = np.zeros((blocks * r, blocks * r), dtype=complex)
+    for j in range(blocks):
+        nxt = (j + 1) % blocks
+        cyclic[nxt * r:(nxt + 1) * r, j * r:(j + 1) * r] = maps[j]
+    mu, vectors = scipy.linalg.eig(cyclic)
+    # the eigenvalues come in sets μ·e^{2πik/blocks}, one set per multiplier ρ = μ^blocks: one of each
+    keep = (np.abs(mu) > SMALLEST_MULTIPLIER) & (np.abs(np.angle(mu)) <= np.pi / blocks * (1 - 1e-12))
+    mu, vectors = mu[keep], vectors[:, keep]
+    lam = blocks * np.log(mu.astype(complex)) / period
+    per_block = per_period // blocks
+    block_start = np.repeat(np.arange(blocks), per_block)
+    times = period * np.arange(per_period) / per_period
+    start_vectors = vectors.reshape(blocks, r, -1)[block_start]               # (sample, r, mode)
+    states = np.matmul(at_samples, start_vectors).transpose(2, 0, 1)          # (mode, sample, r)
+    since_start = times - times[block_start * per_block]
+    periodic = (states @ basis.right[:n].T) * np.exp(-np.outer(lam, since_start))[:, :, None]
+    periodic = np.tile(periodic, (1, order, 1))  # P repeats every 2π/order
+    periodic /= np.linalg.norm(periodic[:, 0, :], axis=1)[:, None, None]
+    dominant = basis.eigenvalues[np.argmax(np.abs(vectors[:r]), axis=0)]
+    near = np.rint((dominant.imag - lam.imag) / speed).astype(int)
+    return resolve_aliases(PeriodicModes(lam, periodic, speed), mass_h[0], near)

@@ -1,0 +1,221 @@
+"""Exact modes where turning some coordinate pairs into the frame spinning at Ω makes the equations constant.
+
+The pairs (x, y) are turned, q = R(θ)p; where the turned matrices do not vary with θ (checked to
+ROTATING_FRAME_TOLERANCE by :func:`rotating_frame_variation`, never assumed) the constant
+eigenproblem in p is exact and P(θ) = R(θ)φ. :class:`TurnedPattern` turns the matrices on their
+sparsity pattern for a whole Campbell diagram's speed polynomial.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse
+
+from .eigen import nearest_eigenpairs
+from .periodic_modes import SAMPLES_PER_PERIOD, PeriodicModes, basis_at, matrices_at, resolve_aliases
+
+# the rotating frame is used where the turned matrices vary by less than this, relative
+ROTATING_FRAME_TOLERANCE = 1e-9
+
+
+def rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed: float, pairs: np.ndarray, angle: float):
+    """M̃, D̃, K̃ of the equations in p, q = R(θ)p, at constant Ω (Rᵀ applied from the left).
+
+    q̇ = R ṗ + ΩR′p and q̈ = R p̈ + 2ΩR′ṗ + Ω²R″p give M̃ = RᵀMR, D̃ = Rᵀ(DR + 2ΩMR′),
+    K̃ = Rᵀ(KR + ΩDR′ + Ω²MR″): Coriolis and centripetal terms of the turned coordinates.
+    R and its derivatives touch only the pairs' 2 × 2 blocks, so they are applied as such.
+    """
+    m, d, k = (matrices_at(h, angle) for h in (mass_h, damping_h, stiffness_h))
+    turned_m = _times_rotation(m, pairs, angle, 0)
+    turned_d = _times_rotation(d, pairs, angle, 0) + 2.0 * speed * _times_rotation(m, pairs, angle, 1)
+    turned_k = (_times_rotation(k, pairs, angle, 0) + speed * _times_rotation(d, pairs, angle, 1)
+                + speed**2 * _times_rotation(m, pairs, angle, 2))
+    return tuple(_times_rotation(x.T, pairs, angle, 0).T for x in (turned_m, turned_d, turned_k))
+
+
+def csr_entries(values: np.ndarray, rows: np.ndarray, cols: np.ndarray, n: int) -> scipy.sparse.csr_matrix:
+    """An n × n CSR matrix of the values on the entries (rows, cols) (duplicates summed), without its zeros."""
+    out = scipy.sparse.csr_matrix((values, (rows, cols)), shape=(n, n))
+    out.eliminate_zeros()
+    return out
+
+
+class TurnedPattern:
+    """rotating_frame_matrices at θ = 0 (where the turned coordinates are the model's) on entries: for
+    harmonics given on their entries (rows, cols) of n × n, (5, entries) each (RotorModel.harmonic_entries),
+    the turned matrices' entries (``rows``, ``cols``, row by row) and their values at a speed.
+
+    At θ = 0, R = I, and R′ and R″ act on the pairs' columns only: X R′ moves column y to x and −x to y,
+    X R″ is −X on the pairs' columns; the terms are added in the dense function's order.
+    """
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int, pairs: np.ndarray):
+        partner = np.full(n, -1)
+        partner[pairs[:, 0]], partner[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
+        sign = np.zeros(n)
+        sign[pairs[:, 0]], sign[pairs[:, 1]] = -1.0, 1.0
+        self.paired = np.flatnonzero(partner[cols] >= 0)
+        self.flip = sign[cols[self.paired]]
+        place, where = np.unique(np.concatenate([rows * n + cols, rows[self.paired] * n + partner[cols[self.paired]]]),
+                                 return_inverse=True)
+        self.rows, self.cols, self.n = place // n, place % n, n
+        self.own, self.first = where[:len(rows)], where[len(rows):]
+
+    def _spread(self, values: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(self.rows))
+        out[self.own] = values
+        return out
+
+    def matrices(self, mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, speed: float):
+        """M̃, D̃, K̃'s values on the entries at the speed, from the harmonics' (5, entries) values."""
+        at_rest = basis_at(0.0)
+        m, d, k = (at_rest @ h for h in (mass, damping, stiffness))
+        m_paired, d_paired = m[self.paired], d[self.paired]
+        turned_d, turned_k = self._spread(d), self._spread(k)
+        turned_d[self.first] += 2.0 * speed * (m_paired * self.flip)
+        turned_k[self.first] += speed * (d_paired * self.flip)
+        turned_k[self.own[self.paired]] += speed**2 * -m_paired
+        return self._spread(m), turned_d, turned_k
+
+    def csr(self, values: np.ndarray) -> scipy.sparse.csr_matrix:
+        """The n × n CSR matrix of values on the entries."""
+        return csr_entries(values, self.rows, self.cols, self.n)
+
+
+def _times_rotation(a: np.ndarray, pairs: np.ndarray, angle: float, derivative: int) -> np.ndarray:
+    """a @ R(θ) or a @ the θ-derivative of R (a rotation by θ of every (x, y) pair, identity elsewhere: q = R p),
+    the pairs' columns combined in place of a dense product."""
+    c, s = np.cos(angle), np.sin(angle)
+    (r00, r01), (r10, r11) = {0: ((c, -s), (s, c)), 1: ((-s, -c), (c, -s)), 2: ((-c, s), (-s, -c))}[derivative]
+    out = a.copy() if derivative == 0 else np.zeros_like(a)
+    x, y = a[:, pairs[:, 0]], a[:, pairs[:, 1]]
+    out[:, pairs[:, 0]] = x * r00 + y * r10
+    out[:, pairs[:, 1]] = x * r01 + y * r11
+    return out
+
+
+def rotating_frame_variation(mass_h, damping_h, stiffness_h, speed: float, pairs: np.ndarray) -> float:
+    """Largest relative change of M̃, D̃, K̃ over the angle: 0 (to round-off) where the frame makes them constant.
+
+    R′ = RJ and R″ = RJ² with J constant, so M̃, D̃, K̃ are constant where RᵀXR is for X = M, D, K.
+    In complex coordinates z = x + iy of the pairs R is diagonal, e^{isθ} (s = 1 for z, -1 for z̄,
+    0 elsewhere), and entry (i, j) of the turned X(θ) = Σ_k C_k e^{ikθ} (k = -2 … 2) holds
+    (C_k)_ij e^{i(k + s_j - s_i)θ}: constant exactly where (C_k)_ij vanishes for every k ≠ s_i - s_j.
+    The largest such coefficient over the largest of all is returned (``speed`` enters through
+    the harmonics only).
+    """
+    groups = []
+    for harmonics in (mass_h, damping_h, stiffness_h):
+        # the pattern of all harmonics at once: one pass over an n × n map instead of nonzero on (5, n, n)
+        rows, cols = np.nonzero(np.any(harmonics != 0.0, axis=0))
+        groups.append((rows, cols, [harmonics[:, rows, cols]]))
+    return _variation(mass_h.shape[1], groups, pairs)
+
+
+def rotating_frame_variation_entries(rows: np.ndarray, cols: np.ndarray, n: int, mass, damping, stiffness,
+                                     pairs: np.ndarray) -> float:
+    """rotating_frame_variation of harmonics given on their entries (rows, cols) of an n × n pattern: each
+    argument a sequence of (5, entries) arrays, one per speed (RotorModel.harmonic_entries)."""
+    return _variation(n, [(rows, cols, [*mass, *damping, *stiffness])], pairs)   # one pattern for all
+
+
+def _variation(n: int, groups, pairs: np.ndarray) -> float:
+    """The largest varying coefficient over the largest, for (rows, cols, [(5, entries) per speed]) groups."""
+    sign = np.zeros(n, dtype=int)
+    sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
+    exponents = np.array([0, 1, -1, 2, -2])[:, None]
+    worst = 0.0
+    for rows, cols, values in groups:
+        place, real_part, imaginary_part = _in_pair_coordinates(n, rows, cols, pairs)
+        varying = sign[place // n] - sign[place % n] != exponents   # (exponent, place)
+        # one speed's matrix at a time: small arrays, each against its own largest coefficient
+        for block in values:
+            flat = np.ascontiguousarray(block.T)
+            c = (real_part @ flat + 1j * (imaginary_part @ flat)).T
+            size = np.abs(np.stack([c[0], 0.5 * (c[1] - 1j * c[2]), 0.5 * (c[1] + 1j * c[2]),
+                                    0.5 * (c[3] - 1j * c[4]), 0.5 * (c[3] + 1j * c[4])]))
+            scale = float(size.max(initial=0.0))
+            if scale > 0:
+                worst = max(worst, float(size[varying].max(initial=0.0)) / scale)
+    return worst
+
+
+def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, pairs: np.ndarray):
+    """Tᴴ X T for X given on its entries (rows, cols) of n × n, T the unitary change to z = (x + iy)/√2
+    (x's place) and z̄ (y's place), as a linear map of the entries' values.
+
+    Returns the places (row·n + column) and the map's real and imaginary parts, sparse (places × entries).
+    Row x goes to z and z̄ with 1/√2, row y with ±i/√2; column x likewise with 1/√2 and column y with ∓i/√2.
+    """
+    r = 1.0 / np.sqrt(2.0)
+    partner = np.full(n, -1)
+    partner[pairs[:, 0]], partner[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
+    is_x, is_y = np.zeros(n, bool), np.zeros(n, bool)
+    is_x[pairs[:, 0]], is_y[pairs[:, 1]] = True, True
+    # each index i maps to up to two new places, with coefficients for rows and for columns
+    first = np.where(is_y, partner, np.arange(n))     # the x place (z) of i's pair, or i itself
+    second = np.where(is_x, partner, np.where(is_y, np.arange(n), -1))   # the y place (z̄), -1 for singles
+    row_c1 = np.where(is_x, r, np.where(is_y, 1j * r, 1.0))
+    row_c2 = np.where(is_x, r, np.where(is_y, -1j * r, 0.0))
+    col_c1, col_c2 = np.conj(row_c1), np.conj(row_c2)
+    out_place, out_entry, out_weight = [], [], []
+    for rt, rc in ((first, row_c1), (second, row_c2)):
+        for ct, cc in ((first, col_c1), (second, col_c2)):
+            ok = np.flatnonzero((rt[rows] >= 0) & (ct[cols] >= 0))
+            out_place.append(rt[rows[ok]] * n + ct[cols[ok]])
+            out_entry.append(ok)
+            out_weight.append(rc[rows[ok]] * cc[cols[ok]])
+    place, where = np.unique(np.concatenate(out_place), return_inverse=True)
+    entry, weight = np.concatenate(out_entry), np.concatenate(out_weight)
+    shape = (len(place), len(rows))
+    return (place, scipy.sparse.csr_matrix((weight.real, (where, entry)), shape=shape),
+            scipy.sparse.csr_matrix((weight.imag, (where, entry)), shape=shape))
+
+
+def rotating_frame_modes(mass_h, damping_h, stiffness_h, speed: float, pairs: np.ndarray,
+                         samples: int = SAMPLES_PER_PERIOD, largest: float = np.inf,
+                         solver: str = "dense", count: int | None = None, basis=None) -> PeriodicModes:
+    """Exact modes where the rotating frame makes the equations constant (check rotating_frame_variation first).
+
+    Returned in the original coordinates, P(θ) = R(θ)φ, every eigenvalue up to |λ| = ``largest``
+    with its alias resolved (see :func:`vibrating_modes` to keep one of each pair); the eigenvalues
+    by ``solver`` (modal.nearest_eigenpairs). With ``count`` (sparse solver), at least the
+    ``count`` vibrating modes of lowest |λ| in the original coordinates: R(θ)φ holds the harmonics
+    -1, 0, 1 only, so turning moves |λ| by Ω at most, and a margin of 2Ω on the rotating frame's
+    |λ| leaves none out. ``basis``: the reduced solver's (modal.ModalBasis), in the rotating
+    coordinates at θ = 0, which are the model's.
+    """
+    m, d, k = rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed, pairs, 0.0)
+    lam, vectors = nearest_eigenpairs(m, d, k, radius=largest, count=count, margin=2.0 * speed, solver=solver,
+                                      basis=basis)
+    return turned_modes(lam, vectors, speed, pairs, samples, mass_h[0])
+
+
+def turned_modes(lam: np.ndarray, vectors: np.ndarray, speed: float, pairs: np.ndarray, samples: int,
+                 weight) -> PeriodicModes:
+    """Eigenpairs (λ, φ) of the rotating-frame equations as modes in the model's coordinates, P(θ) = R(θ)φ,
+    aliases resolved by the ``weight`` (the θ-mean mass, dense or sparse)."""
+    shapes = vectors / np.linalg.norm(vectors, axis=0)
+    return to_fixed_frame(PeriodicModes(lam, np.repeat(shapes.T[:, None, :], samples, axis=1), speed), pairs, weight)
+
+
+def to_fixed_frame(modes: PeriodicModes, pairs: np.ndarray, weight: np.ndarray) -> PeriodicModes:
+    """Modes found in the rotating coordinates p written in q = R(θ)p, aliases resolved again there."""
+    periodic = _turned(modes.periodic, pairs, modes.angles)
+    # turning moves a pair's content by one harmonic: the dominant one is within a few of 0
+    return resolve_aliases(PeriodicModes(modes.exponent, periodic, modes.speed), weight, 0)
+
+
+def to_rotating_frame(modes: PeriodicModes, pairs: np.ndarray) -> PeriodicModes:
+    """The periodic parts seen in the rotating coordinates p = R(θ)ᵀq (the exponents unchanged)."""
+    return PeriodicModes(modes.exponent, _turned(modes.periodic, pairs, -modes.angles), modes.speed)
+
+
+def _turned(periodic: np.ndarray, pairs: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """R(θ_j) applied to each sample j of (m, S, n) periodic parts."""
+    out = periodic.copy()
+    c, s = np.cos(angles)[None, :, None], np.sin(angles)[None, :, None]
+    x, y = periodic[:, :, pairs[:, 0]], periodic[:, :, pairs[:, 1]]
+    out[:, :, pairs[:, 0]] = c * x - s * y
+    out[:, :, pairs[:, 1]] = s * x + c * y
+    return out
