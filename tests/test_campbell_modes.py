@@ -1,8 +1,8 @@
-"""A Campbell diagram taken whole (campbell_modes.py) against the assembly and against the per-speed path.
+"""A Campbell diagram taken whole (studies/modes/diagram.py) against the assembly and against the per-speed path.
 
 References: the rotating-frame matrices assembled at each speed (floquet.rotating_frame_matrices of
 the model's θ-harmonics, which the polynomial in Ω must reproduce at speeds it was not built from),
-and the per-speed path of modes.mode_table (each speed assembled, solved, turned and described on
+and the per-speed path of modes.modes_at (each speed assembled, solved, turned and described on
 its own), which must give every field of the diagram.
 """
 
@@ -18,8 +18,8 @@ from bladerub.model.system import load_system
 from bladerub.solvers.modal.rotating_frame import rotating_frame_matrices
 from bladerub.studies import campbell as campbell_module
 from bladerub.studies.campbell import branch_order, campbell
-from bladerub.studies.campbell_modes import speed_polynomial
-from bladerub.studies.mode_content import lateral_pairs
+from bladerub.studies.modes.diagram import speed_polynomial
+from bladerub.studies.modes.solve import lateral_pairs
 from bladerub.units import RPM
 
 TOP_RPM = 3000.0

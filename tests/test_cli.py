@@ -83,9 +83,10 @@ def test_modes_table(capsys):
     assert lines[0].startswith("test-rig: natural modes at 0 rev/min (frozen: ")
     header = lines[1].split()
     assert header[0] == "#" and "frequency" in header and "family" in header and "whirl" in header
-    assert {"rotating", "stationary", "ND", "damping"} <= set(header)
-    rows = lines[2:]
+    assert {"rotating", "stationary", "ND", "×", "damping"} <= set(header)
+    rows, notes = lines[2:8], lines[8:]
     assert len(rows) == 6
+    assert notes[0].startswith("×: ") and notes[1].startswith("stable: every mode listed decays at 0 rev/min")
     freqs = []
     for i, row in enumerate(rows, 1):
         cells = row.split()
@@ -94,8 +95,9 @@ def test_modes_table(capsys):
         assert float(cells[2]) == float(cells[1])  # at rest the rotating frame sees the same
         assert [float(f) for f in cells[3].split("/")] == [float(cells[1])]
         assert cells[4] == "-"  # the lowest six modes are no blade modes
-        assert 0.0 <= float(cells[5]) < 1.0  # damping ratio
-        assert cells[8] in FAMILIES
+        assert int(cells[5]) in (1, 2)  # multiplicity
+        assert 0.0 <= float(cells[6]) < 1.0  # damping ratio
+        assert cells[9] in FAMILIES
     assert freqs == sorted(freqs) and freqs[0] > 0.0
     # the table agrees with the JSON
     json_freqs = [m["frequency_hz"] for m in modes_json(capsys, "--count", "6")["modes"]]

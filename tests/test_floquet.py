@@ -25,7 +25,7 @@ from bladerub.solvers.modal.rotating_frame import (TurnedPattern, rotating_frame
                                                    rotating_frame_variation, rotating_frame_variation_entries,
                                                    to_fixed_frame)
 from bladerub.solvers.modal.floquet import floquet_modes, state_basis
-from bladerub.studies.mode_content import lateral_pairs
+from bladerub.studies.modes.solve import lateral_pairs
 from bladerub.units import RPM
 
 PAIR = np.array([[0, 1]])

@@ -193,3 +193,19 @@ def test_a_long_module_says_why(path):
         return
     doc = ast.get_docstring(ast.parse(text)) or ""
     assert "Why one module" in doc, f"{path.name}: {text.count(chr(10))} lines and no 'Why one module' paragraph"
+
+
+# the floors of the modes at a speed (studies/modes/__init__.py): each imports only those below it
+MODE_FLOORS = ["solve", "content", "mode_set", "diagram", "at_speed"]
+
+
+def test_the_modes_floors_point_down():
+    graph = import_graph()
+    prefix = "bladerub.studies.modes."
+    assert sorted(m[len(prefix):] for m in graph if m.startswith(prefix)) == sorted(MODE_FLOORS)
+    for level, floor in enumerate(MODE_FLOORS):
+        above = {prefix + f for f in MODE_FLOORS[level:]}
+        upward = sorted(t for t in graph[prefix + floor] if t in above or t == "bladerub.studies.modes")
+        assert not upward, f"{floor} imports {upward}, on its own floor or above"
+    # nothing outside the subpackage climbs into it except through its floors' modules
+    assert "bladerub.studies.campbell" not in {t for f in MODE_FLOORS for t in graph[prefix + f]}

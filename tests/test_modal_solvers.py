@@ -22,7 +22,7 @@ from bladerub.solvers.modal import tracking
 from bladerub.solvers.modal.rotating_frame import rotating_frame_variation
 from bladerub.solvers.modal.eigen import natural_frequency_hz, quadratic_eigenproblem
 from bladerub.studies.campbell import campbell
-from bladerub.studies.mode_content import lateral_pairs
+from bladerub.studies.modes.solve import lateral_pairs
 from bladerub.studies.modes import natural_modes
 
 N, STIFFNESS, MASS = 120, 1.0e6, 0.5

@@ -19,7 +19,8 @@ import pytest
 
 from bladerub.model.assembly import build_model, node_dofs
 from bladerub.model.system import System, load_system
-from bladerub.studies.modes import RPM, natural_modes
+from bladerub.studies.modes import natural_modes
+from bladerub.units import RPM
 from bladerub.model.shaft import TX, TY, cowper_shear_coefficient
 
 STEEL = {"density": 7800.0, "youngs_modulus": 2.0e11, "poisson_ratio": 0.3}

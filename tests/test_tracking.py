@@ -21,7 +21,7 @@ from bladerub.model.system import load_system
 from bladerub.solvers.modal import tracking
 from bladerub.solvers.modal.eigen import state_matrix, vibrating
 from bladerub.solvers.modal.tracking import Follower, Pencil
-from bladerub.studies.campbell_modes import speed_polynomial
+from bladerub.studies.modes.diagram import speed_polynomial
 from bladerub.units import RPM
 
 TOP = 3000.0 * RPM

@@ -15,44 +15,48 @@ from .options import (CAMPBELL_SPEEDS_PER_S, MAX_CAMPBELL_SPEEDS, _ask_for_yes, 
 def cmd_modes(args) -> int:
     from ..model.assembly import build_model
     from ..model.system import load_system
-    from ..studies.modes import FAMILY_TEXT, natural_modes, stability_onset
+    from ..studies.modes import FAMILY_TEXT, modes_at, stability_onset
+    from ..studies.modes.at_speed import ANALYSIS_TEXT
 
     system = load_system(args.system)
     model = build_model(system)
     speed = _non_negative_speed(args.speed_rpm)
-    ds = natural_modes(model, speed, count=_mode_count(args.count), method=args.method)
-    unstable = [int(m) for m in ds.mode.values[~ds.stable.values]]
-    onset = (stability_onset(model, np.linspace(0.0, speed, 9), ds.attrs["method"], args.count)
-             if unstable else None)
-    stationary = [[float(f) for f in row if np.isfinite(f)] for row in ds.stationary_hz.values]
+    modes = modes_at(model, speed, count=_mode_count(args.count), method=args.method)
+    unstable = [int(m) + 1 for m in np.flatnonzero(~modes.stable)]
+    onset = stability_onset(model, np.linspace(0.0, speed, 9), modes.method, args.count) if unstable else None
+    stationary = [[float(f) for f in row if np.isfinite(f)] for row in modes.stationary_hz]
     if args.json:
-        out = {"speed_rpm": float(args.speed_rpm), "system": system.name, "method": ds.attrs["method"],
+        out = {"speed_rpm": float(args.speed_rpm), "system": system.name, "method": modes.method,
                "unstable_modes": unstable, "onset_speed_rpm": onset,
                "modes": [{"frequency_hz": float(f), "rotating_hz": float(r), "stationary_hz": st,
-                          "nodal_diameter": None if nd < 0 else int(nd), "damping_ratio": float(z),
-                          "log_decrement": float(ld), "stable": bool(ok), "family": str(fam), "whirl": str(w),
-                          "stage": int(stage)}
-                         for f, r, st, nd, z, ld, ok, fam, w, stage in zip(
-                             ds.frequency_hz.values, ds.rotating_hz.values, stationary, ds.nodal_diameter.values,
-                             ds.damping_ratio.values, ds.log_decrement.values, ds.stable.values,
-                             ds.family.values, ds.whirl.values, ds.mode_stage.values)]}
+                          "nodal_diameter": None if nd < 0 else int(nd), "multiplicity": int(times),
+                          "damping_ratio": float(z), "log_decrement": float(ld), "stable": bool(ok), "family": str(fam),
+                          "whirl": str(w), "stage": int(stage)}
+                         for f, r, st, nd, times, z, ld, ok, fam, w, stage in zip(
+                             modes.frequency_hz, modes.rotating_hz, stationary, modes.nodal_diameter,
+                             modes.multiplicity, modes.damping_ratio, modes.log_decrement, modes.stable,
+                             modes.family, modes.whirl, modes.mode_stage)]}
         print(json.dumps(out, indent=2))
         return 0
-    print(f"{system.name}: natural modes at {args.speed_rpm:g} rev/min ({ds.attrs['method']}: {ds.attrs['analysis']})")
-    print(f"{'#':>3}  {'frequency':>9}  {'rotating':>9}  {'stationary (Hz)':<17}  {'ND':>2}  {'damping':>8}  "
+    print(f"{system.name}: natural modes at {args.speed_rpm:g} rev/min ({modes.method}: {ANALYSIS_TEXT[modes.method]})")
+    print(f"{'#':>3}  {'frequency':>9}  {'rotating':>9}  {'stationary (Hz)':<17}  {'ND':>2}  {'×':>2}  {'damping':>8}  "
           f"{'log dec':>7}  {'whirl':<8}  family")
-    for i in range(ds.sizes["mode"]):
-        nd = int(ds.nodal_diameter.values[i])
+    for i in range(len(modes)):
+        nd = int(modes.nodal_diameter[i])
         seen = "/".join(f"{f:.2f}" for f in stationary[i]) or "-"
-        flag = "" if ds.stable.values[i] else "  UNSTABLE"
-        fam = ds.family.values[i]
-        stage = int(ds.mode_stage.values[i])
+        flag = "" if modes.stable[i] else "  UNSTABLE"
+        fam = modes.family[i]
+        stage = int(modes.mode_stage[i])
         where = f", stage {stage}" if len(system.stages) > 1 and stage else ""
-        print(f"{i + 1:>3}  {ds.frequency_hz.values[i]:9.2f}  {ds.rotating_hz.values[i]:9.2f}  {seen:<17}  "
-              f"{'-' if nd < 0 else nd:>2}  {ds.damping_ratio.values[i]:8.4f}  {ds.log_decrement.values[i]:7.4f}  "
-              f"{ds.whirl.values[i]:<8}  {fam} ({FAMILY_TEXT[fam]}{where}){flag}")
+        print(f"{i + 1:>3}  {modes.frequency_hz[i]:9.2f}  {modes.rotating_hz[i]:9.2f}  {seen:<17}  "
+              f"{'-' if nd < 0 else nd:>2}  {int(modes.multiplicity[i]):>2}  {modes.damping_ratio[i]:8.4f}  "
+              f"{modes.log_decrement[i]:7.4f}  {modes.whirl[i]:<8}  {fam} ({FAMILY_TEXT[fam]}{where}){flag}")
+    print("×: how many modes of the family share the frequency (a repeated one)")
     if unstable:
         print(f"unstable modes: {', '.join(map(str, unstable))}; onset of instability at {onset:.1f} rev/min")
+    else:
+        print(f"stable: every mode listed decays at {args.speed_rpm:g} rev/min "
+              f"(smallest damping ratio {float(modes.damping_ratio.min()):.4f})")
     return 0
 
 

@@ -22,9 +22,9 @@ from ..model.system import System
 from ..units import RPM
 from ..solvers.modal.rotating_frame import rotating_frame_matrices
 from ..solvers.modal.eigen import ModalBasis, modal_basis, modal_loads, real_times
-from .campbell_modes import SpeedPolynomial, diagram_modes, speed_polynomial
-from .mode_content import lateral_pairs
-from .modes import at_speed, mode_table, stability_onset
+from .modes.at_speed import modes_at, stability_onset
+from .modes.diagram import SpeedPolynomial, diagram_modes, speed_polynomial
+from .modes.solve import lateral_pairs, model_at_speed
 
 # below this correlation a mode starts a branch of its own rather than continue one
 BRANCH_MAC = 0.3
@@ -63,12 +63,12 @@ def reduction_basis(model: RotorModel, speeds_rpm: np.ndarray, wanted: int, poly
     def turned(speed_rpm):
         if poly is not None:
             return tuple(x.toarray() for x in poly.at(speed_rpm * RPM))
-        at = at_speed(model, speed_rpm)
+        at = model_at_speed(model, speed_rpm)
         return rotating_frame_matrices(*at.equation_harmonics(speed_rpm * RPM)[:3], speed_rpm * RPM, pairs, 0.0)
 
     (mass, damping, stiffness), (_, damping_top, stiffness_top) = turned(0.0), turned(float(np.max(speeds_rpm)))
     zeta, eta = model.rayleigh
-    at_rest = at_speed(model, 0.0)
+    at_rest = model_at_speed(model, 0.0)
     proportional = zeta * mass + eta * at_rest.stiffness(0.0)
     lowest = scipy.linalg.eigh(0.5 * (stiffness + stiffness.T), mass,
                                subset_by_index=(0, min(wanted + CORRECTED_EXTRA, model.n_dof) - 1))[1]
@@ -93,12 +93,12 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     or ``dense`` (the whole eigenproblem at every speed, the reference, repeatable to the last digit,
     solved and described speed by speed). The fast ones take the whole diagram at once where the
     rotating frame makes the equations constant and the bearings do not depend on the speed
-    (campbell_modes.py; elsewhere ``tracked`` is the sparse solver).
+    (modes/diagram.py; elsewhere ``tracked`` is the sparse solver).
     """
-    model = at_speed(system, 0.0)
+    model = model_at_speed(system, 0.0)
     speeds = np.asarray(speeds_rpm, float)
     wanted = count if count is not None else modes_wanted(model, speeds, max_hz)
-    # the whole diagram at once where its matrices are a polynomial in the speed (campbell_modes.py);
+    # the whole diagram at once where its matrices are a polynomial in the speed (modes/diagram.py);
     # the dense solver, the reference, keeps the per-speed path
     poly = None
     if solver != "dense" and method in ("auto", "rotating-frame") and len(speeds):
@@ -110,19 +110,18 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     if poly is not None:
         frames = diagram_modes(model, poly, speeds * RPM, wanted, solver, basis, frozen_at_rest=method == "auto")
     else:
-        frames = [mode_table(at_speed(model, s), s, count=wanted, method=method, solver=solver, basis=basis)
-                  for s in speeds]
+        frames = [modes_at(model, s, count=wanted, method=method, solver=solver, basis=basis) for s in speeds]
     if count is None:
-        frames = [_below(f, max_hz) for f in frames]
-    branch_of = track_branches([f["shapes"] for f in frames], scipy.sparse.csr_matrix(model.mass(0.0)),
+        frames = [f.up_to(max_hz) for f in frames]
+    branch_of = track_branches([f.shapes for f in frames], scipy.sparse.csr_matrix(model.mass(0.0)),
                                forced=count is not None)
     n_branches = 1 + max((b.max(initial=-1) for b in branch_of), default=-1)
-    width = max(f["stationary_hz"].shape[1] for f in frames)
+    width = max(f.stationary_hz.shape[1] for f in frames)
 
     def gather(name, fill, dtype=float, extra=()):
         out = np.full((len(speeds), n_branches) + extra, fill, dtype=dtype)
         for i, (f, b) in enumerate(zip(frames, branch_of)):
-            values = f[name]
+            values = getattr(f, name)
             if extra:
                 out[i, b, :values.shape[1]] = values
             else:
@@ -130,7 +129,7 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
         return out
 
     order = branch_order(gather("frequency_hz", np.nan))
-    growth = np.array([float((-f["damping_ratio"]).max(initial=-np.inf)) for f in frames])
+    growth = np.array([float((-f.damping_ratio).max(initial=-np.inf)) for f in frames])
     onset = stability_onset(model, speeds, method, wanted, growth=growth, solver=solver)
 
     def var(name, fill, dtype=float, extra=(), attrs=None):
@@ -149,7 +148,8 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
             "nodal_diameter": var("nodal_diameter", -1, int),
             "family": var("family", "", object),
             "whirl": var("whirl", "", object),
-            "method": ("speed_rpm", np.array([f["method"] for f in frames], dtype=object)),
+            "multiplicity": var("multiplicity", 0, int),
+            "method": ("speed_rpm", np.array([f.method for f in frames], dtype=object)),
         },
         coords={"speed_rpm": ("speed_rpm", speeds, {"units": "rev/min"}), "mode": np.arange(1, n_branches + 1),
                 "stationary_component": np.arange(width)},
@@ -159,13 +159,6 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
                "tracking": f"branches by mass-weighted MAC between neighbouring speeds (new branch below {BRANCH_MAC})"},
     )
     return ds
-
-
-def _below(frame: dict, max_hz: float) -> dict:
-    """A mode table cut to its modes up to max_hz."""
-    keep = np.flatnonzero(frame["frequency_hz"] <= max_hz)
-    return {name: (values if name == "method" else values[:, keep] if name == "shapes" else values[keep])
-            for name, values in frame.items()}
 
 
 def branch_order(frequency: np.ndarray) -> np.ndarray:

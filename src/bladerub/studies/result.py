@@ -17,7 +17,7 @@ from ..model.case import casing_stage
 from ..model.kinematics import TX, TY, TZ, X, Y, Z
 from ..model.system import system_text
 from ..solvers.timestep.fast_newmark import Recording
-from .modes import natural_modes
+from .modes import modes_at
 
 # the recorded shaft-node signals: name, DOF, units, what it is
 NODE_SIGNALS = (("node_x", X, "m", "X"), ("node_y", Y, "m", "Y"), ("node_z", Z, "m", "axial Z"),
@@ -110,7 +110,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         return signal[name] if name in signal else np.zeros((count, n_t))
 
     text = system_text(case.system)
-    modes = natural_modes(rotor.model, case.speed_rpm, count=24)
+    modes = modes_at(rotor.model, case.speed_rpm, count=24)
     main = rotor.output_nodes.index(rotor.main_node)
     n_stages = len(rotor.stage_disk_nodes)
     n_bearings = len(system.bearings)
@@ -153,12 +153,12 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
                          {"units": "N", "long_name": "normal rub force F_n on the blade tip"}),
         "tangential_force": (("blade", "time"), diag[:, TANGENTIAL].T,
                              {"units": "N", "long_name": "tangential (friction) rub force F_t on the blade tip"}),
-        "natural_frequency_hz": ("mode", modes.frequency_hz.values,
+        "natural_frequency_hz": ("mode", modes.frequency_hz,
                                  {"units": "Hz", "long_name": "rotor-blade natural frequencies at this speed"}),
-        "natural_family": ("mode", modes.family.values),
-        "natural_rotating_hz": ("mode", modes.rotating_hz.values,
+        "natural_family": ("mode", modes.family),
+        "natural_rotating_hz": ("mode", modes.rotating_hz,
                                 {"units": "Hz", "long_name": "natural frequencies in the frame spinning with the disk"}),
-        "natural_stationary_hz": (("mode", "stationary_component"), modes.stationary_hz.values,
+        "natural_stationary_hz": (("mode", "stationary_component"), modes.stationary_hz,
                                   {"units": "Hz", "long_name": "natural frequencies the shaft shows in the fixed frame"}),
         "casing_frequency_hz": (("stage", "casing_direction"),
                                 np.array([np.sqrt([c.kx / c.mass, c.ky / c.mass]) / (2 * np.pi) if c is not None
@@ -178,7 +178,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         "blade": ("blade", np.arange(1, n_b + 1), {"long_name": "blade number, stage by stage"}),
         "blade_stage": ("blade", stage_of_blade),
         "stage_blade": ("blade", stage_blade, {"long_name": "blade number within its stage"}),
-        "mode": modes.mode.values, "stationary_component": modes.stationary_component.values,
+        "mode": np.arange(1, len(modes) + 1), "stationary_component": np.arange(modes.stationary_hz.shape[1]),
         "casing_direction": ["X", "Y"],
     }
     mu = [np.nan if c is None else c.friction_coefficient if case.friction_coefficient is None

@@ -1,4 +1,5 @@
-"""The modes of a whole Campbell diagram at once, where the rotating frame makes the equations constant.
+"""The fourth floor: the modes of a whole Campbell diagram at once, where the rotating frame makes the
+equations constant.
 
 The rotor's θ-harmonics are polynomials in the speed Ω (gyroscopic, Coriolis and parametric
 damping ∝ Ω, centrifugal stiffening and spin softening ∝ Ω²), and turning into the rotating frame
@@ -6,14 +7,15 @@ adds Coriolis (∝ Ω) and centripetal (∝ Ω²) terms, so that the rotating-fr
 
     M̃,   D̃(Ω) = D̃₀ + Ω D̃₁,   K̃(Ω) = K̃₀ + Ω K̃₁ + Ω² K̃₂.
 
-They are taken once per diagram from the assembly at 0 and ±the top speed (exact for a
-quadratic; checked at a fourth speed), projected once onto the reduced solver's basis, and
-combined per speed (sparse: the check's products with the full matrices are then cheap); the modes of all speeds are then turned into the fixed frame and described (energy,
-frames, families, whirl, nodal diameters) in one batch (modes.describe_modes). Where the bearings depend
-on the speed (a bearing table: the Rayleigh coefficients, from each speed's frequencies, then change
-the damping everywhere), or the frame does not make the equations constant (Floquet), or the method
-is frozen, or the dense solver is asked for (the reference), the diagram is solved speed by speed
-instead (modes.mode_table).
+They are taken once per diagram from the assembly at 0 and ±the top speed (exact for a quadratic;
+checked at a fourth speed), projected once onto the reduced solver's basis, and combined per speed
+(sparse: the check's products with the full matrices are then cheap); the modes of all speeds are
+then turned into the fixed frame and described (energy, frames, families, whirl, nodal diameters) in
+one batch (mode_set.describe_modes, mode_set.mode_set). Where the bearings depend on the speed (a
+bearing table: the Rayleigh coefficients, from each speed's frequencies, then change the damping
+everywhere), or the frame does not make the equations constant (Floquet), or the method is frozen,
+or the dense solver is asked for (the reference), the diagram is solved speed by speed instead
+(at_speed.modes_at).
 """
 
 from __future__ import annotations
@@ -24,15 +26,16 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse
 
-from ..model.assembly import RotorModel
-from ..solvers.modal.periodic_modes import PeriodicModes
-from ..solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, TurnedPattern, csr_entries,
-                                            rotating_frame_variation_entries)
-from ..solvers.modal.eigen import OVERDAMPED_RATIO, ModalBasis, arnoldi_start, nearest_eigenpairs, normalised, quadratic_eigenproblem
-from ..solvers.modal.tracking import Follower, Pencil
-from .mode_content import (CONSTANT_SAMPLES, HarmonicWeight, fixed_frame_exponents, lateral_pairs,
-                           rotating_frame_content)
-from .modes import describe_modes, mode_fields
+from ...model.assembly import RotorModel
+from ...solvers.modal.eigen import (OVERDAMPED_RATIO, ModalBasis, arnoldi_start, nearest_eigenpairs, normalised,
+                                    quadratic_eigenproblem)
+from ...solvers.modal.periodic_modes import PeriodicModes
+from ...solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, TurnedPattern, csr_entries,
+                                             rotating_frame_variation_entries)
+from ...solvers.modal.tracking import Follower, Pencil
+from .content import HarmonicWeight, fixed_frame_exponents, rotating_frame_content
+from .mode_set import ModeSet, describe_modes, mode_set
+from .solve import CONSTANT_SAMPLES, lateral_pairs
 
 # the polynomial must give the assembled matrices at a fourth speed to this (relative to their largest entry)
 POLYNOMIAL_TOLERANCE = 1e-12
@@ -111,8 +114,8 @@ def _constant_modes(lam: np.ndarray, shapes: np.ndarray) -> PeriodicModes:
 
 
 def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, count: int, solver: str,
-                  basis: ModalBasis | None = None, frozen_at_rest: bool = True) -> list[dict]:
-    """mode_table's dict at each speed (rad/s): the ``count`` lowest modes by ``solver`` (sparse or reduced),
+                  basis: ModalBasis | None = None, frozen_at_rest: bool = True) -> list[ModeSet]:
+    """The ModeSet of each speed (rad/s): the ``count`` lowest modes by ``solver`` (sparse or reduced),
     in the rotating frame, or frozen at rest (``frozen_at_rest``: what method "auto" does there)."""
     pairs = lateral_pairs(model)
     projected = poly.projected(basis) if basis is not None else None
@@ -147,27 +150,26 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         batch = PeriodicModes(np.concatenate([g.exponent for _, g in frozen]),
                               np.concatenate([g.periodic for _, g in frozen]),
                               np.concatenate([np.full(len(g.exponent), g.speed) for _, g in frozen]))
-        _spread(frames, [i for i, _ in frozen], [len(g.exponent) for _, g in frozen], "frozen",
-                describe_modes(model, batch, poly.mass_harmonics, model.mass(0.0)))
+        _spread(frames, [i for i, _ in frozen], [len(g.exponent) for _, g in frozen],
+                describe_modes(model, batch, poly.mass_harmonics, "frozen", model.mass(0.0)))
     if found:
         _spread(frames, [f[0] for f in found], *_rotating_frame_table(model, poly, found, pairs, count))
     return frames
 
 
-def _spread(frames: list, indices: list, sizes: list, method: str, table: dict) -> None:
-    """A table of many speeds' modes cut into each speed's frame."""
+def _spread(frames: list, indices: list, sizes: list, modes: ModeSet) -> None:
+    """A ModeSet of many speeds' modes cut into each speed's frame."""
     ends = np.cumsum(sizes)
     for i, stop, start in zip(indices, ends, np.concatenate([[0], ends[:-1]]).astype(int)):
-        frames[i] = {"method": method, **{name: (values[:, start:stop] if name == "shapes" else values[start:stop])
-                                          for name, values in table.items()}}
+        frames[i] = modes.take(slice(start, stop))
 
 
 def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list, pairs: np.ndarray, count: int):
     """For the (index, speed, λ, φ) found in the rotating frame with Im λ ≥ 0 at each speed: how many modes
     each speed keeps, its ``count`` lowest vibrating ones as the model's coordinates see them
-    (mode_content.fixed_frame_exponents: a mode whose frequency comes out negative there is the
-    conjugate pair's, an eigenvalue with Im λ = 0 has none), and mode_table's arrays for all of them,
-    in closed form (no samples of P(θ))."""
+    (content.fixed_frame_exponents: a mode whose frequency comes out negative there is the
+    conjugate pair's, an eigenvalue with Im λ = 0 has none), and the ModeSet of all of them, in closed
+    form (no samples of P(θ))."""
     lam = np.concatenate([f[2] for f in found])
     speed = np.concatenate([np.full(len(f[2]), f[1]) for f in found])
     where = np.concatenate([np.full(len(f[2]), n) for n, f in enumerate(found)])
@@ -187,4 +189,4 @@ def _rotating_frame_table(model: RotorModel, poly: SpeedPolynomial, found: list,
     content = rotating_frame_content(lam[take], taken, speed[take], energies[:, take], model, poly.mass, shaft_mass)
     flipped = conjugated[take]
     taken.imag[:, flipped] = -taken.imag[:, flipped]   # conjugated in place: the content read taken before
-    return [len(c) for c in chosen], "rotating-frame", mode_fields(model, exponent[take], speed[take], content, taken)
+    return [len(c) for c in chosen], mode_set(model, "rotating-frame", exponent[take], speed[take], content, taken)
