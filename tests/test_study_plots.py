@@ -338,3 +338,20 @@ def test_rub_map_of_twelve_blades_has_a_colour_bar_not_twelve_legend_entries(tmp
     assert sum(ax.get_ylabel() == "blade" for ax in fig.axes) == 2         # one colour bar per panel
     assert len(fig.axes[0].get_lines()) == 13
     fig.savefig(tmp_path / "rub-map.png", dpi=50)
+
+
+def test_the_waterfall_reaches_every_stages_blade_passing_order():
+    # a two-stage machine of 24 + 30 blades swept with orders up to 40: both blade-passing lines and order 40
+    # are drawn, so the frequency axis reaches past 40× at the top speed (it stopped at 2× = 480 Hz before)
+    from bladerub.post.study_plots import waterfall_orders
+
+    speeds = np.array([6000.0, 12000.0])
+    freqs = np.linspace(0.0, 9000.0, 901)
+    ds = xr.Dataset({"spectrum": (("speed_rpm", "signal", "frequency_hz"), np.ones((2, 1, freqs.size)))},
+                    coords={"speed_rpm": speeds, "signal": ["rotor_x"], "frequency_hz": freqs},
+                    attrs={"blade_passing_orders": [24, 30]})
+    orders = waterfall_orders(ds, 40)
+    assert orders == [1, 2, 24, 30, 40]
+    fig = plot_waterfall(ds, orders=orders)
+    assert fig.axes[0].get_xlim()[1] >= 40 * 12000.0 / 60.0
+    assert waterfall_orders(xr.Dataset(attrs={"blade_passing_orders": 4}), 12) == [1, 2, 4, 8, 12]

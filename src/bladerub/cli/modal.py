@@ -62,7 +62,8 @@ def cmd_modes(args) -> int:
 
 def cmd_campbell(args) -> int:
     from ..model.system import load_system
-    from ..studies.campbell import campbell, engine_order_crossings, highlighted_orders, with_crossings
+    from ..studies.campbell import (blade_passing_orders, campbell, crossing_rank, engine_order_crossings,
+                                    highlighted_orders, with_crossings)
     from ..post.plotting import plot_campbell
 
     system = load_system(args.system)
@@ -87,7 +88,8 @@ def cmd_campbell(args) -> int:
     ds = campbell(system, speeds, count=count, max_hz=max_hz, method=args.method, solver=args.solver)
     crossings = engine_order_crossings(ds, orders)
     ds = with_crossings(ds, crossings)
-    highlighted = highlighted_orders(system.blades.count if system.blades else 0, orders)
+    passing = blade_passing_orders(system)
+    highlighted = highlighted_orders(passing, orders)
     fig = plot_campbell(ds, orders=orders, crossings=crossings, max_hz=max_hz, highlighted=highlighted)
     _save(fig, out, dpi=130)
     try:
@@ -102,13 +104,17 @@ def cmd_campbell(args) -> int:
     if np.isfinite(onset):
         unstable = sorted({int(m) for m in ds.mode.values[(~ds.stable.values).any(axis=0)]})
         print(f"unstable modes: {', '.join(map(str, unstable))}; onset of instability at {onset:.1f} rev/min")
-    shown = [c for c in crossings if c["frequency_hz"] <= max_hz and (args.all_crossings or c["order"] in highlighted)]
+    shown = sorted((c for c in crossings if c["frequency_hz"] <= max_hz and (args.all_crossings or c["order"] in highlighted)),
+                   key=lambda c: crossing_rank(c, passing))
     which = "all" if args.all_crossings else "orders " + ", ".join(map(str, highlighted))
-    print(f"engine-order crossings ({which}; {len(crossings)} in all in the .nc, --all-crossings prints them):")
+    bpf = ", ".join(f"{n}× (stage {k})" if len(passing) > 1 else f"{n}×" for k, n in enumerate(passing, 1)) or "none"
+    print(f"engine-order crossings ({which}; blade passing {bpf}; 1× first, then each blade passing, by speed; "
+          f"{len(crossings)} in all in the .nc, --all-crossings prints them):")
     print(f"{'order':>5}  {'speed (rev/min)':>15}  {'frequency (Hz)':>14}  {'mode':>4}  family")
     for c in shown:
         seen = " (seen from the fixed frame)" if c["seen_in"] == "fixed frame" else ""
-        print(f"{c['order']:>5}  {c['speed_rpm']:15.1f}  {c['frequency_hz']:14.2f}  {c['mode']:>4}  {c['family']}{seen}")
+        times = f" ×{c['multiplicity']}" if c["multiplicity"] > 1 else ""
+        print(f"{c['order']:>5}  {c['speed_rpm']:15.1f}  {c['frequency_hz']:14.2f}  {c['mode']:>4}  {c['family']}{times}{seen}")
     return 0
 
 

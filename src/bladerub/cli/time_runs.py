@@ -73,7 +73,7 @@ def cmd_sweep(args) -> int:
     from dataclasses import replace
 
     from ..model.case import load_case
-    from ..post.study_plots import plot_rub_map, plot_waterfall
+    from ..post.study_plots import plot_rub_map, plot_waterfall, waterfall_orders
     from ..studies.sweep import SweepGrid, run_sweep
 
     base = _with_cli_run_options(load_case(args.case), args)
@@ -102,9 +102,7 @@ def cmd_sweep(args) -> int:
                    connect_timeout=args.connect_timeout)
     if args.signal not in ds.signal.values:
         raise ConfigError("--signal", args.signal, f"one of {', '.join(map(str, ds.signal.values))}")
-    n_blades = ds.sizes["blade"]
-    orders = sorted({1, 2} | {k * n_blades for k in range(1, args.max_order // max(n_blades, 1) + 1)
-                              if n_blades and k * n_blades <= args.max_order})
+    orders = waterfall_orders(ds, args.max_order)
     waterfalls = []
     for delta in ds.delta0_um.values:
         for mu in ds.mu.values:

@@ -15,56 +15,95 @@ FAMILY_SHORT = {"axial": "axial", "lateral": "lateral", "torsional": "torsion", 
                 "axial+blade": "axial+blades"}
 
 
-def _branch_label(ds: xr.Dataset, k: int) -> str:
-    """'3 lateral fwd' or '8 lateral+blades 1ND': number, most frequent family, whirl, nodal diameter."""
+# one colour per family where a diagram has too many lines to tell apart by a colour and a number each
+FAMILY_COLOURS = {"axial": "tab:olive", "lateral": "tab:blue", "torsional": "tab:brown", "disk-swing": "tab:purple",
+                  "blade-blade": "tab:green", "lateral+blade": "tab:orange", "torsional+blade": "tab:red",
+                  "axial+blade": "tab:cyan"}
+# up to this many lines the legend names each (its number, family, whirl, ND, multiplicity); beyond it, the families
+PER_LINE_LEGEND = 16
+
+
+def _whirl_ranges(ds: xr.Dataset, k: int) -> str:
+    """' fwd', ' bwd', or ' bwd→fwd 1200' where the whirl turns (the first speed of each new run), '' for none."""
+    speeds, whirl = ds.speed_rpm.values, ds.whirl.values[:, k]
+    runs = []
+    for speed, w in zip(speeds, whirl):
+        if w in WHIRL_MARKERS and (not runs or runs[-1][0] != w):
+            runs.append((w, speed))
+    if not runs:
+        return ""
+    short = {"forward": "fwd", "backward": "bwd"}
+    text = " " + short[runs[0][0]]
+    for w, speed in runs[1:]:
+        text += f"→{short[w]} {speed:.0f}"
+    return text
+
+
+def _branch_label(ds: xr.Dataset, k: int, multiplicity: int = 1) -> str:
+    """'3 lateral fwd', '8 lateral+blades bwd→fwd 1200 1ND', '9 blades 2ND ×9': number, most frequent family,
+    whirl by speed range, nodal diameter, multiplicity of the line."""
     fam = [f for f in ds.family.values[:, k] if f]
     family = max(set(fam), key=fam.count)
-    whirl = [w for w in ds.whirl.values[:, k] if w in WHIRL_MARKERS]
-    text = f"{k + 1} {FAMILY_SHORT.get(family, family)}"
-    if whirl:
-        text += " fwd" if max(set(whirl), key=whirl.count) == "forward" else " bwd"
+    text = f"{k + 1} {FAMILY_SHORT.get(family, family)}" + _whirl_ranges(ds, k)
     nd = ds.nodal_diameter.values[:, k]
     if np.any(nd >= 0):
         text += f" {int(np.max(nd))}ND"
+    if multiplicity > 1:
+        text += f" ×{multiplicity}"
     return text
+
+
+def _seen_by_shaft(ds: xr.Dataset, k: int) -> bool:
+    return bool(np.isfinite(ds.stationary_hz.values[:, k]).any()) if "stationary_hz" in ds else True
 
 
 def plot_campbell(ds: xr.Dataset, orders=range(1, 11), crossings=(), ax=None, max_hz: float | None = None,
                   highlighted=()):
-    """Tracked modes against speed, one colour and number per branch, with engine-order lines.
+    """Modes against speed, one line per tracked branch (a repeated frequency is one branch), with engine-order
+    lines.
 
-    Solid lines: each branch's frequency (▲ forward, ▼ backward whirl); dashed, same colour: where
-    the shaft sees a one-nodal-diameter blade mode in the fixed frame (f_b ∓ f_r); red rings:
-    unstable points. Engine orders are grey, the ``highlighted`` ones (1 and the blade-passing
-    orders) black and bold; × marks their crossings. Order labels sit where each line leaves the
-    axes and are skipped where they would overprint a neighbour.
+    Solid lines: each line's frequency in the frame of the DOFs holding most of its energy (the rotor's
+    modes in the fixed frame, the blades' in the rotating one; ▲ forward, ▼ backward whirl); dotted: a
+    blade-only line that a shaft probe cannot see; dashed, same colour: where the shaft sees a
+    one-nodal-diameter blade mode in the fixed frame (f_b ∓ f_r); red rings: unstable points. A line
+    that stands for a repeated frequency says its multiplicity (×k). Up to PER_LINE_LEGEND lines
+    each has its own colour, number and legend entry; beyond, the colour is the family's and the legend
+    (inside the axes) lists the families. Engine orders are grey, the ``highlighted`` ones (1 and every
+    stage's blade-passing order) black and bold; × marks their crossings. Order labels sit where each
+    line leaves the axes and are skipped where they would overprint a neighbour.
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(11, 6.5), constrained_layout=True)
     speeds = ds.speed_rpm.values
     freqs = ds.frequency_hz.values
     top = max_hz if max_hz is not None else 1.05 * np.nanmax(freqs)
+    multiplicity = ds.multiplicity.values.max(axis=0) if "multiplicity" in ds else np.ones(ds.sizes["mode"], int)
+    visible = [k for k in range(ds.sizes["mode"]) if np.any(freqs[:, k] <= top)]
+    by_family = len(visible) > PER_LINE_LEGEND
     colours = plt.get_cmap("tab10").colors + plt.get_cmap("Dark2").colors + plt.get_cmap("Set1").colors
     every = max(1, len(speeds) // 12)  # whirl markers on about a dozen speeds
-    ends = []
-    for k in range(ds.sizes["mode"]):
+    ends, families_drawn, hidden_drawn = [], {}, False
+    for n, k in enumerate(visible):
         f = freqs[:, k]
-        if not np.any(f <= top):
-            continue
-        colour = colours[k % len(colours)]
-        ax.plot(speeds, f, "-", lw=1.4, color=colour, label=_branch_label(ds, k))
+        family = max(set(x for x in ds.family.values[:, k] if x), key=list(ds.family.values[:, k]).count)
+        colour = FAMILY_COLOURS.get(family, "0.3") if by_family else colours[n % len(colours)]
+        seen = _seen_by_shaft(ds, k)
+        hidden_drawn |= not seen
+        ax.plot(speeds, f, "-" if seen else ":", lw=(1.0 if by_family else 1.4) + 0.3 * (multiplicity[k] > 1),
+                color=colour, label=None if by_family else _branch_label(ds, k, int(multiplicity[k])))
+        families_drawn.setdefault(family, colour)
         for whirl, marker in WHIRL_MARKERS.items():
             at = np.flatnonzero(ds.whirl.values[:, k] == whirl)
-            at = at[at % every == k % every]
-            ax.plot(speeds[at], f[at], marker, ms=5, color=colour, ls="none")
+            at = at[at % every == n % every]
+            ax.plot(speeds[at], f[at], marker, ms=4 if by_family else 5, color=colour, ls="none")
         for c in range(ds.sizes.get("stationary_component", 0)):
-            seen = ds.stationary_hz.values[:, k, c]
-            if np.nanmax(np.abs(seen - f), initial=0.0) > 1e-6 * np.nanmax(f):
-                ax.plot(speeds, seen, "--", lw=1.1, color=colour)
+            shown = ds.stationary_hz.values[:, k, c]
+            if np.nanmax(np.abs(shown - f), initial=0.0) > 1e-6 * np.nanmax(f):
+                ax.plot(speeds, shown, "--", lw=0.9 if by_family else 1.1, color=colour)
         unstable = ~ds.stable.values[:, k]
         ax.plot(speeds[unstable], f[unstable], "o", ms=8, mfc="none", mec="red", ls="none")
         last = np.flatnonzero(np.isfinite(f) & (f <= top))
-        if last.size:
+        if last.size and not by_family:
             ends.append((f[last[-1]], speeds[last[-1]], k + 1))
     _branch_numbers(ax, ends, top)
     for c in crossings:
@@ -77,9 +116,22 @@ def plot_campbell(ds: xr.Dataset, orders=range(1, 11), crossings=(), ax=None, ma
     ax.set_ylim(0, top)
     ax.set_xlabel("rotating speed (rev/min)")
     ax.set_ylabel("frequency (Hz)")
-    ax.set_title(f"Campbell diagram: {ds.attrs.get('system', '')}   (▲ forward, ▼ backward whirl; dashed: "
-                 "1-ND blade modes seen from the fixed frame; × crossings of the bold orders)", fontsize=9)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, title="mode (tracked)", title_fontsize=8)
+    ax.set_title(f"Campbell diagram: {ds.attrs.get('system', '')}   (rotor modes in the fixed frame, blade modes in "
+                 "the rotating one; ▲ forward, ▼ backward whirl; dashed: 1-ND blade modes seen from the fixed frame; "
+                 "× crossings of the bold orders)", fontsize=9, wrap=True)
+    if by_family:
+        from matplotlib.lines import Line2D
+
+        handles = [Line2D([], [], color=c, lw=1.6, label=FAMILY_SHORT.get(fam, fam)) for fam, c in families_drawn.items()]
+        if hidden_drawn:
+            handles.append(Line2D([], [], color="0.3", lw=1.2, ls=":", label="blade-only: no shaft probe sees it"))
+        handles.append(Line2D([], [], color="0.3", lw=1.0, ls="--", label="1-ND blade mode, fixed frame"))
+        if np.isfinite(onset):
+            handles.append(Line2D([], [], color="red", lw=1.0, ls=":", label=f"onset of instability {onset:.0f} rev/min"))
+        ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9,
+                  title=f"{len(visible)} lines by family ({int(multiplicity[visible].sum())} modes)", title_fontsize=8)
+    else:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, title="mode (tracked)", title_fontsize=8)
     ax.grid(alpha=0.3)
     ax.figure.canvas.draw()  # the layout settles first, so that the labels' extents are final
     _engine_orders(ax, speeds, orders, top, set(highlighted))

@@ -24,6 +24,13 @@ MAX_LEGEND_BLADES = 6
 
 
 
+def waterfall_orders(ds: xr.Dataset, max_order: int) -> list[int]:
+    """The engine orders a sweep's waterfall draws: 1×, 2×, the highest order asked and every stage's
+    blade-passing order (the sweep's ``blade_passing_orders``) and its multiples up to it."""
+    passing = [int(n) for n in np.atleast_1d(ds.attrs.get("blade_passing_orders", [])) if n > 0]
+    return sorted({1, 2, int(max_order)} | {k * n for n in passing for k in range(1, max_order // n + 1)})
+
+
 def plot_waterfall(ds: xr.Dataset, signal: str = "rotor_x", delta0_um: float | None = None,
                    mu: float | None = None, max_hz: float | None = None, orders=(1, 2, 3, 4, 8),
                    log: bool = True):

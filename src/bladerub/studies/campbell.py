@@ -80,7 +80,9 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
              max_hz: float | None = None, method: str = "auto", solver: str = "sparse") -> xr.Dataset:
     """Natural frequencies against speed, tracked as branches, with frames, families, whirl and stability.
 
-    ``count`` modes at every speed, or (``count=None``) every mode up to ``max_hz``. Speed-dependent
+    ``count`` modes at every speed, or (``count=None``) every mode up to ``max_hz``; a repeated frequency
+    that no speed splits (ModeSet.multiplicity > 1: a tuned stage's blade-only modes) is one branch,
+    its ``multiplicity`` a variable. Speed-dependent
     bearing coefficients are taken at each speed. ``solver``: ``sparse`` (the default: only the
     modes asked for, ARPACK, with a proof that none below them is missing: frequencies within 1e-8
     of the dense ones, their last digits depending on round-off, e.g. on memory layout),
@@ -113,8 +115,14 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
         frames = [modes_at(model, s, count=wanted, method=method, solver=solver, basis=basis) for s in speeds]
     if count is None:
         frames = [f.up_to(max_hz) for f in frames]
+    groups = [f.repeated_group for f in frames]
     branch_of = track_branches([f.shapes for f in frames], scipy.sparse.csr_matrix(model.mass(0.0)),
-                               forced=count is not None)
+                               forced=count is not None, groups=groups)
+    # a repeated frequency that no speed splits (a tuned stage's blade-only modes) is one branch of its multiplicity
+    branch_of = one_branch_per_repeated_frequency(branch_of, groups)
+    kept = [np.flatnonzero(b >= 0) for b in branch_of]
+    frames = [f.take(k) for f, k in zip(frames, kept)]
+    branch_of = [b[k] for b, k in zip(branch_of, kept)]
     n_branches = 1 + max((b.max(initial=-1) for b in branch_of), default=-1)
     width = max(f.stationary_hz.shape[1] for f in frames)
 
@@ -154,7 +162,8 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
         coords={"speed_rpm": ("speed_rpm", speeds, {"units": "rev/min"}), "mode": np.arange(1, n_branches + 1),
                 "stationary_component": np.arange(width)},
         attrs={"system": model.system.name, "bladerub_version": __version__, "solver": solver,
-               "n_blades": len(model.blade_models), "max_hz": np.nan if max_hz is None else float(max_hz),
+               "n_blades": len(model.blade_models), "blade_passing_orders": blade_passing_orders(model.system),
+               "max_hz": np.nan if max_hz is None else float(max_hz),
                "onset_speed_rpm": np.nan if onset is None else onset,
                "tracking": f"branches by mass-weighted MAC between neighbouring speeds (new branch below {BRANCH_MAC})"},
     )
@@ -182,9 +191,14 @@ def branch_order(frequency: np.ndarray) -> np.ndarray:
     return np.array(order, dtype=int)
 
 
-def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = False) -> list[np.ndarray]:
+def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = False,
+                   groups: list[np.ndarray] | None = None) -> list[np.ndarray]:
     """For each speed, the branch number of each of its modes (``shapes``: (dof, mode) at each speed).
 
+    ``groups`` (each mode's repeated frequency at each speed: ModeSet.repeated_group): a branch's
+    correlation with a mode of a repeated frequency is its correlation with the whole group (summed over
+    its modes: its share in the group's subspace), since a solver mixes a repeated frequency's shapes at
+    will; the group's modes are then alike to the assignment, and its branches stay inside it.
     ``forced`` (the same number of modes at every speed): every mode continues a branch, however
     poorly it correlates, so that there are as many branches as modes.
     """
@@ -206,6 +220,9 @@ def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = Fa
         if live and sizes[i]:
             correlation = mac(np.array([last_shape[b][0] for b in live]).T, shapes[i], weighted[i],
                               np.array([last_shape[b][1] for b in live]), norms[i])
+            if groups is not None:
+                same = groups[i][:, None] == groups[i][None, :]
+                correlation = correlation @ same   # each column: the sum over its mode's group
             rows, cols = scipy.optimize.linear_sum_assignment(-correlation)
             for r, c in zip(rows, cols):
                 if forced or correlation[r, c] >= BRANCH_MAC:
@@ -219,18 +236,106 @@ def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = Fa
     return branch_of
 
 
-def highlighted_orders(n_blades: int, orders) -> list[int]:
-    """The orders a reader looks for first: 1 (unbalance) and the blade-passing order N_b and its multiples."""
-    return [int(n) for n in orders if n == 1 or (n_blades and n % n_blades == 0)]
+def one_branch_per_repeated_frequency(branch_of: list[np.ndarray], groups: list[np.ndarray]) -> list[np.ndarray]:
+    """The branches renumbered so that those of one repeated frequency are one line (its first branch); a mode
+    whose branch was merged into another's gets -1.
+
+    A branch joins a line where it shares a group with one of the line's branches at some speed, and shares
+    the group of each of them at every speed where both exist: a pair that speed splits stays two, and a
+    repeated frequency whose branches the tracking broke (a solver's shapes of it need not span it at every
+    speed) is mended."""
+    n = 1 + max((b.max(initial=-1) for b in branch_of), default=-1)
+    group_of = np.full((len(branch_of), n), -1)
+    for i, (branches, group) in enumerate(zip(branch_of, groups)):
+        group_of[i, branches] = group
+    lines: list[list[int]] = []
+    line_of = np.empty(n, dtype=int)
+    for b in range(n):
+        for number, members in enumerate(lines):
+            if (all(not _apart(group_of[:, b], group_of[:, m]) for m in members)
+                    and any(_together(group_of[:, b], group_of[:, m]) for m in members)):
+                members.append(b)
+                line_of[b] = number
+                break
+        else:
+            line_of[b] = len(lines)
+            lines.append([b])
+    first = np.array([members[0] for members in lines])
+    return [np.where(first[line_of[b]] == b, line_of[b], -1) for b in branch_of]
+
+
+def _apart(a: np.ndarray, b: np.ndarray) -> bool:
+    """Two branches' groups by speed (-1: absent) differ at a speed where both exist."""
+    both = (a >= 0) & (b >= 0)
+    return bool(np.any(a[both] != b[both]))
+
+
+def _together(a: np.ndarray, b: np.ndarray) -> bool:
+    """Two branches share a group at some speed."""
+    return bool(np.any((a >= 0) & (a == b)))
+
+
+def blade_passing_orders(system: System) -> list[int]:
+    """Each bladed stage's blade-passing order (its blade count), stage by stage."""
+    return [stage.blades.count for stage in system.stages]
+
+
+def highlighted_orders(passing, orders) -> list[int]:
+    """The orders a reader looks for first: 1 (unbalance) and every stage's blade-passing order and its
+    multiples (``passing``: the stages' blade counts, or one count)."""
+    passing = [p for p in np.atleast_1d(passing).astype(int) if p > 0]
+    return [int(n) for n in orders if n == 1 or any(n % p == 0 for p in passing)]
+
+
+def crossing_rank(crossing: dict, passing) -> tuple:
+    """Where a crossing stands in the printed table: 1× first, then the blade-passing orders (ascending), then
+    their multiples, then the rest, each by speed."""
+    order = crossing["order"]
+    passing = [p for p in np.atleast_1d(passing).astype(int) if p > 0]
+    rank = 0 if order == 1 else 1 if order in passing else 2 if any(order % p == 0 for p in passing) else 3
+    return rank, order, crossing["speed_rpm"]
+
+
+def coincident_lines(ds: xr.Dataset, tolerance: float = 1e-6) -> np.ndarray:
+    """For each branch (``mode``), the line it is drawn as: branches of one family whose frequencies agree to
+    ``tolerance`` (relative) at every speed where either exists are one line, of their number's multiplicity
+    (a tuned stage's repeated blade-only modes, a lateral pair that no speed splits). Lines are numbered
+    from 0 in the order of their first branch."""
+    freqs = ds.frequency_hz.values
+    families = ds.family.values
+    line = np.full(freqs.shape[1], -1)
+    first_of_line: list[int] = []
+    for k in range(freqs.shape[1]):
+        family = _most_frequent(families[:, k])
+        for number, j in enumerate(first_of_line):
+            if family != _most_frequent(families[:, j]):
+                continue
+            a, b = freqs[:, k], freqs[:, j]
+            if np.array_equal(np.isfinite(a), np.isfinite(b)) and np.all(
+                    np.abs(a - b)[np.isfinite(a)] <= tolerance * np.abs(b)[np.isfinite(a)]):
+                line[k] = number
+                break
+        if line[k] < 0:
+            line[k] = len(first_of_line)
+            first_of_line.append(k)
+    return line
+
+
+def _most_frequent(values) -> str:
+    present = [v for v in values if v]
+    return max(set(present), key=present.count) if present else ""
 
 
 def engine_order_crossings(ds: xr.Dataset, orders) -> list[dict]:
     """Speeds where n·f_r meets a mode line (linear interpolation between speeds).
 
     The lines are each branch's frequency_hz and, where it differs (one-nodal-diameter blade
-    modes), the frequency the shaft sees in the fixed frame (``seen_in`` "fixed frame").
+    modes), the frequency the shaft sees in the fixed frame (``seen_in`` "fixed frame"); a branch of a
+    repeated frequency crosses once, with its ``multiplicity``.
     """
     speeds = ds.speed_rpm.values
+    # a branch of a repeated frequency stands for its multiplicity's modes
+    multiplicity = (ds.multiplicity.values.max(axis=0) if "multiplicity" in ds else np.ones(ds.sizes["mode"], int))
     lines = [(k, ds.frequency_hz.values[:, k], "own frame") for k in range(ds.sizes["mode"])]
     for k in range(ds.sizes["mode"]):
         for c in range(ds.sizes.get("stationary_component", 0)):
@@ -247,13 +352,14 @@ def engine_order_crossings(ds: xr.Dataset, orders) -> list[dict]:
                 s = speeds[i] + t * (speeds[i + 1] - speeds[i])
                 out.append({"order": int(n), "mode": int(k + 1), "speed_rpm": float(s),
                             "frequency_hz": float(n * s / 60.0), "family": str(ds.family.values[i, k]),
-                            "seen_in": frame})
+                            "seen_in": frame, "multiplicity": int(multiplicity[k])})
     return sorted(out, key=lambda c: (c["speed_rpm"], c["order"]))
 
 
 def with_crossings(ds: xr.Dataset, crossings: list[dict]) -> xr.Dataset:
     """The Campbell Dataset with the crossing table as variables along a ``crossing`` dimension."""
-    columns = {"order": int, "mode": int, "speed_rpm": float, "frequency_hz": float, "family": object, "seen_in": object}
+    columns = {"order": int, "mode": int, "speed_rpm": float, "frequency_hz": float, "family": object, "seen_in": object,
+               "multiplicity": int}
     data = {f"crossing_{name}": ("crossing", np.array([c[name] for c in crossings], dtype=kind))
             for name, kind in columns.items()}
     data["crossing_speed_rpm"] += ({"units": "rev/min"},)

@@ -325,5 +325,5 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
                 "mode": np.arange(1, natural.shape[1] + 1)},
         attrs={"base_case": base.name, "system": base.system if isinstance(base.system, str) else system.name, "rubbing_blades": json.dumps(list(base.rubbing_blades)),
                "run_options": json.dumps(asdict(run)), "bladerub_version": first.attrs["bladerub_version"],
-               "points": len(points)},
+               "points": len(points), "blade_passing_orders": [stage.blades.count for stage in system.stages]},
     )

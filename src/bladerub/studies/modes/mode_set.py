@@ -168,24 +168,37 @@ class ModeSet:
         """The modes of frequency_hz up to max_hz."""
         return self.take(np.flatnonzero(self.frequency_hz <= max_hz))
 
+    @property
+    def repeated_group(self) -> np.ndarray:
+        """Each mode's repeated frequency, numbered from 0 in the order of its first mode (repeated_groups)."""
+        return repeated_groups(self.exponent, self.speed, self.family)
 
-def multiplicities(lam: np.ndarray, speed: np.ndarray, families: np.ndarray) -> np.ndarray:
-    """How many modes of the same speed and family share each mode's |λ|: neighbours in |λ| within
-    REPEATED_FREQUENCY of each other form one repeated frequency."""
+
+def repeated_groups(lam: np.ndarray, speed: np.ndarray, families: np.ndarray) -> np.ndarray:
+    """Each mode's repeated frequency, numbered from 0 by its first mode: modes of the same speed and family
+    whose neighbours in |λ| lie within REPEATED_FREQUENCY of each other share one."""
     size = np.abs(lam)
-    out = np.ones(len(lam), dtype=int)
-    groups: dict = {}
-    for i, key in enumerate(zip(speed.tolist(), families.tolist())):
-        groups.setdefault(key, []).append(i)
-    for members in groups.values():
+    group = np.arange(len(lam))
+    members_of: dict = {}
+    for i, key in enumerate(zip(np.broadcast_to(speed, size.shape).tolist(), families.tolist())):
+        members_of.setdefault(key, []).append(i)
+    for members in members_of.values():
         if len(members) < 2:
             continue
         members = np.array(members)[np.argsort(size[members], kind="stable")]
         ordered = size[members]
-        starts = np.flatnonzero(np.concatenate([[True], np.diff(ordered) > REPEATED_FREQUENCY * ordered[1:]]))
-        counts = np.diff(np.concatenate([starts, [len(members)]]))
-        out[members] = np.repeat(counts, counts)
-    return out
+        run = np.cumsum(np.concatenate([[True], np.diff(ordered) > REPEATED_FREQUENCY * ordered[1:]]))
+        for r in np.unique(run):
+            together = members[run == r]
+            group[together] = together.min()
+    _, first = np.unique(group, return_inverse=True)
+    return first
+
+
+def multiplicities(lam: np.ndarray, speed: np.ndarray, families: np.ndarray) -> np.ndarray:
+    """How many modes share each mode's repeated frequency (repeated_groups)."""
+    group = repeated_groups(lam, speed, families)
+    return np.bincount(group)[group]
 
 
 def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.ndarray, method: str,
