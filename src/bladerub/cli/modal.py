@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 
@@ -85,7 +86,8 @@ def cmd_campbell(args) -> int:
     # by default the diagram reaches the highest engine-order line at the top speed
     max_hz = args.max_hz or (orders.max() * speeds.max() / 60.0 if speeds.max() > 0 else 1000.0)
     out = _figure_path(args.out)
-    ds = campbell(system, speeds, count=count, max_hz=max_hz, method=args.method, solver=args.solver)
+    ds = campbell(system, speeds, count=count, max_hz=max_hz, method=args.method, solver=args.solver,
+                  progress=sys.stderr.isatty())   # a bar over the speeds on a terminal
     crossings = engine_order_crossings(ds, orders)
     ds = with_crossings(ds, crossings)
     passing = blade_passing_orders(system)

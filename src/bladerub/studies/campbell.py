@@ -77,7 +77,8 @@ def reduction_basis(model: RotorModel, speeds_rpm: np.ndarray, wanted: int, poly
 
 
 def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | None = 20,
-             max_hz: float | None = None, method: str = "auto", solver: str = "sparse") -> xr.Dataset:
+             max_hz: float | None = None, method: str = "auto", solver: str = "sparse",
+             progress: bool = False) -> xr.Dataset:
     """Natural frequencies against speed, tracked as branches, with frames, families, whirl and stability.
 
     ``count`` modes at every speed, or (``count=None``) every mode up to ``max_hz``; a repeated frequency
@@ -109,10 +110,23 @@ def campbell(system: System | RotorModel | str | Path, speeds_rpm, count: int | 
     # fail its check at 30 of the bench's 50 speeds on the rig, so they are solved the sparse way
     reduce = solver == "reduced" and method in ("auto", "rotating-frame")
     basis = reduction_basis(model, speeds, wanted, poly) if reduce else None
-    if poly is not None:
-        frames = diagram_modes(model, poly, speeds * RPM, wanted, solver, basis, frozen_at_rest=method == "auto")
-    else:
-        frames = [modes_at(model, s, count=wanted, method=method, solver=solver, basis=basis) for s in speeds]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(speeds), unit="speed", desc="campbell")
+    try:
+        if poly is not None:
+            frames = diagram_modes(model, poly, speeds * RPM, wanted, solver, basis, frozen_at_rest=method == "auto",
+                                   solved=None if bar is None else bar.update)
+        else:
+            frames = []
+            for s in speeds:
+                frames.append(modes_at(model, s, count=wanted, method=method, solver=solver, basis=basis))
+                if bar is not None:
+                    bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
     if count is None:
         frames = [f.up_to(max_hz) for f in frames]
     groups = [f.repeated_group for f in frames]

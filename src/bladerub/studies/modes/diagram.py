@@ -114,9 +114,10 @@ def _constant_modes(lam: np.ndarray, shapes: np.ndarray) -> PeriodicModes:
 
 
 def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, count: int, solver: str,
-                  basis: ModalBasis | None = None, frozen_at_rest: bool = True) -> list[ModeSet]:
+                  basis: ModalBasis | None = None, frozen_at_rest: bool = True, solved=None) -> list[ModeSet]:
     """The ModeSet of each speed (rad/s): the ``count`` lowest modes by ``solver`` (sparse or reduced),
-    in the rotating frame, or frozen at rest (``frozen_at_rest``: what method "auto" does there)."""
+    in the rotating frame, or frozen at rest (``frozen_at_rest``: what method "auto" does there). ``solved``,
+    where given, is called once after each speed is solved (a progress bar's update)."""
     pairs = lateral_pairs(model)
     projected = poly.projected(basis) if basis is not None else None
     follow = None
@@ -125,6 +126,8 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
     found, frozen = [], []
     arnoldi_k = 0   # where the last speed's ARPACK run ended: the next one starts there
     for i, speed in enumerate(speeds):
+        if solved is not None and i:
+            solved()
         # a mode's |λ| changes by at most Ω between the frames: 2Ω more make the count lowest in the fixed one
         if follow is not None:
             lam, vectors = follow(speed, 2.0 * speed)
@@ -145,6 +148,8 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         # one of each conjugate pair: the other's turned mode is the conjugate of this one's
         upper = lam.imag >= 0.0
         found.append((i, speed, lam[upper], vectors[:, upper]))
+    if solved is not None and len(speeds):
+        solved()
     frames = [None] * len(speeds)
     if frozen:
         batch = PeriodicModes(np.concatenate([g.exponent for _, g in frozen]),
