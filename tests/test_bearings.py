@@ -123,7 +123,7 @@ def test_onset_speed_of_a_cross_coupling_that_grows_with_speed():
     text = jeffcott_text(0.0, eccentricity=0.0).replace(
         "kxy = 0.0\nkyx = -0.0\n", "speeds_rpm = [0.0, 3000.0]\nkxy = [0.0, 2.0e4]\nkyx = [0.0, -2.0e4]\n")
     system = System.from_dict(tomllib.loads(text))
-    assert system.speed_dependent_bearings and system.cross_coupled_bearing() is not None
+    assert system.speed_dependent_bearings and system.cross_coupled_bearings()
     expected = 3000.0 * C * np.sqrt(2 * K / MASS) / 2.0e4
     onset = stability_onset(system, [0.0, 1000.0, 2000.0, 3000.0], count=4)
     # the light, very stiff shaft (K spans 1e6 to 1.6e12) leaves the eigenvalues good to about 1e-5
@@ -207,7 +207,8 @@ def test_check_says_what_cross_coupled_and_speed_dependent_bearings_mean(tmp_pat
     path = save_system(table_rig(**TABLE, kxy=1e6), tmp_path / "b.toml")
     assert main(["check", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "bearings[0] is cross-coupled" in out and "Floquet" in out and "depend on the speed" in out
+    # both bearings carry the table: both are named (only the first was, before)
+    assert "bearings[0], bearings[1] are cross-coupled" in out and "Floquet" in out and "depend on the speed" in out
 
 
 def test_speed_branches_refuse_speed_dependent_bearings(monkeypatch):

@@ -60,10 +60,12 @@ def cmd_check(args) -> int:
     print(f"{args.system}: valid ({system.shaft.n_nodes} nodes, {len(system.bearings)} bearings, "
           f"{len(system.disks)} disks, {system.n_blades} blades"
           + (f" in {len(system.stages)} stages: {stages})" if len(system.stages) > 1 else ")"))
-    coupled = system.cross_coupled_bearing()
-    if coupled is not None:
-        print(f"bearings[{coupled}] is cross-coupled: modes and campbell find its exact modes (the rotating frame "
-              f"where the coupling is isotropic, Floquet otherwise) and flag growing ones; simulate handles it")
+    coupled = system.cross_coupled_bearings()
+    if coupled:
+        names = ", ".join(f"bearings[{i}]" for i in coupled)
+        print(f"{names} {'is' if len(coupled) == 1 else 'are'} cross-coupled: modes and campbell find the exact modes "
+              f"(the rotating frame where the coupling is isotropic, Floquet otherwise) and flag growing ones; "
+              f"simulate handles it")
     if system.speed_dependent_bearings:
         print("bearing coefficients depend on the speed: modes, campbell and simulate take them at their speed; "
               "runup refuses them")

@@ -40,9 +40,9 @@ class System:
     def speed_dependent_bearings(self) -> bool:
         return any(b.speed_dependent for b in self.bearings)
 
-    def cross_coupled_bearing(self) -> int | None:
-        """The index of the first bearing with cross-coupled terms (kxy, kyx, cxy, cyx), or None."""
-        return next((i for i, b in enumerate(self.bearings) if b.cross_coupled), None)
+    def cross_coupled_bearings(self) -> tuple[int, ...]:
+        """The indices (as in ``bearings[i]``) of the bearings with cross-coupled terms (kxy, kyx, cxy, cyx)."""
+        return tuple(i for i, b in enumerate(self.bearings) if b.cross_coupled)
 
     @property
     def blades(self) -> BladeSet | None:
