@@ -229,3 +229,47 @@ def test_bearing_reactions_use_the_coefficients_at_the_speed():
     for name in ("bearing_reaction_x", "bearing_reaction_y"):
         scale = np.abs(runs[1][name].values).max()
         assert scale > 0 and np.abs(runs[0][name].values - runs[1][name].values).max() <= 1e-9 * scale
+
+
+def test_a_model_moved_to_another_bearing_speed_is_the_one_built_there_bit_for_bit():
+    """with_bearings_at rewrites only the bearings' blocks and the Rayleigh coefficients, sharing the
+    harmonic pattern and the bodies' entries: compared with build_model at that speed (the same code path
+    from scratch), and the bearing block with the table interpolated here."""
+    system = load_system("compressor")
+    at_rest = build_model(system, 0.0)
+    at_rest.harmonic_entries(100.0)                       # the shared caches computed at rest first
+    for speed_rpm in (4500.0, 16000.0):
+        moved, built = at_rest.with_bearings_at(speed_rpm), build_model(system, speed_rpm)
+        assert moved.harmonic_pattern[0] is at_rest.harmonic_pattern[0]
+        for name in ("mass_const", "stiffness_const", "damping_const", "gyroscopic_per_speed"):
+            assert np.array_equal(getattr(moved, name), getattr(built, name))
+        assert moved.rayleigh == built.rayleigh and moved.bearing_speed_rpm == speed_rpm
+        for a, b in zip(moved.harmonic_entries(900.0), built.harmonic_entries(900.0)):
+            assert np.array_equal(a, b)
+        assert np.array_equal(moved.damping(0.4), built.damping(0.4))
+        bearing = system.bearings[0]
+        x, y = 6 * (bearing.node - 1) + np.arange(2)
+        table = {k: np.interp(speed_rpm, bearing.speeds_rpm, getattr(bearing, k)) for k in ("kxx", "kxy", "kyx", "kyy")}
+        np.testing.assert_array_equal(moved.stiffness_const[np.ix_([x, y], [x, y])] - at_rest.stiffness_const[np.ix_([x, y], [x, y])],
+                                      [[table["kxx"] - bearing.kxx[0], table["kxy"]], [table["kyx"], table["kyy"] - bearing.kyy[0]]])
+    # the Rayleigh coefficients follow the bearings: Eq. (13) from each speed's frequencies at rest
+    assert at_rest.rayleigh != build_model(system, 9000.0).rayleigh
+
+
+@pytest.mark.parametrize("name", ["test-rig", "compressor"])
+def test_rayleigh_frequencies_are_the_lowest_distinct_ones_of_the_dense_pencil(name):
+    """f_n1, f_n2 of Eq. (13) by shift-and-invert Lanczos against the whole pencil's dense solve (good to
+    about 3e-9 here: the blades' modes reach 1e5 Hz) and against Rayleigh quotients of the dense vectors."""
+    import scipy.linalg
+
+    model = build_model(load_system(name), 6000.0)
+    mass, stiffness = model.mass(0.0), model.stiffness(0.0)
+    stiffness = 0.5 * (stiffness + stiffness.T)
+    w2, vectors = scipy.linalg.eigh(stiffness, mass)
+    f = np.sqrt(w2) / (2 * np.pi)
+    distinct = f[np.concatenate([[True], np.diff(f) > 1e-6 * f[1:]])][:2]
+    got = model.rest_frequencies()
+    np.testing.assert_allclose(got, distinct, rtol=1e-8)
+    first = [i for i in range(len(f)) if f[i] in distinct]
+    quotients = [np.sqrt(v @ stiffness @ v / (v @ mass @ v)) / (2 * np.pi) for v in vectors[:, first].T]
+    np.testing.assert_allclose(got, quotients, rtol=1e-11)

@@ -14,12 +14,14 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 
 from .bearing import bearing_matrices
 from .blade import BladeModel, blade_body, blade_model
 from .system import System
 from .disk import disk_body
-from .kinematics import CONST, RotatingBody, shift_harmonics
+from .kinematics import CONST, RotatingBody, harmonic_basis, shift_harmonics
 from .shaft import DOF_PER_NODE, TZ, shaft_matrices
 
 NODE_KINDS = ("X", "Y", "Z", "TX", "TY", "TZ")
@@ -60,6 +62,8 @@ class RotorModel:
     bodies: tuple[tuple[RotatingBody, np.ndarray], ...]
     blade_models: tuple[BladeModel, ...]
     rayleigh: tuple[float, float]    # (ζ, η) of C = ζM + ηK
+    bearing_dofs: np.ndarray         # the bearings' nodes' DOFs (full vector)
+    structure_at_bearings: tuple[np.ndarray, np.ndarray]  # the constant K and D there without the bearings
     bearing_speed_rpm: float = 0.0   # the speed whose bearing coefficients the constant matrices hold
 
     @property
@@ -74,6 +78,49 @@ class RotorModel:
 
     def _reduce(self, a: np.ndarray) -> np.ndarray:
         return a[np.ix_(self.free, self.free)]
+
+    def with_bearings_at(self, speed_rpm: float) -> "RotorModel":
+        """This rotor with its bearings' coefficients at ``speed_rpm`` (rev/min, tables interpolated by
+        bearing_matrices) and the Rayleigh coefficients of Eq. (13) from that model's frequencies at rest.
+
+        The one place a speed's bearing coefficients enter the matrices (build_model builds through it):
+        the shaft, the bodies and the blades are not rebuilt, only the bearings' blocks of the constant K
+        and D are written again, and the harmonic pattern and the bodies' entries (which the bearings do
+        not change, see _harmonic_pattern) are shared with this model. The result is bit for bit
+        build_model(system, speed_rpm).
+        """
+        stiffness, damping = self.stiffness_const.copy(), self.damping_const.copy()
+        block = np.ix_(self.bearing_dofs, self.bearing_dofs)
+        stiffness[block], damping[block] = self.structure_at_bearings
+        for bearing in self.system.bearings:
+            k, c = bearing_matrices(bearing, speed_rpm)
+            idx = np.ix_(node_dofs(bearing.node), node_dofs(bearing.node))
+            stiffness[idx] += k
+            damping[idx] += c
+        shared = {name: self.__dict__[name] for name in ("_harmonic_pattern", "_body_entries")
+                  if name in self.__dict__ and not np.isnan(self.bearing_speed_rpm)}
+        model = _sharing(replace(self, stiffness_const=stiffness, damping_const=damping, rayleigh=(0.0, 0.0),
+                                 bearing_speed_rpm=float(speed_rpm)), shared)
+        damping_ratios = self.system.damping
+        if damping_ratios.xi1 == 0.0 and damping_ratios.xi2 == 0.0:
+            return model   # Eq. (13) gives ζ = η = 0 whatever the frequencies
+        f = model.rest_frequencies()
+        rayleigh = rayleigh_coefficients(f[0], f[1], damping_ratios.xi1, damping_ratios.xi2) if len(f) >= 2 \
+            else (0.0, 0.0)
+        # K and D are this model's: its entries too are the final one's
+        return _sharing(replace(model, rayleigh=rayleigh),
+                        {name: model.__dict__[name] for name in ("_harmonic_pattern", "_body_entries", "_speed_free_entries")})
+
+    def rest_frequencies(self, count: int = 2) -> np.ndarray:
+        """The lowest ``count`` distinct natural frequencies (Hz) of the undamped system at rest, θ = 0 (the
+        symmetric part of K where bearings are cross-coupled), a repeated one (relative gap below 1e-6, a
+        lateral pair) counted once: f_n1 and f_n2 of Eq. (13)."""
+        rows, cols, _ = self._harmonic_pattern
+        n = self.n_dof
+        mass_h, *_, rest = self._speed_free_entries
+        mass = scipy.sparse.csc_matrix((harmonic_basis(0.0) @ mass_h, (rows, cols)), shape=(n, n))
+        stiffness = scipy.sparse.csc_matrix((rest, (rows, cols)), shape=(n, n))
+        return lowest_distinct_frequencies(mass, 0.5 * (stiffness + stiffness.T), count)
 
     def _sum_bodies(self, term) -> np.ndarray:
         n = len(self.dofs_full)
@@ -126,6 +173,12 @@ class RotorModel:
             occupied |= self._reduce(a) != 0.0
         position = np.full(len(self.dofs_full), -1)
         position[self.free] = np.arange(n)
+        # a bearing tabled against speed holds its entries whatever its values at this speed (a coefficient
+        # zero here may not be at another), so that every bearing speed has one pattern
+        for bearing in self.system.bearings:
+            if bearing.speed_dependent:
+                x, y, z = position[node_dofs(bearing.node)[:3]]
+                occupied[[x, x, y, y, z], [x, y, x, y, z]] = True
         blocks = []
         for _, idx in self.bodies:
             pos = position[idx]
@@ -142,18 +195,27 @@ class RotorModel:
             for (keep, pos), (_, idx) in zip(blocks, self.bodies))
 
     @cached_property
-    def _speed_free_entries(self):
-        """What harmonic_entries takes at every speed: M's harmonics (the bodies' are speed-free), the
-        constant K, D and gyroscopic matrices, and K at rest (Rayleigh's stiffness-proportional damping), on
-        the pattern's entries."""
+    def _body_entries(self):
+        """What harmonic_entries takes at every speed and every bearing speed, on the pattern's entries: M's
+        harmonics (the bodies' are speed-free), the gyroscopic matrix per speed, the bodies' K at rest."""
         rows, cols, blocks = self._harmonic_pattern
         fr, fc = self.free[rows], self.free[cols]
         mass = np.zeros((5, len(rows)))
         mass[CONST] = self.mass_const[fr, fc]
         for (body, _), (_, _, places, flat) in zip(self.bodies, blocks):
             mass[:, places] += shift_harmonics(body.mass.reshape(5, -1)[:, flat], body.angle)
-        return (mass, self.stiffness_const[fr, fc], self.damping_const[fr, fc], self.gyroscopic_per_speed[fr, fc],
-                self.stiffness(0.0)[rows, cols])
+        return mass, self.gyroscopic_per_speed[fr, fc], self._sum_bodies(lambda b: b.stiffness_at(0.0))[fr, fc]
+
+    @cached_property
+    def _speed_free_entries(self):
+        """What harmonic_entries takes at every speed: M's harmonics, the constant K, D and gyroscopic
+        matrices, and K at rest (Rayleigh's stiffness-proportional damping), on the pattern's entries."""
+        rows, cols, _ = self._harmonic_pattern
+        fr, fc = self.free[rows], self.free[cols]
+        mass, gyroscopic, bodies_at_rest = self._body_entries
+        stiffness = self.stiffness_const[fr, fc]
+        # K at rest entry by entry as stiffness(0.0) sums it: the constant part, then the bodies'
+        return mass, stiffness, self.damping_const[fr, fc], gyroscopic, stiffness + bodies_at_rest
 
     @property
     def harmonic_pattern(self) -> tuple[np.ndarray, np.ndarray]:
@@ -221,11 +283,6 @@ def build_model(system: System, speed_rpm: float = 0.0) -> RotorModel:
     ns = DOF_PER_NODE * system.shaft.n_nodes
     ms, ks, gs = shaft_matrices(system.shaft)
     mass[:ns, :ns], stiff[:ns, :ns], gyro[:ns, :ns] = ms, ks, gs
-    for bearing in system.bearings:
-        k, c = bearing_matrices(bearing, speed_rpm)
-        idx = node_dofs(bearing.node)
-        stiff[np.ix_(idx, idx)] += k
-        damp[np.ix_(idx, idx)] += c
     free = np.arange(n)
     restraint = system.torsional_restraint
     if restraint is not None:
@@ -234,6 +291,8 @@ def build_model(system: System, speed_rpm: float = 0.0) -> RotorModel:
             free = free[free != twist]
         else:
             stiff[twist, twist] += restraint.stiffness
+    bearing_dofs = np.unique(np.concatenate([node_dofs(b.node) for b in system.bearings] or [np.zeros(0, int)]))
+    block = np.ix_(bearing_dofs, bearing_dofs)
 
     bodies: list[tuple[RotatingBody, np.ndarray]] = []
     for disk in system.disks:
@@ -249,19 +308,49 @@ def build_model(system: System, speed_rpm: float = 0.0) -> RotorModel:
             models.append(model)
             offset += model.n_dof
 
-    model = RotorModel(system=system, dofs_full=dofs, free=free, mass_const=mass, stiffness_const=stiff,
-                       damping_const=damp, gyroscopic_per_speed=gyro, bodies=tuple(bodies),
-                       blade_models=tuple(models), rayleigh=(0.0, 0.0), bearing_speed_rpm=float(speed_rpm))
-    k0 = model.stiffness(0.0)
-    # cross-coupled bearings make K unsymmetric: Eq. (13)'s reference frequencies come from its symmetric part
-    f = undamped_frequencies(model.mass(0.0), 0.5 * (k0 + k0.T))
-    # f_n1 and f_n2 of Eq. (13); a repeated root (a lateral pair) counts once
-    distinct = f[np.concatenate([[True], np.diff(f) > 1e-6 * f[1:]])] if len(f) else f
-    if len(distinct) >= 2:
-        rayleigh = rayleigh_coefficients(distinct[0], distinct[1], system.damping.xi1, system.damping.xi2)
-    else:
-        rayleigh = (0.0, 0.0)
-    return replace(model, rayleigh=rayleigh)
+    # the structure without its bearings (speed nan: no bearing speed yet), then the bearings at this speed
+    structure = RotorModel(system=system, dofs_full=dofs, free=free, mass_const=mass, stiffness_const=stiff,
+                           damping_const=damp, gyroscopic_per_speed=gyro, bodies=tuple(bodies),
+                           blade_models=tuple(models), rayleigh=(0.0, 0.0), bearing_dofs=bearing_dofs,
+                           structure_at_bearings=(stiff[block].copy(), damp[block].copy()), bearing_speed_rpm=np.nan)
+    return structure.with_bearings_at(speed_rpm)
+
+
+def _sharing(model: RotorModel, cached: dict) -> RotorModel:
+    """The model with cached properties another model computed on the same structure (see with_bearings_at)."""
+    model.__dict__.update(cached)
+    return model
+
+
+def lowest_distinct_frequencies(mass, stiffness, count: int = 2) -> np.ndarray:
+    """The lowest ``count`` distinct natural frequencies (Hz) of a symmetric undamped pencil (sparse), a
+    repeated one (relative gap below 1e-6) counted once; fewer where the system has fewer.
+
+    Shift-and-invert Lanczos (ARPACK) below the lowest frequency, on more and more of the lowest modes
+    until ``count`` distinct ones are among them; from a fixed start vector, so that a model's numbers are
+    the same in every run. It is also the more accurate: a dense solve of the whole pencil (undamped_frequencies)
+    is only good to about 1e-16 of the largest eigenvalue, about 3e-9 relative on the lowest ones of a
+    bladed rotor (the blades' modes reach 1e5 Hz), where the Lanczos values leave residuals of 1e-13.
+    The dense solve on a small system, or where ARPACK does not converge.
+    """
+    n = mass.shape[0]
+    wanted = 3 * count
+    while n > 40 and wanted < n // 2:
+        try:
+            w2 = scipy.sparse.linalg.eigsh(stiffness, wanted, mass, sigma=-1.0, which="LM", v0=np.ones(n),
+                                           return_eigenvectors=False)
+        except scipy.sparse.linalg.ArpackNoConvergence:
+            break
+        f = _distinct(np.sqrt(np.clip(np.sort(w2), 0.0, None)) / (2.0 * np.pi))
+        if len(f) >= count:
+            return f[:count]
+        wanted *= 2
+    return _distinct(undamped_frequencies(mass.toarray(), stiffness.toarray()))[:count]
+
+
+def _distinct(f: np.ndarray) -> np.ndarray:
+    """Ascending frequencies with a repeated one (a lateral pair) counted once."""
+    return f[np.concatenate([[True], np.diff(f) > 1e-6 * f[1:]])] if len(f) else f
 
 
 def undamped_frequencies(mass: np.ndarray, stiffness: np.ndarray) -> np.ndarray:

@@ -52,7 +52,8 @@ class LinearUnbalanceResponse:
         key = float(speed_rpm)
         if key not in self._cache:
             case = Case("unbalance", "", key, 0.0, (), output_node=self.nodes[0])
-            rotor = RubbingRotor(self.system, case, model=self.model)
+            # the bearings' coefficients at this speed
+            rotor = RubbingRotor(self.system, case, model=self.model.with_bearings_at(key))
             q = periodic_response(rotor.mass_h, rotor.damping_h, rotor.stiffness_h, rotor.force_h, rotor.speed,
                                   self.n_harmonics)[1]
             rows = [rotor._position[node_dofs(n)][[X, Y]] for n in self.nodes]
