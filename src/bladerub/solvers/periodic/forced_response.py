@@ -2,13 +2,38 @@
 
 M(θ) q̈ + D(θ) q̇ + K(θ) q = f(θ), each X(θ) = Σ_h b_h(θ) X_h on the basis
 (1, cos θ, sin θ, cos 2θ, sin 2θ). The response is sought as q = Σ_{|k|≤K} Q_k e^{ikΩt} and the
-harmonics are balanced exactly (harmonic balance on a linear, time-periodic system): a
-frequency-domain solution independent of any time stepping.
+harmonics are balanced exactly (harmonic balance on a linear, time-periodic system, Hill's
+method): a frequency-domain solution independent of any time stepping. With X̂_m the exponential
+coefficients, X(θ) = Σ_m X̂_m e^{imθ}, the balance of harmonic k reads
+
+    Σ_l Z_{k,l} Q_l = f̂_k,     Z_{k,l} = −(lΩ)² M̂_{k−l} + i lΩ D̂_{k−l} + K̂_{k−l}     (|k − l| ≤ 2).
+
+:func:`periodic_response` solves it whole, dense ((2K+1) n unknowns): the reference.
+:class:`HubHill` solves the same truncation on the matrices' sparsity pattern. The θ-dependent
+entries (those of M̂_m, D̂_m, K̂_m, m ≠ 0) all have their row or their column in a few *hub* DOFs H
+(a vertex cover of them, found from the values: each bladed disk's node, 6 DOFs, and an unbalanced
+disk's), so that the other DOFs O couple no two harmonics: Z_{k,l}[O, O] = 0 for k ≠ l, and
+A_OO(j) = Z_{j,j}[O, O], the time-invariant dynamic stiffness at jΩ, is sparse and banded (the
+shaft's band and each blade's block). Block elimination of O gives the Schur complement on the
+hubs at every harmonic, (2K+1) n_H unknowns (84 for two stages and K = 3):
+
+    S_{k,l} = Z_{k,l}[H, H] − Σ_j Z_{k,j}[H, O] A_OO(j)⁻¹ Z_{j,l}[O, H],
+    S q_H = f̂_H − Σ_j Z_{k,j}[H, O] A_OO(j)⁻¹ f̂_j[O],     q_O(j) = A_OO(j)⁻¹ (f̂_j[O] − Σ_l Z_{j,l}[O, H] q_H(l)).
+
+A real system's harmonics come in conjugate pairs (Z_{−k,−l} = conj Z_{k,l}, Q_{−k} = conj Q_k), so
+only A_OO(j), j ≥ 0, is factorised (SuperLU). Without any θ-dependent entry (no hub) the harmonics
+do not couple and each forced one is one sparse solve.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
+import scipy.sparse
+import scipy.sparse.csgraph
+import scipy.sparse.linalg
+
+from .harmonic_balance import entries_cover
 
 
 def _exponential_coefficients(x: np.ndarray) -> dict[int, np.ndarray]:
@@ -18,7 +43,8 @@ def _exponential_coefficients(x: np.ndarray) -> dict[int, np.ndarray]:
 
 
 def periodic_response(mass_h, damping_h, stiffness_h, force_h, speed: float, n_harmonics: int = 4):
-    """Q_k for k = 0..n_harmonics (the real response is Q_0 + Σ_k 2 Re(Q_k e^{ikΩt}))."""
+    """Q_k for k = 0..n_harmonics (the real response is Q_0 + Σ_k 2 Re(Q_k e^{ikΩt})); dense (5, n, n)
+    harmonics, the whole (2K+1) n system solved dense: the reference for :class:`HubHill`."""
     n = mass_h.shape[1]
     mh, dh, kh = (_exponential_coefficients(a) for a in (mass_h, damping_h, stiffness_h))
     fh = _exponential_coefficients(force_h)
@@ -38,3 +64,238 @@ def periodic_response(mass_h, damping_h, stiffness_h, force_h, speed: float, n_h
             a[rows, c * n:(c + 1) * n] = -w**2 * mh[m] + 1j * w * dh[m] + kh[m]
     q = np.linalg.solve(a, rhs).reshape(len(ks), n)
     return q[n_harmonics:]
+
+
+# blocks of A_OO up to this size are solved dense, many at once (LAPACK's batched solve); larger ones by SuperLU
+DENSE_BLOCK = 64
+
+
+class _Group:
+    """Blocks of A_OO of one size, solved together (or one block larger than DENSE_BLOCK, solved sparse).
+
+    ``members`` (count, size): each block's O DOFs (local numbers); ``touch`` (count, width): the hub DOFs
+    each block couples to, padded with hub DOF 0 (whose couplings there are left zero, so the padding
+    adds nothing); the O-O, O-H and H-O entries of the blocks with their places in the (count, size,
+    size), (count, size, width) and (count, width, size) arrays."""
+
+    def __init__(self, members, touch, oo, oh, ho):
+        self.members, self.touch = members, touch
+        (self.oo_at, self.oo_flat), (self.oh_at, self.oh_flat), (self.ho_at, self.ho_flat) = oo, oh, ho
+        self.sparse = members.shape[1] > DENSE_BLOCK
+        # the blocks by the hub DOFs they touch: (classes, count), one class per distinct row of touch
+        self.class_touch, which = np.unique(touch, axis=0, return_inverse=True)
+        self.classes = (np.arange(len(self.class_touch))[:, None] == np.ravel(which)[None, :]).astype(float)
+
+    def solve(self, values: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """The blocks' A⁻¹ rhs, rhs (count, size, columns), A from the O-O entries' values."""
+        count, size = self.members.shape
+        if self.sparse:   # one block
+            flat = self.oo_flat
+            lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix((values[self.oo_at], (flat // size, flat % size)),
+                                                                  shape=(size, size)), permc_spec="MMD_AT_PLUS_A")
+            return lu.solve(rhs[0])[None]
+        a = np.zeros(count * size * size, dtype=complex)
+        a[self.oo_flat] = values[self.oo_at]
+        return np.linalg.solve(a.reshape(count, size, size), rhs)
+
+
+class _Split:
+    """A pattern's entries split by the hub H and the others O, and A_OO's blocks grouped by size.
+
+    A_OO's graph falls into connected blocks (each blade hangs on its hub alone; the shaft's pieces
+    between the hubs), each coupled to a few hub DOFs."""
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int, hub: np.ndarray):
+        self.hub = hub
+        self.others = np.setdiff1d(np.arange(n), hub)
+        n_o, n_h = self.others.size, hub.size
+        local = np.full(n, -1)
+        local[self.others] = np.arange(n_o)
+        local[hub] = np.arange(n_h)
+        in_hub = np.zeros(n, dtype=bool)
+        in_hub[hub] = True
+        r_hub, c_hub = in_hub[rows], in_hub[cols]
+        self.oo = np.flatnonzero(~r_hub & ~c_hub)
+        self.touching = np.flatnonzero(r_hub | c_hub)       # the entries in a hub row or column
+        t_r, t_c = local[rows[self.touching]], local[cols[self.touching]]
+        is_hh = r_hub[self.touching] & c_hub[self.touching]
+        self.hh = (np.flatnonzero(is_hh), t_r[is_hh], t_c[is_hh])
+        oh = np.flatnonzero(~r_hub[self.touching] & c_hub[self.touching])
+        ho = np.flatnonzero(r_hub[self.touching] & ~c_hub[self.touching])
+        r_o, c_o = local[rows[self.oo]], local[cols[self.oo]]
+        _, label = scipy.sparse.csgraph.connected_components(
+            scipy.sparse.csr_matrix((np.ones(self.oo.size), (r_o, c_o)), shape=(n_o, n_o)), directed=False)
+        order = np.argsort(label, kind="stable")
+        sizes = np.bincount(label)
+        start = np.r_[0, np.cumsum(sizes)]
+        rank = np.empty(n_o, dtype=np.int64)
+        rank[order] = np.arange(n_o) - start[label[order]]
+        # the hub DOFs each block couples to, through O-H or H-O entries
+        links = np.unique(np.r_[label[t_r[oh]] * n_h + t_c[oh], label[t_c[ho]] * n_h + t_r[ho]])
+        link_block, link_hub = links // max(n_h, 1), links % max(n_h, 1)
+        self.groups = []
+        for size in np.unique(sizes):
+            chosen = np.flatnonzero(sizes == size)
+            parts = [chosen] if size <= DENSE_BLOCK else [chosen[i:i + 1] for i in range(chosen.size)]
+            for blocks in parts:
+                which = np.full(len(sizes), -1)
+                which[blocks] = np.arange(blocks.size)
+                members = np.stack([order[start[b]:start[b] + size] for b in blocks])
+                mine = which[link_block] >= 0
+                width = max(int(np.bincount(which[link_block[mine]], minlength=blocks.size).max(initial=0)), 1)
+                touch = np.zeros((blocks.size, width), dtype=np.int64)
+                slot = np.full((blocks.size, max(n_h, 1)), -1)
+                for b in range(blocks.size):
+                    hubs = link_hub[mine][which[link_block[mine]] == b]
+                    touch[b, :hubs.size] = hubs
+                    slot[b, hubs] = np.arange(hubs.size)
+                at = np.flatnonzero(which[label[r_o]] >= 0)
+                blk = which[label[r_o[at]]]
+                oo_map = (at, (blk * size + rank[r_o[at]]) * size + rank[c_o[at]])
+                at_oh = oh[which[label[t_r[oh]]] >= 0]
+                blk = which[label[t_r[at_oh]]]
+                oh_map = (at_oh, (blk * size + rank[t_r[at_oh]]) * width + slot[blk, t_c[at_oh]])
+                at_ho = ho[which[label[t_c[ho]]] >= 0]
+                blk = which[label[t_c[at_ho]]]
+                ho_map = (at_ho, (blk * width + slot[blk, t_r[at_ho]]) * size + rank[t_c[at_ho]])
+                self.groups.append(_Group(members, touch, oo_map, oh_map, ho_map))
+        self._places = {}
+
+    def places(self, j: int, g: int, near_j: list[int], big_k: int):
+        """Where group g's products at harmonic j go in [S | rhs] (flat, size × (size + 1)): rows (k, touch)
+        for the k near j, columns the rhs (first) and (l, touch) for the l near j; and the mirrored ones
+        (−k, −l) of harmonic −j."""
+        key = (j, g, big_k)
+        if key not in self._places:
+            n_h = self.hub.size
+            size = (2 * big_k + 1) * n_h
+            touch = self.groups[g].class_touch
+            count = touch.shape[0]
+            out = []
+            for offsets in (np.array(near_j) + big_k, big_k - np.array(near_j)):
+                slots = (offsets[:, None, None] * n_h + touch[None]).transpose(1, 0, 2).reshape(count, -1)
+                columns = np.concatenate([np.full((count, 1), size), slots], axis=1)
+                out.append(slots[:, :, None] * (size + 1) + columns[:, None, :])
+            self._places[key] = tuple(out)
+        return self._places[key]
+
+
+class HubHill:
+    """The periodic response on a fixed sparsity pattern (rows, cols) of n × n, by the hubs' Schur complement.
+
+    ``solve`` takes M, D, K's harmonics on the pattern's entries ((5, entries) each, the order of
+    RotorModel.harmonic_entries), the force (5, n), Ω and K, and returns Q_0..Q_K as
+    :func:`periodic_response` does. The hub is found at each call from the values (never assumed): the
+    DOFs of ``hub_hint`` (e.g. the disk nodes', so that each blade hangs on the hub alone and A_OO falls
+    into small blocks) and a vertex cover of the θ-dependent entries they leave; without any θ-dependent
+    entry there is no hub. The split of the pattern by the hub is kept while the hub stays the same.
+    """
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int, hub_hint: np.ndarray | None = None):
+        self.rows, self.cols, self.n = np.asarray(rows), np.asarray(cols), n
+        self.hint = np.zeros(0, dtype=np.int64) if hub_hint is None else np.unique(np.asarray(hub_hint, dtype=np.int64))
+        self._varying: np.ndarray | None = None
+        self._split: _Split | None = None
+
+    def hub(self, mass, damping, stiffness) -> np.ndarray:
+        """The hint's DOFs and a vertex cover of the θ-dependent entries outside them (periodic_hub on entries)."""
+        varying = np.any(np.abs(mass[1:]) + np.abs(damping[1:]) + np.abs(stiffness[1:]) > 0, axis=0)
+        if self._varying is not None and np.array_equal(varying, self._varying):
+            return self._split.hub
+        hinted = np.zeros(self.n, dtype=bool)
+        hinted[self.hint] = True
+        cover = entries_cover(self.rows, self.cols, self.n, varying & ~hinted[self.rows] & ~hinted[self.cols])
+        hub = np.union1d(self.hint, cover) if varying.any() else cover
+        self._varying, self._split = varying, _Split(self.rows, self.cols, self.n, hub)
+        return hub
+
+    def solve(self, mass, damping, stiffness, force, speed: float, n_harmonics: int) -> np.ndarray:
+        hub = self.hub(mass, damping, stiffness)
+        split, big_k = self._split, n_harmonics
+        n_h, size = hub.size, (2 * n_harmonics + 1) * hub.size
+        oo_static = [x[0][split.oo] for x in (mass, damping, stiffness)]
+        # the exponential coefficients of the entries in a hub row or column, m = -2..2
+        near = [_exponential_coefficients(x[:, split.touching]) for x in (mass, damping, stiffness)]
+        fh = _exponential_coefficients(force)
+
+        def f_at(k):
+            return fh[k] if abs(k) <= 2 else np.zeros(self.n, dtype=complex)
+
+        def z_near(k, l):
+            """Z_{k,l} on the entries in a hub row or column."""
+            m, w = k - l, l * speed
+            return -w**2 * near[0][m] + 1j * w * near[1][m] + near[2][m]
+
+        def neighbours(j):
+            return [l for l in range(j - 2, j + 3) if abs(l) <= big_k]
+
+        schur = np.zeros((size, size), dtype=complex)
+        rhs = np.concatenate([f_at(k)[hub] for k in range(-big_k, big_k + 1)])
+        hh_at, hh_r, hh_c = split.hh
+        for k in range(-big_k, big_k + 1):
+            for l in neighbours(k):
+                schur[(k + big_k) * n_h + hh_r, (l + big_k) * n_h + hh_c] = z_near(k, l)[hh_at]
+        # per harmonic j ≥ 0 and block group: A_OO(j)⁻¹ [f̂_j | Z_{j,l}[O, H] for the l near j], and its
+        # products with Z_{k,j}[H, O]; the harmonic −j's are their conjugates, at −k and −l
+        solved, terms = {}, []
+        for j in range(big_k + 1):
+            w = j * speed
+            a_values = -w**2 * oo_static[0] + 1j * w * oo_static[1] + oo_static[2]
+            near_j = neighbours(j) if n_h else []
+            touching = split.touching.size
+            to_o = np.array([z_near(j, l) for l in near_j]).reshape(len(near_j), touching)    # Z_{j,l}, rows in O
+            from_o = np.array([z_near(k, j) for k in near_j]).reshape(len(near_j), touching)  # Z_{k,j}, columns in O
+            f_o = f_at(j)[split.others]
+            for g, group in enumerate(split.groups):
+                count, width = group.touch.shape
+                block = group.members.shape[1]
+                if not n_h and not np.any(f_o[group.members]):
+                    solved[j, g] = np.zeros((count, block, 1))
+                    continue
+                right = np.zeros((len(near_j), count * block * width), dtype=complex)
+                right[:, group.oh_flat] = to_o[:, group.oh_at]
+                columns = np.concatenate([f_o[group.members][:, :, None],
+                                          right.reshape(len(near_j), count, block, width).transpose(1, 2, 0, 3)
+                                          .reshape(count, block, len(near_j) * width)], axis=2)
+                x = group.solve(a_values, columns)
+                solved[j, g] = x
+                if not n_h:
+                    continue
+                left = np.zeros((len(near_j), count * width * block), dtype=complex)
+                left[:, group.ho_flat] = from_o[:, group.ho_at]
+                left = left.reshape(len(near_j), count, width, block).transpose(1, 0, 2, 3).reshape(
+                    count, len(near_j) * width, block)
+                # (count, rows k × touch, 1 + columns l × touch), summed over the blocks that touch the same hub
+                # DOFs (a stage's blades): they go to the same places
+                product = left @ x
+                product = (group.classes @ product.reshape(count, -1)).reshape(-1, *product.shape[1:])
+                places, mirrored = split.places(j, g, near_j, big_k)
+                terms.append((places.ravel(), product.ravel()))
+                if j:                                             # harmonic 0 is its own mirror
+                    terms.append((mirrored.ravel(), np.conj(product).ravel()))
+        if n_h:
+            # the products summed into [S | rhs] at once: (size, size + 1), the rhs as its last column
+            where = np.concatenate([t[0] for t in terms])
+            values = np.concatenate([t[1] for t in terms])
+            total = np.bincount(where, values.real, size * (size + 1)) + 1j * np.bincount(where, values.imag,
+                                                                                         size * (size + 1))
+            total = total.reshape(size, size + 1)
+            q_hub = scipy.linalg.solve(schur - total[:, :size], rhs - total[:, size],
+                                       check_finite=False).reshape(2 * big_k + 1, n_h)
+        else:
+            q_hub = np.zeros((2 * big_k + 1, 0), dtype=complex)
+        q = np.zeros((big_k + 1, self.n), dtype=complex)
+        q[:, hub] = q_hub[big_k:]
+        for k in range(big_k + 1):
+            near_k = neighbours(k) if n_h else []
+            q_o = np.zeros(split.others.size, dtype=complex)
+            for g, group in enumerate(split.groups):
+                x = solved[k, g]
+                values = x[:, :, 0]
+                for c, l in enumerate(near_k):
+                    width = group.touch.shape[1]
+                    values = values - (x[:, :, 1 + c * width:1 + (c + 1) * width]
+                                       @ q_hub[l + big_k][group.touch][:, :, None])[:, :, 0]
+                q_o[group.members] = values
+            q[k, split.others] = q_o
+        return q

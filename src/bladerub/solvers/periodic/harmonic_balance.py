@@ -167,7 +167,23 @@ def periodic_hub(mass_h, damping_h, stiffness_h) -> np.ndarray:
     there (see :func:`condense`). Greedy vertex cover of the varying entries' graph: for a bladed
     disk, the disk node's DOFs (the blades' coupling to it turns with θ).
     """
-    varying = np.any(np.abs(mass_h[1:]) + np.abs(damping_h[1:]) + np.abs(stiffness_h[1:]) > 0, axis=0)
+    return _vertex_cover(np.any(np.abs(mass_h[1:]) + np.abs(damping_h[1:]) + np.abs(stiffness_h[1:]) > 0, axis=0))
+
+
+def periodic_hub_entries(rows: np.ndarray, cols: np.ndarray, n: int, mass, damping, stiffness) -> np.ndarray:
+    """periodic_hub of harmonics given on their entries (rows, cols) of n × n, (5, entries) each."""
+    return entries_cover(rows, cols, n, np.any(np.abs(mass[1:]) + np.abs(damping[1:]) + np.abs(stiffness[1:]) > 0, axis=0))
+
+
+def entries_cover(rows: np.ndarray, cols: np.ndarray, n: int, chosen: np.ndarray) -> np.ndarray:
+    """The greedy vertex cover of the ``chosen`` entries (a mask on (rows, cols) of n × n)."""
+    varying = np.zeros((n, n), dtype=bool)
+    varying[rows[chosen], cols[chosen]] = True
+    return _vertex_cover(varying)
+
+
+def _vertex_cover(varying: np.ndarray) -> np.ndarray:
+    """Greedy: the DOF with the most varying entries first, until none is left."""
     varying = varying | varying.T
     hub = []
     while varying.any():
