@@ -256,7 +256,7 @@ def test_a_model_moved_to_another_bearing_speed_is_the_one_built_there_bit_for_b
     assert at_rest.rayleigh != build_model(system, 9000.0).rayleigh
 
 
-@pytest.mark.parametrize("name", ["test-rig", "compressor"])
+@pytest.mark.parametrize("name", ["two-stage", "compressor"])
 def test_rayleigh_frequencies_are_the_lowest_distinct_ones_of_the_dense_pencil(name):
     """f_n1, f_n2 of Eq. (13) by shift-and-invert Lanczos against the whole pencil's dense solve (good to
     about 3e-9 here: the blades' modes reach 1e5 Hz) and against Rayleigh quotients of the dense vectors."""
@@ -273,3 +273,17 @@ def test_rayleigh_frequencies_are_the_lowest_distinct_ones_of_the_dense_pencil(n
     first = [i for i in range(len(f)) if f[i] in distinct]
     quotients = [np.sqrt(v @ stiffness @ v / (v @ mass @ v)) / (2 * np.pi) for v in vectors[:, first].T]
     np.testing.assert_allclose(got, quotients, rtol=1e-11)
+
+
+def test_equations_at_speed_from_one_assembly_are_those_built_at_that_speed():
+    """RotorAtSpeed (the bodies' harmonics as polynomials in Ω, the bearings through with_bearings_at)
+    against the model built at each speed from scratch, to round-off."""
+    from bladerub.model.at_speed import RotorAtSpeed
+
+    system = load_system("compressor")
+    at_speed = RotorAtSpeed(build_model(system), 14000.0)
+    for speed_rpm in (0.0, 3700.0, 14000.0):
+        want = build_model(system, speed_rpm).harmonic_entries(speed_rpm * np.pi / 30)
+        for got, reference in zip(at_speed.harmonic_entries(speed_rpm), want):
+            assert np.abs(got - reference).max() <= 1e-13 * np.abs(reference).max()
+        assert at_speed.model(speed_rpm).rayleigh == build_model(system, speed_rpm).rayleigh

@@ -87,8 +87,11 @@ class RotorModel:
         the shaft, the bodies and the blades are not rebuilt, only the bearings' blocks of the constant K
         and D are written again, and the harmonic pattern and the bodies' entries (which the bearings do
         not change, see _harmonic_pattern) are shared with this model. The result is bit for bit
-        build_model(system, speed_rpm).
+        build_model(system, speed_rpm). Where no bearing depends on the speed, the model is the same at every
+        speed and is returned as it is (its bearing_speed_rpm the speed it was built at).
         """
+        if not np.isnan(self.bearing_speed_rpm) and not self.system.speed_dependent_bearings:
+            return self
         stiffness, damping = self.stiffness_const.copy(), self.damping_const.copy()
         block = np.ix_(self.bearing_dofs, self.bearing_dofs)
         stiffness[block], damping[block] = self.structure_at_bearings
@@ -222,6 +225,12 @@ class RotorModel:
         """The rows and columns of harmonic_entries's entries (row by row)."""
         return self._harmonic_pattern[:2]
 
+    def constant_entries(self) -> tuple[np.ndarray, np.ndarray]:
+        """The constant D (the bearings') and K at rest on the pattern's entries: harmonic_entries's parts
+        that the bearings' coefficients change (with the Rayleigh coefficients)."""
+        _, _, damping, _, rest = self._speed_free_entries
+        return damping, rest
+
     def harmonic_entries(self, speed: float, acceleration: float = 0.0):
         """equation_harmonics's M, D, K on their pattern's entries only ((5, entries) each, on the rows and
         columns of ``harmonic_pattern``) and its force (5, n): a rotor's matrices are mostly zeros, and
@@ -322,23 +331,35 @@ def _sharing(model: RotorModel, cached: dict) -> RotorModel:
     return model
 
 
+# the Rayleigh frequencies of systems up to this size from the whole dense pencil
+DENSE_PENCIL = 200
+
+
 def lowest_distinct_frequencies(mass, stiffness, count: int = 2) -> np.ndarray:
     """The lowest ``count`` distinct natural frequencies (Hz) of a symmetric undamped pencil (sparse), a
     repeated one (relative gap below 1e-6) counted once; fewer where the system has fewer.
 
-    Shift-and-invert Lanczos (ARPACK) below the lowest frequency, on more and more of the lowest modes
-    until ``count`` distinct ones are among them; from a fixed start vector, so that a model's numbers are
-    the same in every run. It is also the more accurate: a dense solve of the whole pencil (undamped_frequencies)
-    is only good to about 1e-16 of the largest eigenvalue, about 3e-9 relative on the lowest ones of a
-    bladed rotor (the blades' modes reach 1e5 Hz), where the Lanczos values leave residuals of 1e-13.
-    The dense solve on a small system, or where ARPACK does not converge.
+    Above DENSE_PENCIL DOFs, shift-and-invert Lanczos (ARPACK) below the lowest frequency, on more and more
+    of the lowest modes until ``count`` distinct ones are among them; from a fixed start vector, so that a
+    model's numbers are the same in every run. It is also the more accurate: a dense solve of the whole
+    pencil (undamped_frequencies) is only good to about 1e-16 of the largest eigenvalue, about 3e-9
+    relative on the lowest ones of a bladed rotor (the blades' modes reach 1e5 Hz), where the Lanczos
+    values leave residuals of 1e-13. The dense solve on a smaller system (a few milliseconds; the test
+    rig's ζ and η as they always were), or where ARPACK does not converge.
     """
     n = mass.shape[0]
-    wanted = 3 * count
-    while n > 40 and wanted < n // 2:
+    wanted = count + 2
+    shifted = None
+    while n > DENSE_PENCIL and wanted < n // 2:
+        if shifted is None:
+            # (K + M)⁻¹ by a factorisation that keeps the pencil's symmetry (the blades eliminated before their
+            # disk: little fill), for ARPACK's shift and invert at σ = −1
+            lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(stiffness + mass), permc_spec="MMD_AT_PLUS_A",
+                                          diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            shifted = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
         try:
             w2 = scipy.sparse.linalg.eigsh(stiffness, wanted, mass, sigma=-1.0, which="LM", v0=np.ones(n),
-                                           return_eigenvectors=False)
+                                           OPinv=shifted, return_eigenvectors=False)
         except scipy.sparse.linalg.ArpackNoConvergence:
             break
         f = _distinct(np.sqrt(np.clip(np.sort(w2), 0.0, None)) / (2.0 * np.pi))
