@@ -46,7 +46,7 @@ BASE = {
     "show": ["show", "test-rig"],
     "check": ["check", "test-rig"],
     "schema": ["schema", "system"],
-    "unbalance-response": ["unbalance-response", "test-rig", "--speeds-rpm", "600:1200:300", "--out", "{tmp}/u"],
+    "unbalance-response": ["unbalance-response", "test-rig", "--speeds-rpm", "600:1200:300", "--out", "{tmp}/u", "--quiet"],
     "steady": ["steady", "case1", "--harmonics", "2", "--out", "{tmp}/st"],
     "continue": ["continue", "case1", "--from-rpm", "900", "--to-rpm", "950", "--harmonics", "2", "--max-points", "3",
                  "--no-stability", "--out", "{tmp}/co", "--quiet"],

@@ -215,3 +215,44 @@ def test_unbalance_response_takes_the_bearings_at_each_speed_against_a_closed_fo
         found = ds.critical_speed_rpm.values[ds.critical_direction.values == name]
         assert len(closed) == len(found) >= 1
         np.testing.assert_allclose(np.sort(found), closed, rtol=1e-4)
+
+
+def small_anisotropic_two_stage(tmp_path) -> str:
+    """The two-stage preset with 5 and 6 blades of 2 modes on the compressor preset's speed-tabled bearings
+    (kxx ≠ kyy, kxy = −kyx rising with speed): small enough for the dense Hill solve."""
+    from bladerub.store.presets import read_text
+
+    text = read_text("two-stage")[0]
+    for old, new in (("count = 12", "count = 5"), ("count = 16", "count = 6"), ("n_modes = 3", "n_modes = 2")):
+        text = text.replace(old, new)
+    compressor = read_text("compressor")[0]
+    bearings = compressor[compressor.index("[[bearings]]"):compressor.index("[torsional_restraint]")]
+    text = text[:text.index("[[bearings]]")] + bearings.replace("node = 12", "node = 9") + \
+        text[text.index("[torsional_restraint]"):]
+    path = tmp_path / "anisotropic-two-stage.toml"
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("name, method", [("test-rig", "rotating-frame"), ("anisotropic-two-stage", "hill")])
+def test_unbalance_phasors_are_the_dense_hill_solve_of_the_model_built_at_each_speed(name, method, tmp_path):
+    """Each speed's phasors against periodic_response (the whole Hill system, dense) on build_model(system,
+    speed)'s equations: the rig's isotropic bearings take the rotating frame's static solve, the tabled
+    anisotropic ones the hubs' Schur complement."""
+    from bladerub.model.assembly import build_model, node_dofs
+    from bladerub.solvers.periodic.forced_response import periodic_response
+    from bladerub.studies.unbalance import LinearUnbalanceResponse
+
+    system = load_system(small_anisotropic_two_stage(tmp_path) if method == "hill" else name)
+    nodes = (4, 9) if name == "test-rig" else (4, 6)
+    response = LinearUnbalanceResponse(system, nodes, n_harmonics=3, top_speed_rpm=12000.0)
+    for speed_rpm in (1500.0, 7990.0, 12000.0):
+        model = build_model(system, speed_rpm)
+        speed = speed_rpm * np.pi / 30
+        q = periodic_response(*model.equation_harmonics(speed), speed, 3)[1]
+        position = np.full(len(model.dofs_full), -1)
+        position[model.free] = np.arange(model.n_dof)
+        want = np.array([q[position[node_dofs(n)][:2]] for n in nodes])
+        got = response.phasors(speed_rpm)
+        assert response.methods[speed_rpm] == method
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-8 * np.abs(want).max())

@@ -80,7 +80,7 @@ def cmd_unbalance_response(args) -> int:
         runup = xr.load_dataset(args.runup, engine="h5netcdf")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    ds = unbalance_response(args.system, speeds, nodes=nodes, operating_rpm=operating)
+    ds = unbalance_response(args.system, speeds, nodes=nodes, operating_rpm=operating, progress=not args.quiet)
     replace_atomically(out / "unbalance.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
     plot_bode(ds, runup=runup).savefig(out / "bode.png", dpi=110)
     plot_polar(ds).savefig(out / "polar.png", dpi=110)

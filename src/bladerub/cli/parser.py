@@ -172,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     ub.add_argument("--operating-rpm", default=None, help="MIN:MAX operating speeds, for the separation margins")
     ub.add_argument("--runup", default=None, help="a runup.nc whose 1× order track goes on the Bode plot")
     ub.add_argument("--out", required=True, help="output folder: unbalance.nc, bode.png, polar.png")
+    ub.add_argument("--quiet", action="store_true", help="no progress bar")
     ub.set_defaults(func=cmd_unbalance_response)
 
     ru = sub.add_parser("runup", help="a run-up or run-down through the critical speeds, with order tracking")

@@ -1,10 +1,16 @@
 """Unbalance response: amplitude and phase of 1× against speed, critical speeds by the half-power method.
 
 For the linear system (no rubbing) the periodic steady state at each speed comes from the
-frequency domain (:func:`bladerub.solvers.periodic.forced_response.periodic_response`, harmonic balance of the
-time-periodic equations, exact for a linear system): x(t) = Σ_k 2 Re(Q_k e^{ikΩt}), whose 1×
-part is A cos(Ωt − φ), A = 2|Q_1|, φ the phase lag behind the shaft's reference mark (θ = 0), as
-a key-phasor measures it.
+frequency domain, harmonic balance of the time-periodic equations (Hill's method, exact for a linear
+system): x(t) = Σ_k 2 Re(Q_k e^{ikΩt}), whose 1× part is A cos(Ωt − φ), A = 2|Q_1|, φ the phase lag
+behind the shaft's reference mark (θ = 0), as a key-phasor measures it. The equations at each speed
+hold the bearings' coefficients of that speed (model.at_speed.RotorAtSpeed: the rotor assembled once,
+the bearings through RotorModel.with_bearings_at). They are solved one of two ways, chosen at each
+speed from the numbers: where turning the shaft's lateral pairs into the rotating frame makes the
+equations and the force constant (isotropic bearings; checked to ROTATING_FRAME_TOLERANCE, never
+assumed), the steady state is constant there, one sparse static solve K̃ p = f̃ and q(θ) = R(θ) p, pure
+1×; elsewhere the Hill system truncated at n_harmonics, per harmonic off the hubs plus a Schur
+complement on them (solvers.periodic.forced_response.HubHill, the dense solve's result to 1e-8).
 
 Each peak of an amplitude curve is a critical speed N_c, located to 0.01 % by a bounded search
 between its neighbours, with its half-power points N_1 < N_c < N_2 where the amplitude is
@@ -20,17 +26,20 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import scipy.sparse.linalg
 import xarray as xr
 from scipy.optimize import brentq, minimize_scalar
 from scipy.signal import find_peaks
 
-from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
 from ..model.assembly import build_model, node_dofs
-from ..model.case import Case
-from ..model.kinematics import X, Y
+from ..model.at_speed import RotorAtSpeed
+from ..model.kinematics import X, Y, harmonic_basis
 from ..model.system import System, load_system
-from ..solvers.periodic.forced_response import periodic_response
+from ..solvers.modal.rotating_frame import ROTATING_FRAME_TOLERANCE, PatternVariation, TurnedPattern
+from ..solvers.periodic.forced_response import HubHill
+from ..units import RPM
+from .mode_content import lateral_pairs
 
 DIRECTIONS = ("X", "Y")
 HALF_POWER = 1.0 / np.sqrt(2.0)
@@ -39,26 +48,57 @@ HALF_POWER = 1.0 / np.sqrt(2.0)
 class LinearUnbalanceResponse:
     """The 1× phasors at chosen nodes of a system's linear steady state, at any speed (memoised)."""
 
-    def __init__(self, system: System, nodes, n_harmonics: int = 3):
+    def __init__(self, system: System, nodes, n_harmonics: int = 3, top_speed_rpm: float = 10_000.0):
         for node in nodes:
             if not 1 <= node <= system.shaft.n_nodes:
                 raise ConfigError("nodes", node, f"shaft node numbers from 1 to {system.shaft.n_nodes}")
         self.system, self.nodes, self.n_harmonics = system, tuple(nodes), n_harmonics
-        self.model = build_model(system)
+        model = build_model(system)
+        self.equations = RotorAtSpeed(model, top_speed_rpm)
+        rows, cols = model.harmonic_pattern
+        position = np.full(len(model.dofs_full), -1)
+        position[model.free] = np.arange(model.n_dof)
+        disks = np.concatenate([position[node_dofs(d.node)] for d in system.disks] or [np.zeros(0, int)])
+        # the disk nodes as the hub: each blade then hangs on it alone
+        self.solver = HubHill(rows, cols, model.n_dof, disks[disks >= 0])
+        self.pairs = lateral_pairs(model)
+        self.turned = TurnedPattern(rows, cols, model.n_dof, self.pairs)
+        self.variation = PatternVariation(rows, cols, model.n_dof, self.pairs)
+        self.outputs = np.array([position[node_dofs(n)][[X, Y]] for n in self.nodes])   # -1: not a free DOF
+        self.methods: dict[float, str] = {}
         self._cache: dict[float, np.ndarray] = {}
 
     def phasors(self, speed_rpm: float) -> np.ndarray:
         """Q (nodes × X/Y), complex, with x(t) = 2 Re(Q e^{iΩt})."""
         key = float(speed_rpm)
         if key not in self._cache:
-            case = Case("unbalance", "", key, 0.0, (), output_node=self.nodes[0])
-            # the bearings' coefficients at this speed
-            rotor = RubbingRotor(self.system, case, model=self.model.with_bearings_at(key))
-            q = periodic_response(rotor.mass_h, rotor.damping_h, rotor.stiffness_h, rotor.force_h, rotor.speed,
-                                  self.n_harmonics)[1]
-            rows = [rotor._position[node_dofs(n)][[X, Y]] for n in self.nodes]
-            self._cache[key] = np.array([[q[d] if d >= 0 else 0.0 for d in row] for row in rows])
+            mass, damping, stiffness, force = self.equations.harmonic_entries(key)
+            q = self._rotating_frame(mass, damping, stiffness, force, key * RPM)
+            self.methods[key] = "rotating-frame" if q is not None else "hill"
+            if q is None:
+                q = self.solver.solve(mass, damping, stiffness, force, key * RPM, self.n_harmonics)[1]
+            self._cache[key] = np.where(self.outputs >= 0, q[self.outputs], 0.0)
         return self._cache[key]
+
+    def _rotating_frame(self, mass, damping, stiffness, force, speed: float) -> np.ndarray | None:
+        """Q_1 from the rotating frame's static solve, or None where the turned equations or force vary."""
+        n = force.shape[1]
+        # K first: anisotropic bearings show there
+        if self.variation([stiffness, damping, mass], limit=ROTATING_FRAME_TOLERANCE) > ROTATING_FRAME_TOLERANCE:
+            return None
+        # Rᵀ(θ) f(θ) at 8 angles: constant exactly where it is, a trigonometric polynomial of degree 3
+        x, y = self.pairs[:, 0], self.pairs[:, 1]
+        angles = 2 * np.pi * np.arange(8) / 8
+        turned = np.array([harmonic_basis(a) @ force for a in angles])
+        c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+        turned[:, x], turned[:, y] = c * turned[:, x] + s * turned[:, y], -s * turned[:, x] + c * turned[:, y]
+        if np.abs(turned - turned[0]).max() > ROTATING_FRAME_TOLERANCE * max(np.abs(turned).max(), 1e-300):
+            return None
+        stiffness_turned = self.turned.csr(self.turned.matrices(mass, damping, stiffness, speed)[2])
+        p = scipy.sparse.linalg.spsolve(stiffness_turned.tocsc(), turned[0])
+        q = np.zeros(n, dtype=complex)                # q(θ) = R(θ) p: the pairs at 1×, the rest constant
+        q[x], q[y] = (p[x] + 1j * p[y]) / 2, (p[y] - 1j * p[x]) / 2
+        return q
 
     def amplitude(self, speed_rpm: float, node_index: int, direction: int) -> float:
         return float(2 * abs(self.phasors(speed_rpm)[node_index, direction]))
@@ -114,16 +154,26 @@ def critical_speeds(response: LinearUnbalanceResponse, speeds: np.ndarray, ampli
 
 
 def unbalance_response(system: str | System, speeds_rpm, nodes=(9,), operating_rpm: tuple[float, float] | None = None,
-                       n_harmonics: int = 3) -> xr.Dataset:
-    """Bode data of the linear system at ``nodes``: amplitude and phase lag of 1× against speed, and the criticals."""
+                       n_harmonics: int = 3, progress: bool = False) -> xr.Dataset:
+    """Bode data of the linear system at ``nodes``: amplitude and phase lag of 1× against speed, and the criticals
+    (``progress``: a bar over the speeds, then over the curves' peak searches)."""
     speeds = np.asarray(speeds_rpm, float)
     if speeds.size < 3 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
         raise ConfigError("speeds_rpm", speeds.tolist(), "at least three increasing speeds above 0 rev/min")
     if operating_rpm is not None and not 0 < operating_rpm[0] <= operating_rpm[1]:
         raise ConfigError("operating_rpm", list(operating_rpm), "MIN:MAX with 0 < MIN <= MAX rev/min")
     loaded = load_system(system) if isinstance(system, str) else system
-    response = LinearUnbalanceResponse(loaded, tuple(int(n) for n in nodes), n_harmonics)
-    q = np.array([response.phasors(s) for s in speeds])           # speed, node, direction
+    response = LinearUnbalanceResponse(loaded, tuple(int(n) for n in nodes), n_harmonics, float(speeds[-1]))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(speeds) + 2 * len(response.nodes), unit="step", desc="unbalance response", mininterval=0.5)
+    q = []
+    for s in speeds:
+        q.append(response.phasors(s))
+        if bar is not None:
+            bar.update()
+    q = np.array(q)                                                 # speed, node, direction
     amplitude = 2 * np.abs(q)
     lag = np.degrees(np.unwrap(-np.angle(q), axis=0))
     lag -= 360.0 * np.floor(lag[:1] / 360.0)                       # the first speed's lag in [0, 360)
@@ -131,6 +181,10 @@ def unbalance_response(system: str | System, speeds_rpm, nodes=(9,), operating_r
     for n in range(len(response.nodes)):
         for d in range(len(DIRECTIONS)):
             criticals += critical_speeds(response, speeds, amplitude[:, n, d], n, d, operating_rpm)
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
     keys = ("speed_rpm", "peak_amplitude", "half_power_low_rpm", "half_power_high_rpm", "amplification_factor",
             "separation_margin_pct", "required_margin_pct")
     units = {"speed_rpm": "rev/min", "peak_amplitude": "m", "half_power_low_rpm": "rev/min",
@@ -148,6 +202,8 @@ def unbalance_response(system: str | System, speeds_rpm, nodes=(9,), operating_r
          "critical_direction": ("critical", np.array([c["direction"] for c in criticals], str))},
         coords={"speed_rpm": ("speed_rpm", speeds, {"units": "rev/min"}), "node": list(response.nodes),
                 "direction": list(DIRECTIONS), "critical": np.arange(len(criticals))},
-        attrs={"system": loaded.name, "method": "harmonic balance of the linear time-periodic system",
+        attrs={"system": loaded.name, "method": "harmonic balance of the linear time-periodic system: "
+               + ", ".join(f"{name} at {sum(v == name for v in response.methods.values())} speeds"
+                           for name in ("rotating-frame", "hill")),
                "operating_rpm": json.dumps(None if operating_rpm is None else list(operating_rpm))},
     )

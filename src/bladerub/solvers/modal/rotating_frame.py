@@ -116,28 +116,40 @@ def rotating_frame_variation_entries(rows: np.ndarray, cols: np.ndarray, n: int,
                                      pairs: np.ndarray) -> float:
     """rotating_frame_variation of harmonics given on their entries (rows, cols) of an n × n pattern: each
     argument a sequence of (5, entries) arrays, one per speed (RotorModel.harmonic_entries)."""
-    return _variation(n, [(rows, cols, [*mass, *damping, *stiffness])], pairs)   # one pattern for all
+    return PatternVariation(rows, cols, n, pairs)([*mass, *damping, *stiffness])   # one pattern for all
 
 
 def _variation(n: int, groups, pairs: np.ndarray) -> float:
     """The largest varying coefficient over the largest, for (rows, cols, [(5, entries) per speed]) groups."""
-    sign = np.zeros(n, dtype=int)
-    sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
-    exponents = np.array([0, 1, -1, 2, -2])[:, None]
-    worst = 0.0
-    for rows, cols, values in groups:
-        place, real_part, imaginary_part = _in_pair_coordinates(n, rows, cols, pairs)
-        varying = sign[place // n] - sign[place % n] != exponents   # (exponent, place)
+    return max((PatternVariation(rows, cols, n, pairs)(values) for rows, cols, values in groups), default=0.0)
+
+
+class PatternVariation:
+    """rotating_frame_variation on one pattern's entries, the change to pair coordinates made once: for a
+    study that checks the rotating frame at many speeds."""
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int, pairs: np.ndarray):
+        sign = np.zeros(n, dtype=int)
+        sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
+        place, self.real_part, self.imaginary_part = _in_pair_coordinates(n, rows, cols, pairs)
+        self.varying = sign[place // n] - sign[place % n] != np.array([0, 1, -1, 2, -2])[:, None]  # (exponent, place)
+
+    def __call__(self, values, limit: float = np.inf) -> float:
+        """The largest varying coefficient over the largest, for a sequence of (5, entries) arrays; once one
+        exceeds ``limit``, that one (the rest not checked)."""
+        worst = 0.0
         # one speed's matrix at a time: small arrays, each against its own largest coefficient
         for block in values:
             flat = np.ascontiguousarray(block.T)
-            c = (real_part @ flat + 1j * (imaginary_part @ flat)).T
+            c = (self.real_part @ flat + 1j * (self.imaginary_part @ flat)).T
             size = np.abs(np.stack([c[0], 0.5 * (c[1] - 1j * c[2]), 0.5 * (c[1] + 1j * c[2]),
                                     0.5 * (c[3] - 1j * c[4]), 0.5 * (c[3] + 1j * c[4])]))
             scale = float(size.max(initial=0.0))
             if scale > 0:
-                worst = max(worst, float(size[varying].max(initial=0.0)) / scale)
-    return worst
+                worst = max(worst, float(size[self.varying].max(initial=0.0)) / scale)
+            if worst > limit:
+                break
+        return worst
 
 
 def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, pairs: np.ndarray):

@@ -214,17 +214,18 @@ class HubHill:
         split, big_k = self._split, n_harmonics
         n_h, size = hub.size, (2 * n_harmonics + 1) * hub.size
         oo_static = [x[0][split.oo] for x in (mass, damping, stiffness)]
-        # the exponential coefficients of the entries in a hub row or column, m = -2..2
-        near = [_exponential_coefficients(x[:, split.touching]) for x in (mass, damping, stiffness)]
+        # the exponential coefficients of the entries in a hub row or column, m = -2..2, and Z_{k,l} there for
+        # every pair of harmonics that couple (|k − l| ≤ 2), at once
+        near = [np.stack([c[m] for m in range(-2, 3)]) for c in
+                (_exponential_coefficients(x[:, split.touching]) for x in (mass, damping, stiffness))]
+        pairs = np.array([(k, l) for k in range(-big_k, big_k + 1) for l in range(k - 2, k + 3) if abs(l) <= big_k])
+        m, w = pairs[:, 0] - pairs[:, 1] + 2, pairs[:, 1] * speed
+        z_pairs = -(w**2)[:, None] * near[0][m] + (1j * w)[:, None] * near[1][m] + near[2][m]
+        pair_index = {(int(k), int(l)): i for i, (k, l) in enumerate(pairs)}
         fh = _exponential_coefficients(force)
 
         def f_at(k):
             return fh[k] if abs(k) <= 2 else np.zeros(self.n, dtype=complex)
-
-        def z_near(k, l):
-            """Z_{k,l} on the entries in a hub row or column."""
-            m, w = k - l, l * speed
-            return -w**2 * near[0][m] + 1j * w * near[1][m] + near[2][m]
 
         def neighbours(j):
             return [l for l in range(j - 2, j + 3) if abs(l) <= big_k]
@@ -232,9 +233,8 @@ class HubHill:
         schur = np.zeros((size, size), dtype=complex)
         rhs = np.concatenate([f_at(k)[hub] for k in range(-big_k, big_k + 1)])
         hh_at, hh_r, hh_c = split.hh
-        for k in range(-big_k, big_k + 1):
-            for l in neighbours(k):
-                schur[(k + big_k) * n_h + hh_r, (l + big_k) * n_h + hh_c] = z_near(k, l)[hh_at]
+        schur[((pairs[:, 0] + big_k) * n_h)[:, None] + hh_r, ((pairs[:, 1] + big_k) * n_h)[:, None] + hh_c] = \
+            z_pairs[:, hh_at]
         # per harmonic j ≥ 0 and block group: A_OO(j)⁻¹ [f̂_j | Z_{j,l}[O, H] for the l near j], and its
         # products with Z_{k,j}[H, O]; the harmonic −j's are their conjugates, at −k and −l
         solved, terms = {}, []
@@ -242,9 +242,8 @@ class HubHill:
             w = j * speed
             a_values = -w**2 * oo_static[0] + 1j * w * oo_static[1] + oo_static[2]
             near_j = neighbours(j) if n_h else []
-            touching = split.touching.size
-            to_o = np.array([z_near(j, l) for l in near_j]).reshape(len(near_j), touching)    # Z_{j,l}, rows in O
-            from_o = np.array([z_near(k, j) for k in near_j]).reshape(len(near_j), touching)  # Z_{k,j}, columns in O
+            to_o = z_pairs[[pair_index[j, l] for l in near_j]]       # Z_{j,l}, rows in O
+            from_o = z_pairs[[pair_index[k, j] for k in near_j]]     # Z_{k,j}, columns in O
             f_o = f_at(j)[split.others]
             for g, group in enumerate(split.groups):
                 count, width = group.touch.shape
