@@ -6,7 +6,8 @@ Two systems. The ``compressor`` preset (563 rotor DOFs: 24 + 30 blades, speed-ta
 cross-coupled bearings, so that every speed takes the hubs' Schur complement, HubHill) over
 ``--compressor-speeds`` speeds from 1,000 to 15,000 rev/min at nodes 5 and 9; and the test rig without
 its blades and casing (the rotating frame's static solve at every speed: isotropic bearings) over
-``--rig-speeds`` speeds from 300 to 12,000 rev/min at nodes 4 and 9. For each: the CPU seconds of
+``--rig-speeds`` speeds from 300 to 12,000 rev/min at nodes 4 and 9, and the test rig itself (its four
+blades: the rotating frame too) over the same speeds. For each: the CPU seconds of
 ``unbalance_response`` (every speed of the curve, the peak searches and half-power points, the model
 built once), how many speeds it solved, and, measured in the same run on ``--dense-speeds`` of its
 speeds, the seconds of one speed by the fast path beside the dense Hill solve of the same truncation
@@ -91,8 +92,10 @@ def main() -> None:
     runs = [measure("compressor", load_system("compressor"), np.linspace(1000.0, 15000.0, args.compressor_speeds),
                     (5, 9), args.dense_speeds),
             measure("bladeless rig", bladeless_rig(), np.linspace(300.0, 12000.0, args.rig_speeds), (4, 9),
-                    args.dense_speeds)]
-    for r, n in zip(runs, (args.compressor_speeds, args.rig_speeds)):
+                    args.dense_speeds),
+            measure("test rig (4 blades)", load_system("test-rig"), np.linspace(300.0, 12000.0, args.rig_speeds),
+                    (4, 9), args.dense_speeds)]
+    for r, n in zip(runs, (args.compressor_speeds, args.rig_speeds, args.rig_speeds)):
         print(f"{r['name']}: unbalance_response over {n} speeds x 2 nodes: {r['study_cpu_s']:.2f} s CPU, "
               f"{r['criticals']} criticals ({r['method']})")
         print(f"  one speed: {r['fast_per_speed_s'] * 1e3:.2f} ms against the dense Hill solve's "

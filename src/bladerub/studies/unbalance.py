@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import scipy.sparse
 import scipy.sparse.linalg
 import xarray as xr
 from scipy.optimize import brentq, minimize_scalar
@@ -43,6 +44,9 @@ from .mode_content import lateral_pairs
 
 DIRECTIONS = ("X", "Y")
 HALF_POWER = 1.0 / np.sqrt(2.0)
+# the angles the turned force is checked at, and the harmonic basis there
+FORCE_ANGLES = 2 * np.pi * np.arange(8) / 8
+FORCE_BASIS = np.array([harmonic_basis(a) for a in FORCE_ANGLES])
 
 
 class LinearUnbalanceResponse:
@@ -63,6 +67,11 @@ class LinearUnbalanceResponse:
         self.solver = HubHill(rows, cols, model.n_dof, disks[disks >= 0])
         self.pairs = lateral_pairs(model)
         self.turned = TurnedPattern(rows, cols, model.n_dof, self.pairs)
+        # the turned matrices' CSC layout, the same at every speed
+        layout = scipy.sparse.csc_matrix((np.arange(1.0, self.turned.rows.size + 1), (self.turned.rows, self.turned.cols)),
+                                         shape=(model.n_dof, model.n_dof))
+        layout.sort_indices()
+        self.turned_layout = (layout.data.astype(np.int64) - 1, layout.indices, layout.indptr)
         self.variation = PatternVariation(rows, cols, model.n_dof, self.pairs)
         self.outputs = np.array([position[node_dofs(n)][[X, Y]] for n in self.nodes])   # -1: not a free DOF
         self.methods: dict[float, str] = {}
@@ -88,14 +97,15 @@ class LinearUnbalanceResponse:
             return None
         # Rᵀ(θ) f(θ) at 8 angles: constant exactly where it is, a trigonometric polynomial of degree 3
         x, y = self.pairs[:, 0], self.pairs[:, 1]
-        angles = 2 * np.pi * np.arange(8) / 8
-        turned = np.array([harmonic_basis(a) @ force for a in angles])
-        c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+        turned = FORCE_BASIS @ force
+        c, s = np.cos(FORCE_ANGLES)[:, None], np.sin(FORCE_ANGLES)[:, None]
         turned[:, x], turned[:, y] = c * turned[:, x] + s * turned[:, y], -s * turned[:, x] + c * turned[:, y]
         if np.abs(turned - turned[0]).max() > ROTATING_FRAME_TOLERANCE * max(np.abs(turned).max(), 1e-300):
             return None
-        stiffness_turned = self.turned.csr(self.turned.matrices(mass, damping, stiffness, speed)[2])
-        p = scipy.sparse.linalg.spsolve(stiffness_turned.tocsc(), turned[0])
+        order, indices, indptr = self.turned_layout
+        stiffness_turned = scipy.sparse.csc_matrix((self.turned.matrices(mass, damping, stiffness, speed)[2][order],
+                                                    indices, indptr), shape=(n, n))
+        p = scipy.sparse.linalg.spsolve(stiffness_turned, turned[0])
         q = np.zeros(n, dtype=complex)                # q(θ) = R(θ) p: the pairs at 1×, the rest constant
         q[x], q[y] = (p[x] + 1j * p[y]) / 2, (p[y] - 1j * p[x]) / 2
         return q

@@ -131,7 +131,8 @@ class PatternVariation:
     def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int, pairs: np.ndarray):
         sign = np.zeros(n, dtype=int)
         sign[pairs[:, 0]], sign[pairs[:, 1]] = 1, -1   # x's place holds z, y's place z̄
-        place, self.real_part, self.imaginary_part = _in_pair_coordinates(n, rows, cols, pairs)
+        place, real_part, imaginary_part = _in_pair_coordinates(n, rows, cols, pairs)
+        self.to_pairs = (real_part + 1j * imaginary_part).tocsr()
         self.varying = sign[place // n] - sign[place % n] != np.array([0, 1, -1, 2, -2])[:, None]  # (exponent, place)
 
     def __call__(self, values, limit: float = np.inf) -> float:
@@ -140,8 +141,7 @@ class PatternVariation:
         worst = 0.0
         # one speed's matrix at a time: small arrays, each against its own largest coefficient
         for block in values:
-            flat = np.ascontiguousarray(block.T)
-            c = (self.real_part @ flat + 1j * (self.imaginary_part @ flat)).T
+            c = (self.to_pairs @ np.ascontiguousarray(block.T)).T
             size = np.abs(np.stack([c[0], 0.5 * (c[1] - 1j * c[2]), 0.5 * (c[1] + 1j * c[2]),
                                     0.5 * (c[3] - 1j * c[4]), 0.5 * (c[3] + 1j * c[4])]))
             scale = float(size.max(initial=0.0))
