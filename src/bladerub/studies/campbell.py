@@ -251,8 +251,8 @@ def track_branches(shapes: list[np.ndarray], mass: np.ndarray, forced: bool = Fa
 
 
 def one_branch_per_repeated_frequency(branch_of: list[np.ndarray], groups: list[np.ndarray]) -> list[np.ndarray]:
-    """The branches renumbered so that those of one repeated frequency are one line (its first branch); a mode
-    whose branch was merged into another's gets -1.
+    """The branches renumbered so that those of one repeated frequency are one line, which keeps one mode at each
+    speed (the first of its modes there); the line's other modes get -1.
 
     A branch joins a line where it shares a group with one of the line's branches at some speed, and shares
     the group of each of them at every speed where both exist: a pair that speed splits stays two, and a
@@ -274,8 +274,13 @@ def one_branch_per_repeated_frequency(branch_of: list[np.ndarray], groups: list[
         else:
             line_of[b] = len(lines)
             lines.append([b])
-    first = np.array([members[0] for members in lines])
-    return [np.where(first[line_of[b]] == b, line_of[b], -1) for b in branch_of]
+    out = []
+    for branches in branch_of:   # at each speed, a line keeps its first mode there (whichever branch it came by)
+        lines_here = line_of[branches]
+        first_here = np.zeros(len(branches), dtype=bool)
+        first_here[np.unique(lines_here, return_index=True)[1]] = True
+        out.append(np.where(first_here, lines_here, -1))
+    return out
 
 
 def _apart(a: np.ndarray, b: np.ndarray) -> bool:

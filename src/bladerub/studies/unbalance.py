@@ -40,7 +40,7 @@ from ..model.system import System, load_system
 from ..solvers.modal.rotating_frame import ROTATING_FRAME_TOLERANCE, PatternVariation, TurnedPattern
 from ..solvers.periodic.forced_response import HubHill
 from ..units import RPM
-from .mode_content import lateral_pairs
+from .modes.solve import lateral_pairs
 
 DIRECTIONS = ("X", "Y")
 HALF_POWER = 1.0 / np.sqrt(2.0)

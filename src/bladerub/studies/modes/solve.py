@@ -51,10 +51,11 @@ def model_at_speed(system_or_model: System | RotorModel | str | Path, speed_rpm:
     """The rotor's model with the bearing coefficients at this speed (a preset name or path is loaded)."""
     if isinstance(system_or_model, (str, Path)):
         system_or_model = load_system(system_or_model)
-    model = system_or_model if isinstance(system_or_model, RotorModel) else build_model(system_or_model, speed_rpm)
-    if model.system.speed_dependent_bearings and model.bearing_speed_rpm != speed_rpm:
-        model = build_model(model.system, speed_rpm)
-    return model
+    if not isinstance(system_or_model, RotorModel):
+        return build_model(system_or_model, speed_rpm)
+    if system_or_model.bearing_speed_rpm == speed_rpm:
+        return system_or_model
+    return system_or_model.with_bearings_at(speed_rpm)   # only the bearings' blocks and the Rayleigh coefficients
 
 
 def lateral_pairs(model: RotorModel) -> np.ndarray:
