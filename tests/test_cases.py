@@ -121,6 +121,17 @@ def test_case5_all_blades_rub_at_80um_and_blade3_least_at_50um():
     assert {4, 8, 12, 16} <= set(peak_orders(f50, "casing_x_acc"))
 
 
+def test_the_five_cases_settle_period_one_after_their_default_transients():
+    """Each case's transient is sized from its slowest decaying mode (the rig's torsional mode, 156.5 Hz,
+    σ = 20.8 1/s: 0.44 s), and each record has settled to a period-1 orbit by the samples' settle test."""
+    for name in BUILTIN_CASES:
+        ds, f = run(name)
+        assert f["response"]["kind"] == "period-1" and f["response"]["settled"], (name, f["response"])
+        assert "156.5 Hz torsional" in f["transient"], name
+        f_r = BUILTIN_CASES[name].speed_rpm / 60
+        assert float(ds.time[0]) * f_r == pytest.approx(np.ceil(np.log(1e4) / 20.8 * f_r) + 1 / 256, abs=1e-6), name
+
+
 def test_case4_converged_in_dt():
     """Halving dt changes the peak normal force and the 1× and BPF amplitudes by less than 1 %."""
     _, coarse = run("case4")

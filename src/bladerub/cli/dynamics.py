@@ -39,13 +39,21 @@ def cmd_bifurcation(args) -> int:
     elapsed = time.perf_counter() - start
     plot_bifurcation(ds, signal=args.signal).savefig(out / "bifurcation.png", dpi=110)
     unit = {"speed_rpm": "rev/min", "delta0_um": "µm", "mu": ""}[parameter]
+    after = ("a transient sized from each point's slowest mode" if args.transient_revolutions is None
+             else f"{args.transient_revolutions}")
     print(f"{base.name}: {len(values)} values of {parameter}, {args.revolutions} revolutions each after "
-          f"{args.transient_revolutions}, {ds.attrs['continuation']}; {elapsed:.1f} s")
+          f"{after}, {ds.attrs['continuation']}; {elapsed:.1f} s")
     for branch in ds.branch.values:
         print(f"  {branch}:")
         for low, high, kind in class_ranges(ds, str(branch)):
             span = f"{low:g}" if low == high else f"{low:g} – {high:g}"
             line = f"    {span} {unit}: {kind}"
+            if kind == "not settled":
+                sel = ds.sel(branch=branch).where((ds[parameter] >= low) & (ds[parameter] <= high), drop=True)
+                more = sel.revolutions_needed.values[np.isfinite(sel.revolutions_needed.values)]
+                if more.size:
+                    line += (f" (still converging: up to {more.max():.0f} more revolutions needed; "
+                             "raise --transient-revolutions or --max-transient)")
             if kind == "quasi-periodic":
                 sel = ds.sel(branch=branch).where((ds[parameter] >= low) & (ds[parameter] <= high), drop=True)
                 line += " (asynchronous line at " + ", ".join(

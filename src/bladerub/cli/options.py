@@ -105,7 +105,8 @@ def _seconds_option(name: str, value, allow_zero: bool = False):
 
 
 def _with_cli_run_options(case, args):
-    """The case with --duration, --transient, --dt (and where given --gamma, --beta, ...) applied and checked."""
+    """The case with --duration, --transient, --max-transient, --dt (and where given --gamma, --beta, ...) applied
+    and checked."""
     from ..model.case import with_run_options
 
     every = getattr(args, "checkpoint_every", None)
@@ -116,6 +117,7 @@ def _with_cli_run_options(case, args):
         raise ConfigError("--samples-per-rev", per_rev, "at least 8 samples per revolution")
     case = with_run_options(case, duration=_seconds_option("--duration", args.duration),
                             transient=_seconds_option("--transient", args.transient, allow_zero=True),
+                            max_transient=_seconds_option("--max-transient", getattr(args, "max_transient", None)),
                             dt=_seconds_option("--dt", args.dt), gamma=getattr(args, "gamma", None),
                             beta=getattr(args, "beta", None), integrator=getattr(args, "integrator", None),
                             checkpoint_every=every, samples_per_revolution=per_rev)
@@ -159,7 +161,9 @@ def _run_size(case, args) -> int:
     run = case.run
     f_r = case.speed_rpm / 60.0
     revolutions = max(1.0, round(run.duration * f_r))
-    steps = (run.transient + revolutions / f_r) / run.dt
+    # a default transient is sized by the run from the modes: at most max_transient
+    transient = run.max_transient if run.transient is None else run.transient
+    steps = (transient + revolutions / f_r) / run.dt
     rows = revolutions / f_r / run.dt / run.output_every
 
     def given(*names):       # the option the user gave that makes the run what it is, else the case's speed
@@ -168,7 +172,7 @@ def _run_size(case, args) -> int:
                 return f"--{name}", getattr(args, name)
         return "speed_rpm", case.speed_rpm
 
-    long_part = "transient" if run.transient > revolutions / f_r else "duration"
+    long_part = "transient" if transient > revolutions / f_r else "duration"
     field, value = given(long_part, "dt")
     if not steps <= MAX_STEPS:
         raise ConfigError(field, value, f"a run of at most {MAX_STEPS:.0e} steps (this one: {steps:.3g}: "

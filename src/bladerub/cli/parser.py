@@ -98,7 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("case", help="case1 … case5 (Table 6 on the test rig) or a case TOML file")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--duration", type=float, default=None, help="recorded time (s), whole revolutions")
-    r.add_argument("--transient", type=float, default=None, help="time integrated and discarded first (s)")
+    r.add_argument("--transient", type=float, default=None,
+                   help="time integrated and discarded first (s); default: until the slowest decaying mode at "
+                        "the speed has fallen to 1e-4, at most --max-transient")
+    r.add_argument("--max-transient", type=float, default=None, help="the longest default transient (s, default 5)")
     r.add_argument("--dt", type=float, default=None, help="time step (s)")
     r.add_argument("--gamma", type=float, default=None, help="Newmark γ (default 1/2)")
     r.add_argument("--beta", type=float, default=None, help="Newmark β (default 1/4)")
@@ -133,7 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: run here, no Dask)")
     sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
     sw.add_argument("--duration", type=float, default=None, help="recorded time per point (s)")
-    sw.add_argument("--transient", type=float, default=None, help="time discarded first per point (s)")
+    sw.add_argument("--transient", type=float, default=None,
+                    help="time discarded first per point (s); default: sized from each point's slowest decaying mode")
+    sw.add_argument("--max-transient", type=float, default=None, help="the longest default transient (s, default 5)")
     sw.add_argument("--dt", type=float, default=None, help="largest time step (s)")
     _add_recording_options(sw)
     sw.add_argument("--signal", default="rotor_x", help="the signal of the waterfalls (default rotor_x)")
@@ -150,8 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("--delta0-um", default=None, help="initial penetrations in µm")
     bf.add_argument("--mu", default=None, help="friction coefficients")
     bf.add_argument("--revolutions", type=int, default=100, help="revolutions recorded per point (default 100)")
-    bf.add_argument("--transient-revolutions", type=int, default=50,
-                    help="revolutions integrated and discarded first (default 50)")
+    bf.add_argument("--transient-revolutions", type=int, default=None,
+                    help="revolutions integrated and discarded first (default: until each point's slowest decaying "
+                         "mode has fallen to 1e-4, at most --max-transient seconds)")
+    bf.add_argument("--max-transient", type=float, default=None, help="the longest default transient (s, default 5)")
     bf.add_argument("--continuation", choices=("none", "up", "down", "up-down"), default="none",
                     help="start each point from the previous one's state, in sequence (default: from rest, in parallel)")
     bf.add_argument("--tolerance", type=float, default=1e-3,

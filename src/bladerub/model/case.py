@@ -21,7 +21,10 @@ from .validate import field_name, finite_number, parse_toml, positive_number
 @dataclass(frozen=True)
 class RunOptions:
     duration: float = 1.0     # recorded time (s), rounded to whole revolutions
-    transient: float = 0.4    # integrated and discarded first (s)
+    # integrated and discarded first (s); None: until the slowest decaying mode at the running speed has
+    # fallen to 1e-4 of its start (studies/settling.py), at most max_transient
+    transient: float | None = None
+    max_transient: float = 5.0
     dt: float = 4.0e-5        # the largest time step; see samples_per_revolution
     # A constant-speed run records this many samples per revolution, the time step shortened
     # (to dt at most) so that a revolution is a whole number of steps and the transient whole
@@ -183,18 +186,32 @@ def _is_whole_number_from_1(value) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 10**6
 
 
-def recording_steps(run: RunOptions, speed_rpm: float) -> tuple[float, int, int]:
-    """(time step, steps between samples, transient steps) of a constant-speed run.
+def recording_interval(run: RunOptions, speed_rpm: float) -> tuple[float, int]:
+    """(time step, steps between samples) of a constant-speed run.
 
     With ``samples_per_revolution``, the step is the largest at most ``dt`` that makes a
-    revolution a whole number of recording intervals of whole steps, and the transient is
-    rounded up to whole revolutions, so that the record starts at θ = 0.
+    revolution a whole number of recording intervals of whole steps.
     """
     if not run.samples_per_revolution:
-        return run.dt, run.output_every, int(round(run.transient / run.dt))
+        return run.dt, run.output_every
     period = 60.0 / speed_rpm
     every = max(1, int(np.ceil(period / (run.samples_per_revolution * run.dt) - 1e-9)))
-    dt = period / (run.samples_per_revolution * every)
+    return period / (run.samples_per_revolution * every), every
+
+
+def recording_steps(run: RunOptions, speed_rpm: float) -> tuple[float, int, int]:
+    """(time step, steps between samples, transient steps) of a constant-speed run whose transient is known
+    (``studies.settling.resolved_run`` sizes a default one).
+
+    With ``samples_per_revolution`` the transient is rounded up to whole revolutions, so that the
+    record starts at θ = 0.
+    """
+    if run.transient is None:
+        raise ValueError("the run's transient is not sized yet (studies.settling.resolved_run sizes it)")
+    dt, every = recording_interval(run, speed_rpm)
+    if not run.samples_per_revolution:
+        return dt, every, int(round(run.transient / dt))
+    period = 60.0 / speed_rpm
     steps_per_revolution = run.samples_per_revolution * every
     return dt, every, int(np.ceil(run.transient / period - 1e-9)) * steps_per_revolution
 

@@ -5,9 +5,20 @@ A response driven at the shaft speed is sampled once per revolution (a Poincaré
 the motion is regular, with a spectral line that is no harmonic of the running speed (its
 frequency is reported), and *chaotic* when the samples are irregular by the 0-1 test for chaos
 of Gottwald & Melbourne (Proc. R. Soc. A 460, 603, 2004; the correlation method of SIAM J. Appl.
-Dyn. Syst. 8, 129, 2009): K near 0 for regular, near 1 for chaotic motion. A response whose
-samples neither repeat nor look chaotic, with only synchronous lines, is *not settled*: its
-transient has not died out (a longer transient, or a looser tolerance, tells).
+Dyn. Syst. 8, 129, 2009): K near 0 for regular, near 1 for chaotic motion.
+
+Before a class is given, the samples are tested for having settled. A transient that still dies
+out in the record, e^{-σt} in every sample, makes the differences d_k = s_{k+n} - s_k between
+samples n revolutions apart decay as e^{-σt} too, whatever the orbit is and whatever frequency the
+transient has (a period-n orbit cancels in d exactly; a mode near a multiple of f_r/n shows as a
+small d, but decaying at the same rate). The envelope of d over the record's last half is fitted
+by an exponential; where it falls as one (CONVERGING_FALL, CONVERGING_R2), the samples are still
+converging, towards a period-n orbit, and the most they can still move is the sum of the
+remaining differences, d_end / (1 - e^{-σ n T}) (T a revolution). A response is *period-n* when
+its last half repeats every n revolutions to the tolerance and no more than the tolerance is left
+to move; it is *not settled* when it is still converging, with the decay rate, the natural mode
+nearest to it and the revolutions it needs to come within the tolerance. A response whose samples
+neither repeat, converge nor look chaotic, with only synchronous lines, is not settled too.
 """
 
 from __future__ import annotations
@@ -25,6 +36,13 @@ CHAOS_K = 0.5
 MIN_SAMPLES_FOR_CHAOS = 50
 # a spectral line counts when it reaches this share of the largest one
 LINE_FLOOR = 1e-2
+# the settle test: the envelope of the repeat differences over the record's last half, in this many
+# windows, converges when it falls at least CONVERGING_FALL times as an exponential fitted to it with
+# R² >= CONVERGING_R2; below NOISE_FLOOR of the signal's range it is round-off
+SETTLE_WINDOWS = 8
+CONVERGING_FALL = 2.0
+CONVERGING_R2 = 0.8
+NOISE_FLOOR = 1e-9
 
 
 def full_spectrum(x: np.ndarray, y: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -131,16 +149,63 @@ def zero_one_test(phi: np.ndarray, n_c: int = 100, seed: int = 0) -> float:
     return float(np.median(k))
 
 
+def repeat_differences(samples: np.ndarray, n: int) -> np.ndarray:
+    """|s_{k+n} - s_k| over the signals (Euclidean), for each revolution k of the (revolutions × signals) samples."""
+    samples = np.asarray(samples, float).reshape(len(samples), -1)
+    return np.linalg.norm(samples[n:] - samples[:-n], axis=1)
+
+
 def repeat_period(samples: np.ndarray, scale: float, tolerance: float = REPEAT_TOLERANCE,
                   max_period: int = MAX_PERIOD) -> int:
-    """The least n ≤ max_period such that samples (revolutions × signals) repeat every n to tolerance × scale; 0 if none."""
+    """The least n ≤ max_period such that the last half of the samples (revolutions × signals) repeats every n
+    to tolerance × scale; 0 if none."""
     samples = np.asarray(samples, float).reshape(len(samples), -1)
     for n in range(1, max_period + 1):
         if len(samples) < 3 * n:
             break
-        if np.max(np.abs(samples[n:] - samples[:-n])) <= tolerance * scale:
+        d = repeat_differences(samples, n)
+        if np.max(d[len(d) // 2:]) <= tolerance * scale:
             return n
     return 0
+
+
+def envelope_decay(d: np.ndarray, scale: float) -> dict | None:
+    """The exponential fitted to the envelope (window maxima) of ``d`` over its last half, where it converges.
+
+    Returns {"rate": decay per revolution, "end": the fitted envelope at the last revolution, "fall": the
+    fitted fall over the half, "r2": the fit's R²} when the envelope falls at least CONVERGING_FALL times
+    with R² >= CONVERGING_R2 and is above round-off at the end; else None.
+    """
+    half = np.asarray(d, float)[len(d) // 2:]
+    width = len(half) // SETTLE_WINDOWS
+    if width < 1:
+        return None
+    n_windows = len(half) // width
+    windows = half[len(half) - n_windows * width:].reshape(n_windows, width)
+    envelope = windows.max(axis=1)
+    if envelope[-1] <= NOISE_FLOOR * scale:
+        return None
+    # each window's maximum where it lies: a decaying envelope's maximum is at its window's start
+    centre = len(d) - n_windows * width + width * np.arange(n_windows) + windows.argmax(axis=1)
+    log_envelope = np.log(np.maximum(envelope, NOISE_FLOOR * scale))
+    slope, intercept = np.polyfit(centre, log_envelope, 1)
+    residual = log_envelope - (slope * centre + intercept)
+    spread = np.sum((log_envelope - log_envelope.mean()) ** 2)
+    r2 = 1.0 - np.sum(residual ** 2) / spread if spread > 0 else 0.0
+    fall = float(np.exp(-slope * (centre[-1] - centre[0])))
+    if slope >= 0 or fall < CONVERGING_FALL or r2 < CONVERGING_R2:
+        return None
+    return {"rate": float(-slope), "end": float(np.exp(slope * (len(d) - 1) + intercept)), "fall": fall,
+            "r2": float(r2)}
+
+
+def nearest_mode(decay_rate_per_s: float, modes) -> str | None:
+    """The label of the mode whose decay rate is nearest (in ratio) to the given one; ``modes``: (label, σ) pairs."""
+    candidates = [(label, sigma) for label, sigma in modes if sigma > 0]
+    if not candidates or not decay_rate_per_s > 0:
+        return None
+    label, sigma = min(candidates, key=lambda m: abs(np.log(m[1] / decay_rate_per_s)))
+    return f"{label} (its σ = {sigma:.3g} 1/s against the samples' {decay_rate_per_s:.3g} 1/s)"
 
 
 def strongest_asynchronous_line(x: np.ndarray, dt: float, f_r: float) -> float:
@@ -170,35 +235,71 @@ def strongest_asynchronous_line(x: np.ndarray, dt: float, f_r: float) -> float:
 
 
 def classify_response(samples: np.ndarray, x: np.ndarray, dt: float, f_r: float,
-                      tolerance: float = REPEAT_TOLERANCE, max_period: int = MAX_PERIOD) -> dict:
+                      tolerance: float = REPEAT_TOLERANCE, max_period: int = MAX_PERIOD, modes=()) -> dict:
     """The class of a steady response from its once-per-revolution samples and a continuous signal.
 
     ``samples``: (revolutions, signals) Poincaré samples; ``x``: one signal, sampled every ``dt``
-    over the same revolutions, for the spectrum; ``f_r``: the driving (shaft) frequency.
+    over the same revolutions, for the spectrum; ``f_r``: the driving (shaft) frequency; ``modes``:
+    (label, decay rate σ in 1/s) of the system's modes, to name the one a transient decays like.
     Returns {"kind": "period-n" | "quasi-periodic" | "chaotic" | "not settled", "period": n (0
     unless periodic), "frequency_hz": the asynchronous line (nan unless quasi-periodic),
-    "zero_one_k": K of the 0-1 test (nan when periodic or with too few samples)}.
+    "zero_one_k": K of the 0-1 test (nan when periodic or with too few samples), "settled": whether the
+    samples have settled (see the module doc), and for a response still converging "converging_to": the
+    period n it converges to (else 0), "decay_rate_per_s": the samples' fitted decay σ,
+    "revolutions_needed": the further revolutions until it is within the tolerance, "mode": the nearest mode}.
     """
     samples = np.asarray(samples, float).reshape(len(samples), -1)
     x = np.asarray(x, float)
     scale = float(np.ptp(x)) or 1.0
-    n = repeat_period(samples, scale, tolerance, max_period)
-    if n:
-        return {"kind": f"period-{n}", "period": n, "frequency_hz": float("nan"), "zero_one_k": float("nan")}
-    k = float("nan")
+    out = {"kind": "not settled", "period": 0, "frequency_hz": float("nan"), "zero_one_k": float("nan"),
+           "settled": False, "converging_to": 0, "decay_rate_per_s": float("nan"),
+           "revolutions_needed": float("nan"), "mode": None}
+    for n in range(1, max_period + 1):
+        if len(samples) < 3 * n:
+            break
+        d = repeat_differences(samples, n)
+        decay = envelope_decay(d, scale)
+        # still converging: the most the samples can still move is the remaining differences, summed
+        remaining = 0.0 if decay is None else decay["end"] / -np.expm1(-decay["rate"] * n)
+        if remaining > tolerance * scale:
+            sigma = decay["rate"] * f_r
+            out.update(converging_to=n, decay_rate_per_s=sigma, mode=nearest_mode(sigma, modes),
+                       revolutions_needed=float(np.ceil(np.log(remaining / (tolerance * scale)) / decay["rate"])))
+            return out
+        if decay is not None or np.max(d[len(d) // 2:]) <= tolerance * scale:
+            out.update(kind=f"period-{n}", period=n, settled=True)
+            return out
     if len(samples) >= MIN_SAMPLES_FOR_CHAOS:
         k = float(np.mean([zero_one_test(samples[:, s]) for s in range(samples.shape[1]) if np.ptp(samples[:, s]) > 0]))
+        out["zero_one_k"] = k
         if k > CHAOS_K:
-            return {"kind": "chaotic", "period": 0, "frequency_hz": float("nan"), "zero_one_k": k}
+            out.update(kind="chaotic", settled=True)
+            return out
     line = strongest_asynchronous_line(x, dt, f_r)
-    kind = "quasi-periodic" if np.isfinite(line) else "not settled"
-    return {"kind": kind, "period": 0, "frequency_hz": line, "zero_one_k": k}
+    if np.isfinite(line):
+        out.update(kind="quasi-periodic", frequency_hz=line, settled=True)
+    return out
+
+
+def dataset_modes(ds: xr.Dataset) -> list[tuple[str, float]]:
+    """(label, decay rate σ in 1/s) of a result's stable natural modes, where it holds their damping."""
+    if "natural_damping_ratio" not in ds:
+        return []
+    stable = ds.natural_stable.values.astype(bool) if "natural_stable" in ds else np.ones(ds.sizes["mode"], bool)
+    out = []
+    for f, zeta, family, keep in zip(ds.natural_frequency_hz.values, ds.natural_damping_ratio.values,
+                                     ds.natural_family.values, stable):
+        if keep:
+            out.append((f"the {f:.4g} Hz {family} mode (ζ = {zeta:.3g})", float(zeta * 2 * np.pi * f)))
+    return out
 
 
 def classify_result(ds: xr.Dataset, signals=("rotor_x", "rotor_y"), tolerance: float = REPEAT_TOLERANCE,
                     max_period: int = MAX_PERIOD) -> dict:
-    """:func:`classify_response` of a constant-speed result, from the Poincaré samples of ``signals``."""
+    """:func:`classify_response` of a constant-speed result, from the Poincaré samples of ``signals``, naming the
+    result's natural mode nearest to the decay of a response that has not settled."""
     t = ds.time.values
     f_r = float(ds.attrs["f_r_hz"])
     samples = np.column_stack([poincare_samples(t, named_signal(ds, s), f_r)[1] for s in signals])
-    return classify_response(samples, named_signal(ds, signals[0]), float(t[1] - t[0]), f_r, tolerance, max_period)
+    return classify_response(samples, named_signal(ds, signals[0]), float(t[1] - t[0]), f_r, tolerance, max_period,
+                             dataset_modes(ds))

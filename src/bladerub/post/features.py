@@ -71,6 +71,7 @@ def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
             "natural_frequencies_hz": [float(f) for f in natural],
             "stationary_frequencies_hz": [float(f) for f in fixed], "rotating_frequencies_hz": [float(f) for f in rotating],
             "response": {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in response.items()},
+            "transient": ds.attrs.get("transient_sizing_text"),
             "rotor_orbit": {"units": ds.rotor_x.attrs.get("units", ""), "forward_harmonics": [float(a) for a in forward],
                             "backward_harmonics": [float(a) for a in backward]},
             "node_orbits": node_orbits, "signals": signals, "blades": blades}
@@ -113,6 +114,12 @@ def format_features(features: dict, max_peaks: int = 12) -> str:
     if r:
         extra = f" (asynchronous line at {r['frequency_hz']:.2f} Hz)" if r.get("frequency_hz") else ""
         lines.append(f"\nrotor X, Y once per revolution: {r['kind']}{extra}")
+        if r.get("converging_to"):
+            lines.append(f"  still converging to period-{r['converging_to']}, decaying at σ = "
+                         f"{r['decay_rate_per_s']:.3g} 1/s like {r['mode'] or 'no listed mode'}: it needs about "
+                         f"{r['revolutions_needed']:.0f} more revolutions (a longer --transient)")
+    if features.get("transient"):
+        lines.append(f"  {features['transient']}")
     lines.append("\nblades: peak and mean normal force, contact fraction of the record")
     for b in features["blades"]:
         lines.append(f"  blade {b['blade']}: peak {b['peak_normal_force_n']:8.2f} N, mean {b['mean_normal_force_n']:7.3f} N, "

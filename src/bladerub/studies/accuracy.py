@@ -28,7 +28,7 @@ import numpy as np
 
 from ..contact.law import NORMAL
 from ..contact.rubbing_rotor import RubbingRotor
-from ..model.case import Case, RunOptions, recording_steps
+from ..model.case import Case, RunOptions, recording_interval
 from ..model.system import load_system
 from ..solvers.timestep.newmark import IntegrationError, initial_state
 from .modes import natural_modes
@@ -91,7 +91,7 @@ def check_accuracy(case: Case, run: RunOptions | None = None, top_order: int = T
     """The verdict on ``run``'s step and recording interval for ``case`` (``contact_s``: "pilot" measures it)."""
     run = run or case.run
     asked = run.dt
-    dt, every, _ = recording_steps(run, case.speed_rpm)      # the step and interval the run will take
+    dt, every = recording_interval(run, case.speed_rpm)      # the step and interval the run will take
     run = replace(run, dt=dt, output_every=every)
     system = load_system(case.system)
     rotor = RubbingRotor(system, case)

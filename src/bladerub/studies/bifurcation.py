@@ -43,7 +43,8 @@ class BifurcationStudy:
     parameter: str
     values: tuple[float, ...]
     revolutions: int = 100             # recorded after the transient, one Poincaré sample each
-    transient_revolutions: int = 50    # integrated and discarded first
+    # integrated and discarded first; None: each point's run sizes it from its slowest decaying mode
+    transient_revolutions: int | None = None
     continuation: str | None = None
 
     def __post_init__(self):
@@ -60,7 +61,7 @@ class BifurcationStudy:
             raise ConfigError("mu", list(self.values), "friction coefficients between 0 and 2")
         if self.revolutions < 3 * 2:
             raise ConfigError("revolutions", self.revolutions, "at least 6 recorded revolutions")
-        if self.transient_revolutions < 0:
+        if self.transient_revolutions is not None and self.transient_revolutions < 0:
             raise ConfigError("transient_revolutions", self.transient_revolutions, "a number of revolutions >= 0")
         if self.continuation not in CONTINUATIONS:
             raise ConfigError("continuation", self.continuation, "none, up, down or up-down")
@@ -74,7 +75,8 @@ def study_cases(base: Case, study: BifurcationStudy, run: RunOptions) -> list[Ca
     for value in study.values:
         case = replace(base, **{field: float(value)})
         f_r = case.speed_rpm / 60.0
-        per_point = replace(run, duration=study.revolutions / f_r, transient=study.transient_revolutions / f_r,
+        transient = None if study.transient_revolutions is None else study.transient_revolutions / f_r
+        per_point = replace(run, duration=study.revolutions / f_r, transient=transient,
                             samples_per_revolution=run.samples_per_revolution or 256)
         prefix = "mu" if study.parameter == "mu" else ""
         cases.append(replace(case, run=per_point, name=f"{base.name}-{prefix}{value:g}{unit}"))
@@ -158,6 +160,8 @@ def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, r
     frequency = np.full((len(branches), n_par), np.nan)
     k_test = np.full((len(branches), n_par), np.nan)
     peak_force = np.full((len(branches), n_par), np.nan)
+    needed = np.full((len(branches), n_par), np.nan)
+    decay = np.full((len(branches), n_par), np.nan)
     for b, branch in enumerate(branches):
         for i, path in enumerate(files[branch]):
             ds = xr.load_dataset(path, engine="h5netcdf")
@@ -171,6 +175,7 @@ def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, r
             got = classify_result(ds, SECTION_SIGNALS, tolerance, max_period)
             kind[b, i], period[b, i] = got["kind"], got["period"]
             frequency[b, i], k_test[b, i] = got["frequency_hz"], got["zero_one_k"]
+            needed[b, i], decay[b, i] = got["revolutions_needed"], got["decay_rate_per_s"]
             peak_force[b, i] = float(ds.normal_force.values.max()) if ds.sizes["blade"] else 0.0
     dims = ("branch", study.parameter)
     first = xr.open_dataset(files[branches[0]][0], engine="h5netcdf")
@@ -188,6 +193,10 @@ def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, r
                                                                        "response"}),
             "zero_one_k": (dims, k_test, {"units": "1", "long_name": "0-1 test for chaos, K (near 1: chaotic)"}),
             "peak_normal_force": (dims, peak_force, {"units": "N", "long_name": "peak normal rub force, all blades"}),
+            "revolutions_needed": (dims, needed, {"long_name": "of a point not settled: the further revolutions its "
+                                                               "samples need to come within the tolerance"}),
+            "settle_decay_rate": (dims, decay, {"units": "1/s", "long_name": "of a point not settled: the decay "
+                                                                             "rate of its samples"}),
         },
         coords={"branch": branches, study.parameter: (study.parameter, np.asarray(study.values, float),
                                                       {"units": PARAMETERS[study.parameter]}),

@@ -24,6 +24,7 @@ NODE_SIGNALS = (("node_x", X, "m", "X"), ("node_y", Y, "m", "Y"), ("node_z", Z, 
                 ("node_theta_x", TX, "rad", "tilt θX"), ("node_theta_y", TY, "rad", "tilt θY"),
                 ("node_theta_z", TZ, "rad", "twist θZ"))
 BEARING_DIRECTIONS = (("x", X), ("y", Y), ("z", Z))
+MODE_COUNT = 24     # the natural modes a result holds
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,9 @@ def recorded_channels(rotor: RubbingRotor) -> Channels:
     return Channels(tuple(names), on_q, on_v, on_acc, len(rotor.blade_slices))
 
 
-def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Dataset:
+def result_dataset(case, run, system, rotor, names, rows, times, n_rev, modes: xr.Dataset | None = None) -> xr.Dataset:
+    """The labelled result of a run: its signals, rub diagnostics and the natural modes at its speed
+    (``modes``: natural_modes at this speed, where the caller has them already)."""
     n_b = len(rotor.blade_slices)
     n_lin = len(names)
     column = {}
@@ -110,7 +113,8 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         return signal[name] if name in signal else np.zeros((count, n_t))
 
     text = system_text(case.system)
-    modes = natural_modes(rotor.model, case.speed_rpm, count=24)
+    if modes is None:
+        modes = natural_modes(rotor.model, case.speed_rpm, count=MODE_COUNT)
     main = rotor.output_nodes.index(rotor.main_node)
     n_stages = len(rotor.stage_disk_nodes)
     n_bearings = len(system.bearings)
@@ -156,6 +160,10 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         "natural_frequency_hz": ("mode", modes.frequency_hz.values,
                                  {"units": "Hz", "long_name": "rotor-blade natural frequencies at this speed"}),
         "natural_family": ("mode", modes.family.values),
+        "natural_damping_ratio": ("mode", modes.damping_ratio.values,
+                                  {"units": "1", "long_name": "damping ratio -Re(λ)/|λ| of each natural mode"}),
+        "natural_stable": ("mode", modes.stable.values.astype(np.int8),
+                           {"long_name": "1: the mode does not grow, 0: it grows (an unstable mode)"}),
         "natural_rotating_hz": ("mode", modes.rotating_hz.values,
                                 {"units": "Hz", "long_name": "natural frequencies in the frame spinning with the disk"}),
         "natural_stationary_hz": (("mode", "stationary_component"), modes.stationary_hz.values,

@@ -32,7 +32,9 @@ from ..solvers.timestep.newmark import ContactIterationError, Diverged, Integrat
 from ..store.lock import folder_lock
 from ..store.runstore import RunStore, inputs_hash
 from .diagnosis import divergence_cause
-from .result import recorded_channels, result_dataset
+from .modes import natural_modes
+from .result import MODE_COUNT, recorded_channels, result_dataset
+from .settling import resolved_run
 
 
 INTEGRATORS = ("compiled", "reference")
@@ -137,6 +139,9 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
             raise ConfigError("initial", [np.shape(x) for x in initial], f"(q, v) of {rotor.n_dof} DOFs each")
         inputs["initial_state_sha256"] = inputs_hash({"q": list(map(float, initial[0])), "v": list(map(float, initial[1]))})
     digest = inputs_hash(inputs)
+    # the modes at this speed: the result's natural frequencies, and the default transient's length
+    modes = natural_modes(rotor.model, case.speed_rpm, count=MODE_COUNT)
+    run, settle = resolved_run(run, rotor.model, case.speed_rpm, rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # the steps taken, as the result records them
     n_out = int(round(n_rev / f_r / run.dt / run.output_every))
@@ -195,8 +200,10 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
 
     def dataset(n_rows: int, status: str) -> xr.Dataset:
         recorded = rows[:n_rows] if store is None else store.saved_rows(n_rows)
-        ds = result_dataset(case, run, system, rotor, channels.names, recorded, times[:n_rows], n_rev)
+        ds = result_dataset(case, run, system, rotor, channels.names, recorded, times[:n_rows], n_rev, modes)
         ds.attrs.update(status=status, inputs=json.dumps(inputs), inputs_sha256=digest)
+        if settle is not None:
+            ds.attrs.update(transient_sizing=settle.as_json(), transient_sizing_text=settle.message())
         return ds
 
     try:

@@ -26,7 +26,9 @@ from ..model.system import load_system
 from ..solvers.periodic.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
                                         harmonic_amplitudes, linear_operator, periodic_hub, top_energy_fraction)
 from ..units import RPM
-from .result import recorded_channels, result_dataset
+from .modes import natural_modes
+from .result import MODE_COUNT, recorded_channels, result_dataset
+from .settling import resolved_run
 
 DEFAULT_HARMONICS = 40
 # the share of a signal's oscillating energy in its top three harmonics above which H is called too small
@@ -222,6 +224,9 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     z, iterations, hb = problem.solve()
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
+    modes = natural_modes(problem.rotor.model, case.speed_rpm, count=MODE_COUNT)
+    # the record at the times simulate's would hold, after the transient simulate would take
+    run, _ = resolved_run(run, problem.rotor.model, case.speed_rpm, problem.rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # simulate's steps and samples, as its result records them
     n_out = int(round(n_rev / f_r / run.dt / run.output_every))
@@ -232,7 +237,7 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     reach, dof = largest_coordinate(q_coef, n_harmonics)
     if reach > run.divergence_limit:
         warnings.warn(beyond_model_message(reach, problem.rotor.dof_name(dof), run.divergence_limit), stacklevel=2)
-    ds = result_dataset(case, run, problem.system, problem.rotor, names, rows, times, n_rev)
+    ds = result_dataset(case, run, problem.system, problem.rotor, names, rows, times, n_rev, modes)
     ds.attrs.update(status="complete", method="harmonic balance", harmonics=n_harmonics,
                     time_samples=problem.n_samples, newton_iterations=iterations, top_energy_fraction=top,
                     largest_coordinate=reach)

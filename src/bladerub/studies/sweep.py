@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import ConfigError
-from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_steps
+from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_interval
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
 from ..store.runstore import inputs_hash, replace_atomically
@@ -272,7 +272,7 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
                                                 f"recompute them): {', '.join(bad[:5])}{' ...' if len(bad) > 5 else ''}")
     n_blades = int(first.attrs["n_blades"])
     signals = list(SWEEP_SIGNALS) + [f"blade{b}_bending" for b in range(1, n_blades + 1)]
-    nyquist = min(0.5 / (dt * every) for dt, every, _ in (recording_steps(run, s) for s in grid.speeds_rpm))
+    nyquist = min(0.5 / (dt * every) for dt, every in (recording_interval(run, s) for s in grid.speeds_rpm))
     max_hz = min(max_hz or 1.05 * n_orders * max(grid.speeds_rpm) / 60.0, nyquist)
     edges = np.arange(0.0, max_hz + bin_hz, bin_hz)
     shape = grid.shape
