@@ -12,7 +12,6 @@ References, none of them produced by the code under test:
   transient is that mode's ln(1e4)/σ.
 """
 
-
 import numpy as np
 import pytest
 
