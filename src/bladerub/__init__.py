@@ -26,7 +26,7 @@ _PUBLIC = {
     "BladerubError": "errors", "ConfigError": "errors",
     "System": "model.system", "load_system": "model.system",
     "save_system": "model.serialise", "with_changes": "model.serialise",
-    "Case": "model.case", "RunOptions": "model.case", "BUILTIN_CASES": "model.case", "load_case": "model.case",
+    "Case": "model.case", "RunOptions": "model.case", "ModelRange": "model.case", "BUILTIN_CASES": "model.case", "load_case": "model.case",
     "natural_modes": "studies.modes", "campbell": "studies.campbell", "engine_order_crossings": "studies.campbell",
     "simulate": "studies.simulate",
     "steady_state": "studies.steady", "continue_case": "studies.branch",

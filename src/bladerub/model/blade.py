@@ -87,6 +87,12 @@ class BladeModel:
         return m
 
 
+def euler_load(blade: Blade) -> float:
+    """The buckling load π²EI/(4L²) of the blade as a clamped-free column, I of its bending direction (N)."""
+    inertia = blade.width * blade.thickness**3 / 12.0
+    return float(np.pi**2 * blade.material.youngs_modulus * inertia / (4.0 * blade.length**2))
+
+
 def blade_model(blade: Blade, n_modes: int, root_radius: float, shear_coefficient: float | None = None) -> BladeModel:
     mat = blade.material
     rho, E, G = mat.density, mat.youngs_modulus, mat.shear_modulus

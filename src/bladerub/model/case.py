@@ -15,7 +15,34 @@ from ..errors import ConfigError
 from ..store.presets import names as preset_names
 from . import keys
 from .system import System, load_system
-from .validate import field_name, finite_number, parse_toml, positive_number
+from .validate import as_table, field_name, finite_number, no_unknown_keys, parse_toml, positive_number
+
+
+@dataclass(frozen=True)
+class ModelRange:
+    """Where the blade model is trusted; a run past any of these is warned about (output, features.json).
+
+    The blades are linear Timoshenko beams on assumed modes: small deflections and section rotations,
+    and an axial load well below buckling. The defaults: a tip deflection |v(L)| of 5 % of the blade
+    length, a section rotation |ψ(L)| of 0.1 rad, a compressive (normal) rub force of 25 % of the
+    clamped-free Euler load π²EI/(4L²). Case files set them in a ``[model_range]`` table.
+    """
+
+    tip_deflection_share: float = 0.05      # of the blade's length
+    section_rotation_rad: float = 0.1
+    euler_load_share: float = 0.25          # of π²EI/(4L²), E I of the bending direction
+    # The root bending stress against the material's yield_strength belongs here too, once materials
+    # carry that key (another issue adds it); studies.result and post.features leave it marked unchecked.
+
+    @classmethod
+    def from_dict(cls, path: str, d) -> "ModelRange":
+        d = as_table(path, d)
+        no_unknown_keys(path, d, set(keys.MODEL_RANGE))
+        default = cls()
+        return cls(**{name: positive_number(f"{path}.{name}", d.get(name, getattr(default, name)), unit)
+                      for name, unit in (("tip_deflection_share", "share of the blade length"),
+                                         ("section_rotation_rad", "rad"),
+                                         ("euler_load_share", "share of the Euler load"))})
 
 
 @dataclass(frozen=True)
@@ -37,6 +64,7 @@ class RunOptions:
     integrator: str = "compiled"  # or "reference": dense matrices and a dense solve every step
     checkpoint_every: int = 250_000  # steps between checkpoints of a run that has a folder
     divergence_limit: float = 1.0    # a run whose |q_i| exceeds this (m, rad) has diverged
+    model_range: ModelRange = field(default_factory=ModelRange)   # warned about past these, not stopped
 
 
 @dataclass(frozen=True)
@@ -153,9 +181,12 @@ def load_case(source: str) -> Case:
         mu = finite_number("friction_coefficient", mu)
         if not 0 <= mu <= 2:
             raise ConfigError("friction_coefficient", mu, "a friction coefficient between 0 and 2")
+    run = RunOptions()
+    if "model_range" in d:
+        run = RunOptions(model_range=ModelRange.from_dict("model_range", d["model_range"]))
     return Case(name=str(d.get("name", Path(source).stem)), system=system, speed_rpm=speed, delta0_um=delta,
                 rubbing_blades=tuple(blades), output_node=node, output_nodes=tuple(nodes),
-                friction_coefficient=mu)
+                friction_coefficient=mu, run=run)
 
 
 def _rubbing_blades(value, system: System) -> list[int]:

@@ -123,9 +123,19 @@ CASE = {
                                "(default: the system's output_node, else the bladed disk's node)"),
     "output_nodes": Key("nodes", "further shaft nodes whose six DOFs are recorded"),
     "friction_coefficient": Key("non_negative", "friction coefficient, instead of the casing's", 0.0, 2.0),
+    "model_range": Key("table:model_range", "where the blade model is trusted: a run past it is warned about"),
+}
+MODEL_RANGE = {
+    "tip_deflection_share": Key("positive", "largest blade-tip deflection |v(L)|, as a share of the blade length; "
+                                            "default 0.05"),
+    "section_rotation_rad": Key("positive", "largest blade section rotation |ψ(L)| (rad); default 0.1"),
+    "euler_load_share": Key("positive", "largest compressive rub force, as a share of the blade's clamped-free "
+                                        "Euler load π²EI/(4L²); default 0.25"),
 }
 
 # every table, by the name the nested keys refer to it with
 TABLES = {"system": SYSTEM, "material": MATERIAL, "shaft": SHAFT, "bearing": BEARING,
           "torsional_restraint": TORSIONAL_RESTRAINT, "disk": DISK, "blades": BLADES, "blade_override": BLADE_OVERRIDE,
-          "casing": CASING, "damping": DAMPING, "case": CASE}
+          "casing": CASING, "damping": DAMPING, "case": CASE, "model_range": MODEL_RANGE}
+# the tables of a case file (the others are a system file's)
+CASE_TABLES = ("case", "model_range")

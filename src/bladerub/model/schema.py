@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import ConfigError
-from .keys import TABLES, Key
+from .keys import CASE_TABLES, TABLES, Key
 
 _NUMBERS = {"type": "array", "items": {"type": "number"}}
 _MATERIAL_REF = {"anyOf": [{"type": "string"}, {"$ref": "#/$defs/material"}]}
@@ -61,7 +61,8 @@ def json_schema(which: str) -> dict[str, Any]:
     schema = {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": title, **_table(root)}
     if which == "system":
         schema["required"] = ["shaft", "bearings"]
-        schema["$defs"] = {name: _table(name) for name in TABLES if name not in ("system", "case")}
+        schema["$defs"] = {name: _table(name) for name in TABLES if name != "system" and name not in CASE_TABLES}
     else:
         schema["required"] = ["speed_rpm"]
+        schema["$defs"] = {name: _table(name) for name in CASE_TABLES if name != "case"}
     return schema

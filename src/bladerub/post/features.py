@@ -8,6 +8,8 @@ classification, full spectra), neither of which imports it.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import xarray as xr
 
@@ -74,7 +76,45 @@ def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
             "transient": ds.attrs.get("transient_sizing_text"),
             "rotor_orbit": {"units": ds.rotor_x.attrs.get("units", ""), "forward_harmonics": [float(a) for a in forward],
                             "backward_harmonics": [float(a) for a in backward]},
-            "node_orbits": node_orbits, "signals": signals, "blades": blades}
+            "node_orbits": node_orbits, "signals": signals, "blades": blades, "model_range": model_range_check(ds)}
+
+
+ROOT_STRESS_NOT_CHECKED = ("not checked: materials have no yield_strength yet, and the root stress is not "
+                           "computed (another issue adds both)")
+
+
+def model_range_check(ds: xr.Dataset) -> dict | None:
+    """Each blade's largest tip deflection (share of its length), section rotation and compressive rub force
+    (share of its Euler load) against the limits the run was given (``model_range``), and a warning for each
+    limit passed; None for a result that does not hold them (no blades, or written before they were recorded)."""
+    if "blade_length" not in ds or not ds.sizes.get("blade") or "model_range" not in ds.attrs:
+        return None
+    limits = json.loads(ds.attrs["model_range"])
+    length = ds.blade_length.values
+    deflection = np.abs(ds.blade_bending.values).max(axis=1)
+    rotation = np.abs(ds.blade_rotation.values).max(axis=1)
+    force = ds.normal_force.values.max(axis=1) if "normal_force" in ds else np.zeros(len(length))
+    euler = ds.blade_euler_load.values
+    blades, warnings = [], []
+    for b, name in enumerate(ds.blade.values):
+        entry = {"blade": int(name), "tip_deflection_m": float(deflection[b]),
+                 "tip_deflection_share": float(deflection[b] / length[b]),
+                 "section_rotation_rad": float(rotation[b]), "peak_normal_force_n": float(force[b]),
+                 "euler_load_n": float(euler[b]), "euler_load_share": float(force[b] / euler[b])}
+        blades.append(entry)
+        where = f"blade {int(name)}"
+        if entry["tip_deflection_share"] > limits["tip_deflection_share"]:
+            warnings.append(f"{where}: tip deflection {deflection[b] * 1e3:.3g} mm is {entry['tip_deflection_share']:.1%} "
+                            f"of its {length[b] * 1e3:.3g} mm length, past the blade model's range "
+                            f"({limits['tip_deflection_share']:.3g} of it): the beam is linear in its deflection")
+        if entry["section_rotation_rad"] > limits["section_rotation_rad"]:
+            warnings.append(f"{where}: section rotation {rotation[b]:.3g} rad, past the blade model's range "
+                            f"({limits['section_rotation_rad']:.3g} rad): the beam is linear in its rotation")
+        if entry["euler_load_share"] > limits["euler_load_share"]:
+            warnings.append(f"{where}: compressive rub force {force[b]:.4g} N is {entry['euler_load_share']:.0%} of its "
+                            f"Euler load π²EI/(4L²) = {euler[b]:.4g} N, past the blade model's range "
+                            f"({limits['euler_load_share']:.3g} of it): near buckling the linear beam no longer holds")
+    return {"limits": limits, "blades": blades, "root_stress": ROOT_STRESS_NOT_CHECKED, "warnings": warnings}
 
 
 def natural_frequencies_seen(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
@@ -120,6 +160,10 @@ def format_features(features: dict, max_peaks: int = 12) -> str:
                          f"{r['revolutions_needed']:.0f} more revolutions (a longer --transient)")
     if features.get("transient"):
         lines.append(f"  {features['transient']}")
+    limits = features.get("model_range")
+    if limits and limits["warnings"]:
+        lines.append("\nPAST THE BLADE MODEL'S RANGE (model_range):")
+        lines.extend(f"  {w}" for w in limits["warnings"])
     lines.append("\nblades: peak and mean normal force, contact fraction of the record")
     for b in features["blades"]:
         lines.append(f"  blade {b['blade']}: peak {b['peak_normal_force_n']:8.2f} N, mean {b['mean_normal_force_n']:7.3f} N, "

@@ -13,6 +13,7 @@ from ..contact.law import NORMAL, PENETRATION, TANGENTIAL
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.assembly import node_dofs
 from ..model.bearing import bearing_matrices
+from ..model.blade import euler_load
 from ..model.case import casing_stage
 from ..model.kinematics import TX, TY, TZ, X, Y, Z
 from ..model.system import system_text
@@ -50,7 +51,8 @@ class Channels:
 
 
 def recorded_channels(rotor: RubbingRotor) -> Channels:
-    """The channels of a run: the output nodes, each stage's disk and casing, the bearings, the blade tips."""
+    """The channels of a run: the output nodes, each stage's disk and casing, the bearings, the blade tips
+    (elongation u(L), bending v(L) and section rotation ψ(L))."""
     n = rotor.n_dof
     names, rows = [], []
 
@@ -87,7 +89,7 @@ def recorded_channels(rotor: RubbingRotor) -> Channels:
                     on_q[d] -= k[dof, j]
                     on_v[d] -= c[dof, j] + eta * k[dof, j]
             add(f"bearing_reaction_{direction}", on_q, on_v)
-    for kind, part in (("blade_elongation", 0), ("blade_bending", 1)):
+    for kind, part in (("blade_elongation", 0), ("blade_bending", 1), ("blade_rotation", 2)):
         for start, bm in rotor.blade_slices:
             row = np.zeros(n)
             first = start + part * bm.n_modes
@@ -113,6 +115,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev, modes: x
         return signal[name] if name in signal else np.zeros((count, n_t))
 
     text = system_text(case.system)
+    blades = [b for stage in system.stages for b in stage.blades.blades]
     if modes is None:
         modes = natural_modes(rotor.model, case.speed_rpm, count=MODE_COUNT)
     main = rotor.output_nodes.index(rotor.main_node)
@@ -151,6 +154,13 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev, modes: x
                           {"units": "m", "long_name": "blade tip bending v(L)"}),
         "blade_elongation": (("blade", "time"), channels("blade_elongation", n_b),
                              {"units": "m", "long_name": "blade tip longitudinal u(L)"}),
+        "blade_rotation": (("blade", "time"), channels("blade_rotation", n_b),
+                           {"units": "rad", "long_name": "blade tip section rotation ψ(L)"}),
+        "blade_length": ("blade", np.array([b.length for b in blades], dtype=float),
+                         {"units": "m", "long_name": "blade length, root to tip"}),
+        "blade_euler_load": ("blade", np.array([euler_load(b) for b in blades], dtype=float),
+                             {"units": "N", "long_name": "buckling load π²EI/(4L²) of the blade as a clamped-free "
+                                                         "column, the compression the rub force puts on it"}),
         "penetration": (("blade", "time"), diag[:, PENETRATION].T,
                         {"units": "m", "long_name": "blade tip penetration δ into the casing"}),
         "normal_force": (("blade", "time"), diag[:, NORMAL].T,
@@ -200,5 +210,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev, modes: x
         "friction_coefficient": mu[shown - 1] if mu else 0.0,
         "output_node": rotor.main_node, "casing_stage": shown, "n_blades": n_b, "revolutions": n_rev,
         "run_options": json.dumps(asdict(run)), "system_toml": text, "bladerub_version": __version__,
+        # the limits post.features.model_range_check holds the result to
+        "model_range": json.dumps(asdict(run.model_range)),
     })
     return ds

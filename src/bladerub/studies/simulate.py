@@ -27,6 +27,7 @@ from ..model.case import Case, RunOptions, recording_steps
 from ..model.system import system_text
 from ..model.system import System, load_system
 from ..post.dynamics import poincare_variables
+from ..post.features import model_range_check
 from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from ..store.lock import folder_lock
@@ -47,10 +48,15 @@ class ResumeWarning(UserWarning):
     """A resume that had to go back before the newest checkpoint (its files did not verify)."""
 
 
+class ModelRangeWarning(UserWarning):
+    """A run past the blade model's range (RunOptions.model_range): its numbers are the equations', not the blade's."""
+
+
 def run_inputs(case: Case, run: RunOptions) -> dict:
-    """Everything that determines a run's numbers (not how often it checkpoints)."""
+    """Everything that determines a run's numbers (not how often it checkpoints, nor its model-range limits)."""
     options = asdict(run)
     options.pop("checkpoint_every")
+    options.pop("model_range")        # what a run is warned about, not what it computes
     case_fields = {k: v for k, v in asdict(case).items() if k != "run"}
     case_fields["system"] = case.system.name if isinstance(case.system, System) else case.system
     return {"case": case_fields, "run": options, "system_toml": system_text(case.system),
@@ -224,6 +230,8 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
             bar.close()
     ds = dataset(n_out, "complete")
     ds = ds.assign(poincare_variables(ds))
+    for text in (model_range_check(ds) or {"warnings": ()})["warnings"]:
+        warnings.warn(text, ModelRangeWarning, stacklevel=2)
     ds["final_q"] = ("dof", final.q, {"long_name": "the state at the record's end: displacements (m, rad)"})
     ds["final_v"] = ("dof", final.v, {"long_name": "the state at the record's end: velocities (m/s, rad/s)"})
     if store is None:
