@@ -18,7 +18,7 @@ import pytest
 from bladerub.model.assembly import build_model, undamped_frequencies
 from bladerub.model.system import load_system
 from bladerub.post.dynamics import (REPEAT_TOLERANCE, classify_response, poincare_samples, repeat_differences,
-                                    repeat_period, strongest_asynchronous_line)
+                                    strongest_asynchronous_line)
 from bladerub.studies.settling import SETTLE_FACTOR, settling
 
 F_R, PER_REV = 200.0, 64              # 12,000 rev/min
@@ -38,10 +38,15 @@ def whirl(t0: float, revolutions: int = 100, start: float = START, sigma: float 
     return np.column_stack([x[::PER_REV], y[::PER_REV]]), x, dt
 
 
+def repeat_period(samples, scale) -> int:
+    """The classification before the settle test: the least n whose samples repeat every n to the tolerance."""
+    return next((n for n in range(1, 13) if np.max(repeat_differences(samples, n)) <= REPEAT_TOLERANCE * scale), 0)
+
+
 def test_a_decaying_mode_near_half_the_speed_is_not_settled_rather_than_period_2():
     samples, x, dt = whirl(t0=50 / F_R)                       # the bifurcation study's 50 transient revolutions
     scale = np.ptp(x)
-    assert repeat_period(samples[:, :], scale) == 2           # the repeat test alone: period-2, the issue's report
+    assert repeat_period(samples, scale) == 2                 # the repeat test alone: period-2, the issue's report
     got = classify_response(samples, x, dt, F_R, modes=[("the 98 Hz mode", SIGMA), ("a 300 Hz mode", 40.0)])
     assert got["kind"] == "not settled" and not got["settled"]
     assert got["converging_to"] == 1

@@ -155,20 +155,6 @@ def repeat_differences(samples: np.ndarray, n: int) -> np.ndarray:
     return np.linalg.norm(samples[n:] - samples[:-n], axis=1)
 
 
-def repeat_period(samples: np.ndarray, scale: float, tolerance: float = REPEAT_TOLERANCE,
-                  max_period: int = MAX_PERIOD) -> int:
-    """The least n ≤ max_period such that the last half of the samples (revolutions × signals) repeats every n
-    to tolerance × scale; 0 if none."""
-    samples = np.asarray(samples, float).reshape(len(samples), -1)
-    for n in range(1, max_period + 1):
-        if len(samples) < 3 * n:
-            break
-        d = repeat_differences(samples, n)
-        if np.max(d[len(d) // 2:]) <= tolerance * scale:
-            return n
-    return 0
-
-
 def envelope_decay(d: np.ndarray, scale: float) -> dict | None:
     """The exponential fitted to the envelope (window maxima) of ``d`` over its last half, where it converges.
 
