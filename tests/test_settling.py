@@ -198,3 +198,16 @@ def test_case1_from_rest_decays_like_its_slowest_mode_and_its_default_transient_
     assert "156.5 Hz torsional" in sized.attrs["transient_sizing_text"]
     assert classify_result(sized)["kind"] == "period-1"
     np.testing.assert_allclose(sized.rotor_x.values[-256:], ds.rotor_x.values[-256:], atol=1e-9 * np.ptp(ds.rotor_x.values))
+
+
+def test_an_unstable_mode_is_left_out_and_reported(tmp_path):
+    # cross-coupled bearings, F_X = -kxy Y, F_Y = -kyx X with kxy = -kyx = q: a follower force that feeds the
+    # forward whirl, unstable once 2q exceeds the bearings' damping 2 c ω ≈ 2e4 N/m
+    jeffcott(tmp_path, xi1=0.02, xi2=0.02)
+    text = (tmp_path / "jeffcott.toml").read_text().replace("cy = 70.0\n", "cy = 70.0\nkxy = 5.0e4\nkyx = -5.0e4\n")
+    (tmp_path / "jeffcott.toml").write_text(text)
+    system = load_system(str(tmp_path / "jeffcott.toml"))
+    got = settling(build_model(system), 1000.0, max_transient=5.0)
+    assert got.unstable and all(m.decay_rate_per_s < 0 for m in got.unstable)
+    assert got.slowest.decay_rate_per_s > 0 and np.isfinite(got.needed_s)
+    assert "UNSTABLE modes left out" in got.message()
