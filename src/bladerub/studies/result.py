@@ -13,6 +13,7 @@ from ..contact.law import NORMAL, PENETRATION, TANGENTIAL
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.assembly import node_dofs
 from ..model.bearing import bearing_matrices
+from ..model.blade import euler_load
 from ..model.case import casing_stage
 from ..model.kinematics import TX, TY, TZ, X, Y, Z
 from ..model.system import system_text
@@ -24,6 +25,7 @@ NODE_SIGNALS = (("node_x", X, "m", "X"), ("node_y", Y, "m", "Y"), ("node_z", Z, 
                 ("node_theta_x", TX, "rad", "tilt θX"), ("node_theta_y", TY, "rad", "tilt θY"),
                 ("node_theta_z", TZ, "rad", "twist θZ"))
 BEARING_DIRECTIONS = (("x", X), ("y", Y), ("z", Z))
+MODE_COUNT = 24     # the natural modes a result holds
 
 
 @dataclass(frozen=True)
@@ -49,7 +51,8 @@ class Channels:
 
 
 def recorded_channels(rotor: RubbingRotor) -> Channels:
-    """The channels of a run: the output nodes, each stage's disk and casing, the bearings, the blade tips."""
+    """The channels of a run: the output nodes, each stage's disk and casing, the bearings, the blade tips
+    (elongation u(L), bending v(L) and section rotation ψ(L))."""
     n = rotor.n_dof
     names, rows = [], []
 
@@ -86,7 +89,7 @@ def recorded_channels(rotor: RubbingRotor) -> Channels:
                     on_q[d] -= k[dof, j]
                     on_v[d] -= c[dof, j] + eta * k[dof, j]
             add(f"bearing_reaction_{direction}", on_q, on_v)
-    for kind, part in (("blade_elongation", 0), ("blade_bending", 1)):
+    for kind, part in (("blade_elongation", 0), ("blade_bending", 1), ("blade_rotation", 2)):
         for start, bm in rotor.blade_slices:
             row = np.zeros(n)
             first = start + part * bm.n_modes
@@ -96,7 +99,9 @@ def recorded_channels(rotor: RubbingRotor) -> Channels:
     return Channels(tuple(names), on_q, on_v, on_acc, len(rotor.blade_slices))
 
 
-def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Dataset:
+def result_dataset(case, run, system, rotor, names, rows, times, n_rev, modes: xr.Dataset | None = None) -> xr.Dataset:
+    """The labelled result of a run: its signals, rub diagnostics and the natural modes at its speed
+    (``modes``: the ModeSet at this speed (modes_at), where the caller has them already)."""
     n_b = len(rotor.blade_slices)
     n_lin = len(names)
     column = {}
@@ -110,7 +115,9 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         return signal[name] if name in signal else np.zeros((count, n_t))
 
     text = system_text(case.system)
-    modes = modes_at(rotor.model, case.speed_rpm, count=24)
+    blades = [b for stage in system.stages for b in stage.blades.blades]
+    if modes is None:
+        modes = modes_at(rotor.model, case.speed_rpm, count=MODE_COUNT)
     main = rotor.output_nodes.index(rotor.main_node)
     n_stages = len(rotor.stage_disk_nodes)
     n_bearings = len(system.bearings)
@@ -147,6 +154,13 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
                           {"units": "m", "long_name": "blade tip bending v(L)"}),
         "blade_elongation": (("blade", "time"), channels("blade_elongation", n_b),
                              {"units": "m", "long_name": "blade tip longitudinal u(L)"}),
+        "blade_rotation": (("blade", "time"), channels("blade_rotation", n_b),
+                           {"units": "rad", "long_name": "blade tip section rotation ψ(L)"}),
+        "blade_length": ("blade", np.array([b.length for b in blades], dtype=float),
+                         {"units": "m", "long_name": "blade length, root to tip"}),
+        "blade_euler_load": ("blade", np.array([euler_load(b) for b in blades], dtype=float),
+                             {"units": "N", "long_name": "buckling load π²EI/(4L²) of the blade as a clamped-free "
+                                                         "column, the compression the rub force puts on it"}),
         "penetration": (("blade", "time"), diag[:, PENETRATION].T,
                         {"units": "m", "long_name": "blade tip penetration δ into the casing"}),
         "normal_force": (("blade", "time"), diag[:, NORMAL].T,
@@ -156,6 +170,10 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         "natural_frequency_hz": ("mode", modes.frequency_hz,
                                  {"units": "Hz", "long_name": "rotor-blade natural frequencies at this speed"}),
         "natural_family": ("mode", modes.family),
+        "natural_damping_ratio": ("mode", modes.damping_ratio,
+                                  {"units": "1", "long_name": "damping ratio -Re(λ)/|λ| of each natural mode"}),
+        "natural_stable": ("mode", modes.stable.astype(np.int8),
+                           {"long_name": "1: the mode does not grow, 0: it grows (an unstable mode)"}),
         "natural_rotating_hz": ("mode", modes.rotating_hz,
                                 {"units": "Hz", "long_name": "natural frequencies in the frame spinning with the disk"}),
         "natural_stationary_hz": (("mode", "stationary_component"), modes.stationary_hz,
@@ -192,5 +210,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         "friction_coefficient": mu[shown - 1] if mu else 0.0,
         "output_node": rotor.main_node, "casing_stage": shown, "n_blades": n_b, "revolutions": n_rev,
         "run_options": json.dumps(asdict(run)), "system_toml": text, "bladerub_version": __version__,
+        # the limits post.features.model_range_check holds the result to
+        "model_range": json.dumps(asdict(run.model_range)),
     })
     return ds

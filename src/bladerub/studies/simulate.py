@@ -27,12 +27,15 @@ from ..model.case import Case, RunOptions, recording_steps
 from ..model.system import system_text
 from ..model.system import System, load_system
 from ..post.dynamics import poincare_variables
+from ..post.features import model_range_check
 from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from ..store.lock import folder_lock
 from ..store.runstore import RunStore, inputs_hash
 from .diagnosis import divergence_cause
-from .result import recorded_channels, result_dataset
+from .modes import modes_at
+from .result import MODE_COUNT, recorded_channels, result_dataset
+from .settling import resolved_run
 
 
 INTEGRATORS = ("compiled", "reference")
@@ -45,10 +48,15 @@ class ResumeWarning(UserWarning):
     """A resume that had to go back before the newest checkpoint (its files did not verify)."""
 
 
+class ModelRangeWarning(UserWarning):
+    """A run past the blade model's range (RunOptions.model_range): its numbers are the equations', not the blade's."""
+
+
 def run_inputs(case: Case, run: RunOptions) -> dict:
-    """Everything that determines a run's numbers (not how often it checkpoints)."""
+    """Everything that determines a run's numbers (not how often it checkpoints, nor its model-range limits)."""
     options = asdict(run)
     options.pop("checkpoint_every")
+    options.pop("model_range")        # what a run is warned about, not what it computes
     case_fields = {k: v for k, v in asdict(case).items() if k != "run"}
     case_fields["system"] = case.system.name if isinstance(case.system, System) else case.system
     return {"case": case_fields, "run": options, "system_toml": system_text(case.system),
@@ -137,6 +145,9 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
             raise ConfigError("initial", [np.shape(x) for x in initial], f"(q, v) of {rotor.n_dof} DOFs each")
         inputs["initial_state_sha256"] = inputs_hash({"q": list(map(float, initial[0])), "v": list(map(float, initial[1]))})
     digest = inputs_hash(inputs)
+    # the modes at this speed: the result's natural frequencies, and the default transient's length
+    modes = modes_at(rotor.model, case.speed_rpm, count=MODE_COUNT)
+    run, settle = resolved_run(run, rotor.model, case.speed_rpm, rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # the steps taken, as the result records them
     n_out = int(round(n_rev / f_r / run.dt / run.output_every))
@@ -195,8 +206,10 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
 
     def dataset(n_rows: int, status: str) -> xr.Dataset:
         recorded = rows[:n_rows] if store is None else store.saved_rows(n_rows)
-        ds = result_dataset(case, run, system, rotor, channels.names, recorded, times[:n_rows], n_rev)
+        ds = result_dataset(case, run, system, rotor, channels.names, recorded, times[:n_rows], n_rev, modes)
         ds.attrs.update(status=status, inputs=json.dumps(inputs), inputs_sha256=digest)
+        if settle is not None:
+            ds.attrs.update(transient_sizing=settle.as_json(), transient_sizing_text=settle.message())
         return ds
 
     try:
@@ -217,6 +230,8 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
             bar.close()
     ds = dataset(n_out, "complete")
     ds = ds.assign(poincare_variables(ds))
+    for text in (model_range_check(ds) or {"warnings": ()})["warnings"]:
+        warnings.warn(text, ModelRangeWarning, stacklevel=2)
     ds["final_q"] = ("dof", final.q, {"long_name": "the state at the record's end: displacements (m, rad)"})
     ds["final_v"] = ("dof", final.v, {"long_name": "the state at the record's end: velocities (m/s, rad/s)"})
     if store is None:
