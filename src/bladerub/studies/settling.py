@@ -23,7 +23,6 @@ import json
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
-import xarray as xr
 
 from ..model.assembly import RotorModel
 from ..model.casing import casing_matrices
@@ -39,7 +38,7 @@ MODE_COUNT = 24
 # a mode whose shape strains the system less than an oscillation of this frequency would (its stiffness
 # quotient sᴴKs/sᴴMs below (2π RIGID_HZ)²) is a rigid-body motion; round-off puts a free twist near 1e-4 Hz
 RIGID_HZ = 1e-2
-# a mode decaying slower than this share of its ω is undamped (round-off of σ = 0; natural_modes calls a
+# a mode decaying slower than this share of its ω is undamped (round-off of σ = 0; modes_at calls a
 # mode stable up to the same share of growth)
 UNDAMPED_SHARE = 1e-7
 
@@ -158,7 +157,7 @@ def settling(model: RotorModel, speed_rpm: float, max_transient: float, casings=
 
 
 def resolved_run(run: RunOptions, model: RotorModel, speed_rpm: float, casings=(),
-                 modes: xr.Dataset | None = None) -> tuple[RunOptions, Settling | None]:
+                 modes: ModeSet | None = None) -> tuple[RunOptions, Settling | None]:
     """``run`` with its transient sized here where it is None (the default), and the sizing (None where given)."""
     if run.transient is not None:
         return run, None

@@ -26,7 +26,7 @@ from ..model.system import load_system
 from ..solvers.periodic.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
                                         harmonic_amplitudes, linear_operator, periodic_hub, top_energy_fraction)
 from ..units import RPM
-from .modes import natural_modes
+from .modes import modes_at
 from .result import MODE_COUNT, recorded_channels, result_dataset
 from .settling import resolved_run
 
@@ -224,7 +224,7 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     z, iterations, hb = problem.solve()
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
-    modes = natural_modes(problem.rotor.model, case.speed_rpm, count=MODE_COUNT)
+    modes = modes_at(problem.rotor.model, case.speed_rpm, count=MODE_COUNT)
     # the record at the times simulate's would hold, after the transient simulate would take
     run, _ = resolved_run(run, problem.rotor.model, case.speed_rpm, problem.rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
