@@ -121,3 +121,74 @@ def test_penetration_beyond_the_rub_law_is_refused_before_running(tmp_path, caps
     assert main(["simulate", str(case), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("bladerub: error: delta0_um") and "δ* = " in err[0]
+
+
+def _interrupted_after_first_checkpoint(monkeypatch):
+    """RunStore.checkpoint that stops the run (as a kill would) once it has written one checkpoint."""
+    from bladerub.store.runstore import RunStore
+
+    real = RunStore.checkpoint
+
+    def checkpoint_then_stop(self, *args):
+        real(self, *args)
+        raise KeyboardInterrupt("killed after a checkpoint")
+
+    monkeypatch.setattr(RunStore, "checkpoint", checkpoint_then_stop)
+    return real
+
+
+def test_a_moved_project_resumed_from_another_directory_continues_its_run(tmp_path, monkeypatch):
+    from bladerub.store import presets
+    from bladerub.store.runstore import RunStore
+
+    project = tmp_path / "here" / "project"
+    project.mkdir(parents=True)
+    # the system as the user wrote it: comments, integers where the preset has floats
+    (project / "rig.toml").write_text("# my copy of the rig\n" + presets.read_text("test-rig")[0]
+                                      .replace("density = 7800.0", "density = 7800"))
+    (project / "case.toml").write_text('system = "rig.toml"\nspeed_rpm = 986.4\ndelta0_um = 50\n'
+                                       'rubbing_blades = [1, 2, 3, 4]\n')
+    args = ["--duration", "0.06", "--transient", "0.02", "--checkpoint-every", "500", "--quiet"]
+    monkeypatch.chdir(tmp_path / "here")
+    real = _interrupted_after_first_checkpoint(monkeypatch)
+    assert main(["simulate", "project/case.toml", "--out", "project/run"] + args) == 130
+    assert (project / "run" / "checkpoint.npz").exists() and not (project / "run" / "result.nc").exists()
+    monkeypatch.setattr(RunStore, "checkpoint", real)
+
+    moved = tmp_path / "elsewhere" / "renamed"
+    moved.parent.mkdir()
+    project.rename(moved)
+    monkeypatch.chdir(moved)
+    assert main(["simulate", "case.toml", "--out", "run", "--resume"] + args) == 0
+    got = xr.load_dataset(moved / "run" / "result.nc", engine="h5netcdf")
+    want = simulate(BUILTIN_CASES["case4"], RunOptions(duration=0.06, transient=0.02))
+    assert got.attrs["inputs_sha256"] == want.attrs["inputs_sha256"]   # the preset and its copy: the same inputs
+    for name in SIGNALS + ("time",):
+        assert np.array_equal(got[name].values, want[name].values), name
+
+
+def test_the_inputs_digest_is_of_contents_not_of_paths_or_names(tmp_path):
+    from bladerub.model.case import load_case
+    from bladerub.store import presets
+    from bladerub.studies.simulate import inputs_digest
+
+    rig = load_system("test-rig")
+    text = presets.read_text("test-rig")[0]
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "rig.toml").write_text(text)
+    (tmp_path / "b.toml").write_text("# reordered, commented, renamed\n" + text.replace('name = "test-rig"',
+                                                                                         'name = "mine"'))
+    run = RunOptions(duration=0.1)
+    case = BUILTIN_CASES["case4"]
+    digests = {inputs_digest(replace(case, system=s, name=n), run)
+               for s, n in ((rig, "case4"), ("test-rig", "x"), (str(tmp_path / "a" / "rig.toml"), "case4"),
+                            (str(tmp_path / "b.toml"), "y"))}
+    assert len(digests) == 1
+    (tmp_path / "case.toml").write_text('system = "a/rig.toml"\nspeed_rpm = 986.4\ndelta0_um = 50\n'
+                                        'rubbing_blades = [1, 2, 3, 4]\noutput_node = 9\n')
+    assert inputs_digest(load_case(str(tmp_path / "case.toml")), run) in digests
+    # what does change the numbers changes the digest
+    assert inputs_digest(replace(case, system=rig.replace("casing.kx", 3.1e6)), run) not in digests
+    assert inputs_digest(replace(case, speed_rpm=986.5), run) not in digests
+    assert inputs_digest(case, replace(run, dt=3e-5)) not in digests
+    assert inputs_digest(case, replace(run, checkpoint_every=10)) in digests

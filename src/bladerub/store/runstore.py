@@ -38,7 +38,8 @@ READ_ROWS = 20_000          # rows read at a time when verifying or building the
 
 
 def inputs_hash(inputs: dict) -> str:
-    """SHA-256 of the inputs as canonical JSON (sorted keys, floats by repr)."""
+    """SHA-256 of the inputs as canonical JSON (sorted keys, floats by repr); a run's inputs are
+    :func:`bladerub.studies.simulate.run_inputs`, their hash ``inputs_digest``."""
     return hashlib.sha256(json.dumps(inputs, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
@@ -180,7 +181,7 @@ class RunStore:
             if digest != self.digest:
                 raise ConfigError("--resume", str(self.folder),
                                   "a checkpoint made by the same inputs (case, system, run options, version); "
-                                  "this one was made by other inputs")
+                                  "this one was made by inputs whose contents differ (paths do not count)")
             if problems:
                 self.notice = f"{problems[0]}: going on from {PREVIOUS}"
             return history

@@ -23,8 +23,8 @@ from .. import __version__
 from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
 from ..model.assembly import RotorModel, build_model
-from ..model.case import Case, RunOptions, recording_steps
-from ..model.system import system_text
+from ..model.case import Case, RunOptions, output_nodes, recording_steps
+from ..model.serialise import system_toml
 from ..model.system import System, load_system
 from ..post.dynamics import poincare_variables
 from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
@@ -45,14 +45,37 @@ class ResumeWarning(UserWarning):
     """A resume that had to go back before the newest checkpoint (its files did not verify)."""
 
 
-def run_inputs(case: Case, run: RunOptions) -> dict:
-    """Everything that determines a run's numbers (not how often it checkpoints)."""
+def run_inputs(case: Case, run: RunOptions, initial: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+    """Everything that determines a run's numbers, by content: never a path, a name or a working directory.
+
+    The case's speed, penetration, blades, friction and the nodes it records (the system's output
+    node where the case names none); the run options (not how
+    often it checkpoints); the system as the canonical TOML of the model it loads to (materials
+    inlined, its name and description left out), whether it was given as a preset name, a file
+    (named by a case file or not) or a System; the package version; and, where a run starts from a
+    given state, that state's SHA-256. So a project copied or moved, or run from another
+    directory, has the same inputs, and two files that describe the same system (comments, layout,
+    key order, ``10`` for ``10.0`` and material names aside) too. :func:`inputs_digest` is their hash.
+    """
     options = asdict(run)
     options.pop("checkpoint_every")
-    case_fields = {k: v for k, v in asdict(case).items() if k != "run"}
-    case_fields["system"] = case.system.name if isinstance(case.system, System) else case.system
-    return {"case": case_fields, "run": options, "system_toml": system_text(case.system),
-            "bladerub_version": __version__}
+    system = load_system(case.system)
+    case_fields = {k: v for k, v in asdict(case).items() if k not in ("run", "name", "system")}
+    main, nodes = output_nodes(case, system)       # the nodes recorded, however the case names them
+    case_fields.update(output_node=main, output_nodes=list(nodes))
+    system = replace(system, name="", description="", materials={})
+    inputs = {"case": case_fields, "run": options, "system_toml": system_toml(system), "bladerub_version": __version__}
+    if initial is not None:
+        inputs["initial_state_sha256"] = inputs_hash({"q": list(map(float, initial[0])),
+                                                      "v": list(map(float, initial[1]))})
+    return inputs
+
+
+def inputs_digest(case: Case, run: RunOptions, initial: tuple[np.ndarray, np.ndarray] | None = None) -> str:
+    """The SHA-256 of a run's inputs (:func:`run_inputs`, as canonical JSON): equal for runs whose numbers are
+    equal by construction, whatever the paths; what a checkpoint, a sweep's point and a result record as
+    ``inputs_sha256`` and what a cache of runs may be keyed by."""
+    return inputs_hash(run_inputs(case, run, initial))
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -131,11 +154,9 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     rotor = RubbingRotor(system, case, rotor_model(system, case.speed_rpm))
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
-    inputs = run_inputs(case, run)
-    if initial is not None:
-        if any(np.shape(x) != (rotor.n_dof,) for x in initial):
-            raise ConfigError("initial", [np.shape(x) for x in initial], f"(q, v) of {rotor.n_dof} DOFs each")
-        inputs["initial_state_sha256"] = inputs_hash({"q": list(map(float, initial[0])), "v": list(map(float, initial[1]))})
+    if initial is not None and any(np.shape(x) != (rotor.n_dof,) for x in initial):
+        raise ConfigError("initial", [np.shape(x) for x in initial], f"(q, v) of {rotor.n_dof} DOFs each")
+    inputs = run_inputs(replace(case, system=system), run, initial)
     digest = inputs_hash(inputs)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # the steps taken, as the result records them

@@ -23,9 +23,9 @@ from ..errors import ConfigError
 from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_steps
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
-from ..store.runstore import inputs_hash, replace_atomically
+from ..store.runstore import replace_atomically
 from .campbell import campbell
-from .simulate import run_inputs, simulate
+from .simulate import inputs_digest, simulate
 
 SWEEP_SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x_acc")
 
@@ -68,7 +68,7 @@ def point_cases(base: Case, grid: SweepGrid, run: RunOptions) -> list[tuple[tupl
 
 def point_path(folder: Path, case: Case) -> Path:
     """A point's file, named by its inputs' hash so that a changed input is never mistaken for done."""
-    return Path(folder) / "points" / f"{case.name}-{inputs_hash(run_inputs(case, case.run))[:12]}.nc"
+    return Path(folder) / "points" / f"{case.name}-{inputs_digest(case, case.run)[:12]}.nc"
 
 
 def data_hash(ds: xr.Dataset) -> str:
@@ -87,7 +87,7 @@ def verified_point(path: Path, case: Case) -> xr.Dataset | None:
     except Exception:  # noqa: BLE001 - a truncated or overwritten HDF5 file fails in many ways
         return None
     ok = (ds.attrs.get("status") == "complete" and ds.attrs.get("data_sha256") == data_hash(ds)
-          and ds.attrs.get("inputs_sha256") == inputs_hash(run_inputs(case, case.run)))
+          and ds.attrs.get("inputs_sha256") == inputs_digest(case, case.run))
     return ds if ok else None
 
 
