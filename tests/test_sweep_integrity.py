@@ -3,18 +3,24 @@ never answer, and studies too large to finish, are refused in one line before an
 
 from __future__ import annotations
 
+import json
+import os
 import socket
+import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
 from bladerub.cli import main
-from bladerub.errors import ConfigError
+from bladerub.errors import ClusterLost, ConfigError
 from bladerub.model.case import BUILTIN_CASES, RunOptions
-from bladerub.studies.sweep import SweepGrid, combine, point_cases, point_path, run_sweep
+from bladerub.studies import sweep
+from bladerub.studies.sweep import SweepGrid, combine, point_cases, point_path, run_points, run_sweep
 
 RUN = RunOptions(duration=0.1, transient=0.02)
 GRID = SweepGrid(speeds_rpm=(900.0, 986.4), delta0_um=(50.0,))
@@ -135,3 +141,73 @@ def test_huge_studies_say_how_big_and_are_refused_without_yes(tmp_path, capsys, 
     assert err[-1].startswith(f"bladerub: error: {field}") and words in err[-1], err
     assert all(line.startswith("bladerub: ") for line in err) and len(err) <= 2, err
     assert not (tmp_path / "s" / "points").exists() and not (tmp_path / "c.png").exists()
+
+
+def _quick_point(case, path):
+    """A point that takes a moment and saves itself whole (written beside, then renamed), as run_point does."""
+    time.sleep(0.2)
+    Path(path + ".part").write_text(f"point {case}")
+    Path(path + ".part").rename(path)
+    return path
+
+
+def _wait_for(condition, seconds: float, what: str) -> None:
+    deadline = time.monotonic() + seconds
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"no {what} within {seconds} s")
+        time.sleep(0.05)
+
+
+@pytest.fixture
+def dask_scheduler(tmp_path):
+    """A Dask scheduler and one worker, each its own process (the scheduler's may be killed); both ended after."""
+    # both import this module to unpickle its task
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), *sys.path]))
+    address_file = tmp_path / "scheduler.json"
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--scheduler-file",
+                                  str(address_file), "--port", "0", "--dashboard-address", ":0", "--no-show"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    worker = None
+    try:
+        _wait_for(address_file.exists, 30, "scheduler")
+        address = json.loads(address_file.read_text())["address"]
+        worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                                   "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        yield address, scheduler
+    finally:
+        for process in (worker, scheduler):
+            if process is not None:
+                process.kill()
+                process.wait(10)
+
+
+def test_a_scheduler_that_dies_mid_sweep_keeps_the_points_and_says_so_in_one_line(tmp_path, capfd, dask_scheduler,
+                                                                                  monkeypatch):
+    address, scheduler = dask_scheduler
+    points = tmp_path / "points"
+    points.mkdir()
+    todo = [(i, str(points / f"p{i}.nc")) for i in range(40)]
+
+    def kill_after_two():
+        _wait_for(lambda: len(list(points.glob("*.nc"))) >= 2, 60, "saved point")
+        scheduler.kill()
+
+    killer = threading.Thread(target=kill_after_two, daemon=True)
+    killer.start()
+    with pytest.raises(ClusterLost) as info:
+        run_points(todo, 1, address, None, task=_quick_point, connect_timeout=5)
+    killer.join(5)
+    saved = sorted(points.glob("*.nc"))
+    assert 2 <= len(saved) < len(todo)
+    assert all(p.read_text().startswith("point ") for p in saved) and not list(points.glob("*.part"))
+    message = str(info.value)
+    assert "\n" not in message and f"the Dask scheduler at {address} was lost mid-run" in message
+    assert f"{len(saved)} of the 40 points left to compute were saved: run the same command again" in message
+    assert "Traceback" not in capfd.readouterr().err           # Dask's own logged tracebacks are held back
+
+    # what the user sees: one line and the exit code of a lost cluster
+    monkeypatch.setattr(sweep, "run_sweep", lambda *a, **k: (_ for _ in ()).throw(info.value))
+    assert main(SWEEP + ["--out", str(tmp_path / "s"), "--scheduler", address]) == ClusterLost.exit_code == 5
+    err = [line for line in capfd.readouterr().err.splitlines() if line.strip()]
+    assert err == [f"bladerub: error: {message}"], err

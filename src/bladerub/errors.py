@@ -42,3 +42,9 @@ class StorageError(BladerubError, OSError):
     """A run's files could not be written (a full disk, a vanished folder); what was saved before is intact."""
 
     exit_code = 4
+
+
+class ClusterLost(BladerubError):
+    """The Dask scheduler went away during a study; the points finished before are saved and a rerun computes the rest."""
+
+    exit_code = 5

@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import warnings
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from ..errors import ConfigError
+from ..errors import ClusterLost, ConfigError
 from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_steps
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
@@ -223,22 +225,47 @@ def local_cluster(workers: int):
 def _run_on_dask(todo, workers: int, scheduler: str | None, bar, task=run_point,
                  connect_timeout: float = 30.0) -> None:
     from dask.distributed import Client, as_completed
+    from distributed.client import FutureCancelledError
+    from distributed.comm import CommClosedError
 
     if scheduler is not None:
         client, cluster = _connect(scheduler, connect_timeout), None
     else:
         cluster = local_cluster(workers)
         client = Client(cluster)
+    lost = False
     try:
         futures = client.map(task, [c for c, _ in todo], [p for _, p in todo], pure=False)
         for future in as_completed(futures):
-            future.result()                               # a failed point raises here, with its error
+            try:
+                future.result()                           # a failed point raises here, with its error
+            except (FutureCancelledError, CommClosedError):   # the scheduler went away, not the point
+                lost = True
+                break
             if bar is not None:
                 bar.update(1)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # a client that lost its scheduler logs its failure to reconnect, as tracebacks, when it is closed
+        with _logging_off():
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if lost:
+        saved = sum(Path(p).is_file() for _, p in todo)
+        where = f"Dask scheduler at {scheduler}" if scheduler is not None else "local Dask cluster's scheduler"
+        raise ClusterLost(f"the connection to the {where} was lost mid-run; {saved} of the {len(todo)} points "
+                          "left to compute were saved: run the same command again to compute the rest")
+
+
+@contextmanager
+def _logging_off():
+    """No log records for a moment (Dask's loggers set their own levels, so a parent's would not hold them)."""
+    before = logging.root.manager.disable
+    logging.disable(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        logging.disable(before)
 
 
 def _variable(signal_name: str) -> str:
