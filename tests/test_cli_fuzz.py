@@ -12,11 +12,14 @@ from __future__ import annotations
 import argparse
 import io
 import shutil
+import signal
 import socket
-from contextlib import redirect_stderr, redirect_stdout
+from contextlib import contextmanager, redirect_stderr, redirect_stdout
 
+import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+import xarray as xr
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from bladerub.cli import build_parser, main
@@ -138,3 +141,160 @@ def test_every_command_under_fuzzed_arguments_exits_0_2_or_3_without_a_traceback
 
 def _options_commands() -> list[str]:
     return list(next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)).choices)
+
+
+# ----------------------------------------------------------------------------- features on crafted result files
+@contextmanager
+def _at_most(seconds: float):
+    """Fail, rather than hang, past ``seconds`` (a file's attributes once made `features` loop for ever)."""
+    def expired(signum, frame):
+        raise TimeoutError(f"still running after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def _attrs(**changes):
+    def change(ds):
+        ds.attrs.update(changes)
+        return ds
+    return change
+
+
+def _constant_time(ds):
+    return ds.assign_coords(time=("time", np.full(ds.sizes["time"], 0.5), ds.time.attrs))
+
+
+def _features(path) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err), _at_most(60):
+        code = main(["features", str(path)])
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize("change, words", [
+    (_attrs(n_blades=10**9), "attribute n_blades = 1000000000: expected the number of blades the record holds (4)"),
+    (_attrs(revolutions=-4), "attribute revolutions = -4: expected a whole number >= 1"),
+    (_attrs(revolutions=0), "attribute revolutions = 0: expected a whole number >= 1"),
+    (_attrs(revolutions=10**15), "attribute revolutions = 1000000000000000: expected the revolutions the record spans: 3 "),
+    (_attrs(revolutions=2), "attribute revolutions = 2: expected the revolutions the record spans: 3 "),
+    (_attrs(f_r_hz=0.0), "attribute f_r_hz = 0.0: expected a positive finite number"),
+    (_attrs(f_r_hz=20.0), "attribute f_r_hz = 20.0: expected speed_rpm / 60 = 16.44 Hz"),
+    (_constant_time, "time: expected evenly spaced increasing times"),
+    (lambda ds: ds.drop_vars("natural_frequency_hz"), "variable natural_frequency_hz: expected a variable of every"),
+], ids=["a billion blades", "-4 revolutions", "0 revolutions", "1e15 revolutions", "2 of 3 revolutions",
+        "f_r 0 Hz", "f_r not the speed's", "a constant time axis", "no natural frequencies"])
+def test_features_checks_a_results_attributes_against_its_record(result, tmp_path, change, words):
+    path = tmp_path / "crafted.nc"
+    change(xr.load_dataset(result, engine="h5netcdf")).to_netcdf(path, engine="h5netcdf")
+    code, out, err = _features(path)
+    assert code == 2 and not out, (code, out[:300])
+    assert err.splitlines() == [f"bladerub: error: result {path}: {words}" + err.split(words, 1)[-1].rstrip("\n")]
+    assert words in err
+
+
+def test_a_partial_results_table_reads_the_whole_revolutions_it_holds(result, tmp_path):
+    """A failed run's record stops short of the revolutions its attribute names: the harmonics of the
+    revolutions it holds, read on their bins, are those of a cosine written into it (closed form)."""
+    ds = xr.load_dataset(result, engine="h5netcdf")
+    f_r, per_rev = ds.attrs["f_r_hz"], ds.sizes["time"] // ds.attrs["revolutions"]
+    partial = ds.isel(time=slice(0, 2 * per_rev + per_rev // 3))        # 2.33 of its 3 revolutions, then it failed
+    t = partial.time.values
+    partial["rotor_x"] = ("time", 2e-5 * np.cos(2 * np.pi * 3 * f_r * t + 0.7), ds.rotor_x.attrs)
+    partial.attrs["status"] = "failed: the solution diverged at t = 0.14 s (step 3500)"
+    path = tmp_path / "partial.nc"
+    partial.to_netcdf(path, engine="h5netcdf")
+    from bladerub.post.features import fault_features
+    rotor_x = fault_features(partial)["signals"]["rotor_x"]
+    assert rotor_x["harmonics"][2] == pytest.approx(2e-5, rel=1e-9)
+    assert np.radians(rotor_x["phases_deg"][2]) == pytest.approx(0.7, abs=1e-9)
+    assert max(rotor_x["harmonics"][:2] + rotor_x["harmonics"][3:]) < 1e-12
+    code, out, err = _features(path)
+    assert code == 3 and "the table covers the whole revolutions" in err
+
+
+def test_every_blades_gauge_has_its_table(result):
+    """The README's bladeN_bending: blade 2, 3 and 4 too (a plain rotor's check once hid all but blade 1)."""
+    from bladerub.post.features import fault_features
+    from bladerub.post.signals import harmonic_amplitudes
+
+    ds = xr.load_dataset(result, engine="h5netcdf")
+    signals = fault_features(ds)["signals"]
+    assert [f"blade{b}_bending" for b in range(1, 5)] == [n for n in signals if n.startswith("blade")]
+    dt = float(ds.time[1] - ds.time[0])
+    for b in range(1, 5):
+        np.testing.assert_allclose(signals[f"blade{b}_bending"]["harmonics"],
+                                   harmonic_amplitudes(ds.blade_bending.sel(blade=b).values, dt,
+                                                       ds.attrs["revolutions"], 40))
+
+
+ATTRIBUTE_VALUES = [10**9, -4, 0, 1, 2, 3, 10**15, 2**62, 0.0, -1.0, 1e-300, 1e308, float("nan"), float("inf"),
+                    16.44, 986.4, "abc", "", "x" * 2000, np.array([1, 2]), np.int8(3)]
+DROPPED = ["natural_frequency_hz", "rotor_y", "rotor_theta_z", "blade_bending", "casing_x_acc", "normal_force",
+           "penetration", "natural_stationary_hz", "natural_rotating_hz", "casing_frequency_hz", "blade_stage",
+           "node_x", "blade"]
+
+
+def _retimed(kind):
+    def change(ds):
+        t = ds.time.values.copy()
+        t = {"constant": np.full_like(t, 0.5), "reversed": t[::-1], "jitter": t + 1e-4 * np.sin(np.arange(t.size)),
+             "nan": np.where(np.arange(t.size) == 3, np.nan, t), "tiny": t * 1e-300, "huge": t + 1e300,
+             "shuffled": np.roll(t, 5)}[kind]
+        return ds.assign_coords(time=("time", t, ds.time.attrs))
+    return change
+
+
+def _valued(name, value):
+    def change(ds):
+        if name in ds:
+            ds[name] = ds[name].copy(data=np.full(ds[name].shape, value))
+        return ds
+    return change
+
+
+mutations = st.one_of(
+    st.builds(lambda k, v: _attrs(**{k: v}), st.sampled_from(["n_blades", "revolutions", "f_r_hz", "speed_rpm",
+                                                               "casing_stage", "status"]),
+              st.sampled_from(ATTRIBUTE_VALUES)),
+    st.builds(lambda v: (lambda ds: ds.drop_vars(v, errors="ignore")), st.sampled_from(DROPPED)),
+    st.builds(_retimed, st.sampled_from(["constant", "reversed", "jitter", "nan", "tiny", "huge", "shuffled"])),
+    st.builds(lambda k: (lambda ds: ds.isel(time=slice(0, k))), st.sampled_from([0, 1, 2, 3, 50, 300, 600])),
+    st.builds(_valued, st.sampled_from(["rotor_x", "blade_bending", "natural_frequency_hz", "normal_force"]),
+              st.sampled_from([np.nan, np.inf, 0.0, 1e300])),
+)
+
+
+def test_features_under_fuzzed_result_files_exits_0_2_or_3_in_one_line(result, tmp_path_factory):
+    base = xr.load_dataset(result, engine="h5netcdf")
+
+    @settings(max_examples=40, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+    @given(st.lists(mutations, min_size=1, max_size=3))
+    def check(changes):
+        ds = base.copy(deep=True)
+        for change in changes:
+            ds = change(ds)
+        path = tmp_path_factory.mktemp("crafted") / "result.nc"
+        try:
+            ds.to_netcdf(path, engine="h5netcdf")
+        except (TypeError, ValueError, OverflowError):   # not a file netCDF can hold
+            assume(False)
+        try:
+            code, out, err = _features(path)
+        except BaseException as exc:  # noqa: BLE001 - the point of the test
+            pytest.fail(f"{type(exc).__name__}: {exc}")
+        assert code in (0, 2, 3), (code, err[-2000:])
+        assert "Traceback" not in out + err
+        assert all(len(line) < 1000 for line in err.splitlines()), err[:2000]
+        if code == 2:
+            assert len([line for line in err.splitlines() if line.startswith("bladerub: error: ")]) == 1, err
+        if code in (0, 3):
+            assert out.startswith("case ") and "f_r = 16.440 Hz" in out.splitlines()[0], out[:500]
+
+    check()

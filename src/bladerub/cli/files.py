@@ -34,10 +34,13 @@ def cmd_features(args) -> int:
         raise ConfigError("result", args.result, f"a result with recorded rows (it holds {ds.sizes['time']})")
     status = str(ds.attrs.get("status", "complete"))
     if status != "complete":
-        print(f"bladerub: warning: a partial result: the run failed ({status}); the table covers the "
-              f"{ds.sizes['time']} rows recorded until then", file=sys.stderr)
+        shown = status if len(status) <= 300 else status[:300] + " ..."
+        print(f"bladerub: warning: a partial result: the run failed ({shown}); the table covers the whole "
+              f"revolutions in the {ds.sizes['time']} rows recorded until then", file=sys.stderr)
     try:
         features = fault_features(ds)
+    except ConfigError as exc:       # the file's attributes do not fit its record
+        raise ConfigError(f"result {args.result}: {exc.field}", exc.value, exc.expected) from None
     except (ValueError, KeyError, IndexError, TypeError) as exc:
         raise ConfigError("result", args.result, f"{expected} (its contents do not fit: {exc})") from None
     print(format_features(features))

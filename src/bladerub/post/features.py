@@ -8,26 +8,140 @@ classification, full spectra), neither of which imports it.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import xarray as xr
 
+from ..errors import ConfigError
 from .dynamics import classify_result, full_harmonics
 from .signals import FEATURE_SIGNALS, harmonic_phasors, outstanding_harmonics, signal
 
+# the variables the table reads, by their dimensions (the first four always, the others where present)
+READ = {"rotor_x": ("time",), "rotor_y": ("time",), "rotor_theta_z": ("time",), "natural_frequency_hz": None,
+        "casing_x_acc": ("time",), "blade_bending": ("blade", "time"), "normal_force": ("blade", "time"),
+        "penetration": ("blade", "time"), "node_x": ("node", "time"), "node_y": ("node", "time")}
+REQUIRED = ("rotor_x", "rotor_y", "rotor_theta_z", "natural_frequency_hz")
+# read where present, NaN allowed (a stage without a casing, a mode a frame cannot show)
+FREQUENCIES = ("casing_frequency_hz", "natural_stationary_hz", "natural_rotating_hz")
+# each read only beside the other
+PAIRS = (("normal_force", "penetration"), ("natural_stationary_hz", "natural_rotating_hz"))
 
-def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
-    """The fault-feature table of a result (see the README for its keys)."""
-    dt = float(ds.time.values[1] - ds.time.values[0])
-    f_r = float(ds.attrs["f_r_hz"])
-    n_blades = int(ds.attrs["n_blades"])
+
+@dataclass(frozen=True)
+class Record:
+    """What the table needs of a result, checked against the record itself."""
+
+    dt: float                 # the recording interval (s)
+    f_r: float                # the rotation frequency (Hz)
+    revolutions: int          # the whole revolutions the table reads (of a partial result: those it holds)
+    samples: int              # the samples they span
+    n_blades: int
+    passing: tuple[int, ...]  # each stage's blade-passing order (its blade count)
+    casing_stage: int
+
+
+def _shown(value):
+    """An attribute's value as an error message shows it: a number plainly, not an array or a long text."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return value if isinstance(value, (int, float)) or (isinstance(value, str) and len(value) <= 40) else None
+
+
+def _whole(name: str, value, minimum: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ConfigError(f"attribute {name}", _shown(value), f"a whole number >= {minimum}")
+    return int(value)
+
+
+def _positive(name: str, value) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(value) or value <= 0:
+        raise ConfigError(f"attribute {name}", _shown(value), "a positive finite number")
+    return float(value)
+
+
+def checked_record(ds: xr.Dataset) -> Record:
+    """The time step, speed, revolutions and blades of a result, each checked against what the file holds.
+
+    A result's attributes say how to read its record (a revolution's samples, the blades, the
+    natural frequencies); a file edited or written by something else may say anything, so each is
+    checked against the record and the others: ConfigError names the attribute or variable.
+    """
+    for name in REQUIRED:
+        if name not in ds:
+            raise ConfigError(f"variable {name}", None, "a variable of every result of bladerub simulate "
+                                                        "(this file has none)")
+    for name, dims in READ.items():
+        if name not in ds:
+            continue
+        values = ds[name]
+        if (dims is not None and values.dims != dims) or (dims is None and values.ndim != 1):
+            raise ConfigError(f"variable {name}", None, f"a variable over {dims or 'one dimension'} (it has {values.dims})")
+        if not np.issubdtype(values.dtype, np.number):
+            raise ConfigError(f"variable {name}", None, f"numbers (it holds {values.dtype})")
+        if not np.all(np.isfinite(values.values)):
+            raise ConfigError(f"variable {name}", None, "finite numbers (it holds NaN or inf)")
+    for name in FREQUENCIES:
+        if name in ds and not np.issubdtype(ds[name].dtype, np.number):
+            raise ConfigError(f"variable {name}", None, f"frequencies in Hz (it holds {ds[name].dtype})")
+    for pair in PAIRS:
+        if (pair[0] in ds) != (pair[1] in ds):
+            missing, present = pair if pair[1] in ds else pair[::-1]
+            raise ConfigError(f"variable {missing}", None, f"a variable beside {present} (this file has none)")
+    t = ds.time.values
+    if not np.issubdtype(t.dtype, np.number) or t.size < 2 or not np.all(np.isfinite(t)):
+        raise ConfigError("time", None, "at least two finite times (s)")
+    steps = np.diff(t)
+    dt = float((t[-1] - t[0]) / (t.size - 1))
+    if not dt > 0 or np.max(np.abs(steps - dt)) > 1e-6 * dt:
+        raise ConfigError("time", None, f"evenly spaced increasing times (steps from {steps.min():.6g} to "
+                                        f"{steps.max():.6g} s)")
+    speed = _positive("speed_rpm", ds.attrs.get("speed_rpm"))
+    f_r = _positive("f_r_hz", ds.attrs.get("f_r_hz"))
+    if abs(f_r - speed / 60.0) > 1e-9 * f_r:
+        raise ConfigError("attribute f_r_hz", f_r, f"speed_rpm / 60 = {speed / 60.0:.9g} Hz")
+    revolutions = _whole("revolutions", ds.attrs.get("revolutions"), 1)
+    held = f_r * t.size * dt          # the revolutions the samples span
+    samples = t.size
+    if str(ds.attrs.get("status", "complete")) == "complete":
+        if abs(revolutions - held) > 0.5 * f_r * dt + 1e-6 * held:
+            raise ConfigError("attribute revolutions", revolutions, f"the revolutions the record spans: {held:.6g} "
+                                                          f"({t.size} samples {dt:.6g} s apart at {f_r:.6g} Hz)")
+    else:                             # a failed run's record stops short: the table reads its whole revolutions
+        revolutions = min(revolutions, int(np.floor(held + 1e-6)))
+        if revolutions < 1:
+            raise ConfigError("time", None, f"a partial result holding one whole revolution at least "
+                                            f"({t.size} samples {dt:.6g} s apart span {held:.3g})")
+        samples = min(t.size, int(round(revolutions / (f_r * dt))))
+    n_blades = _whole("n_blades", ds.attrs.get("n_blades"), 0)
+    recorded = ds.sizes.get("blade", 0)
+    if n_blades != recorded or (n_blades and "blade_bending" not in ds):
+        raise ConfigError("attribute n_blades", n_blades, f"the number of blades the record holds ({recorded})")
+    if n_blades and not np.array_equal(ds.blade.values, np.arange(1, n_blades + 1)):
+        raise ConfigError("variable blade", None, f"the blades numbered 1 to {n_blades}")
     # each stage passes its own blades: its blade-passing order is its blade count
     if "blade_stage" in ds.coords and n_blades:
         stage_of_blade = ds.blade_stage.values
-        passing = [int(np.count_nonzero(stage_of_blade == k)) for k in np.unique(stage_of_blade)]
+        if not np.issubdtype(stage_of_blade.dtype, np.integer) or stage_of_blade.min() < 1:
+            raise ConfigError("variable blade_stage", None, "each blade's stage, a number from 1")
+        passing = tuple(int(np.count_nonzero(stage_of_blade == k)) for k in np.unique(stage_of_blade))
     else:
-        passing = [n_blades] if n_blades else []
-    casing_stage = int(ds.attrs.get("casing_stage", 1))
-    revolutions = int(ds.attrs["revolutions"])
+        passing = (n_blades,) if n_blades else ()
+    casing_stage = _whole("casing_stage", ds.attrs.get("casing_stage", 1), 1)
+    if passing and casing_stage > len(passing):
+        raise ConfigError("attribute casing_stage", casing_stage, f"a stage number from 1 to {len(passing)}")
+    return Record(dt, f_r, revolutions, samples, n_blades, passing, casing_stage)
+
+
+def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
+    """The fault-feature table of a result (see the README for its keys); a partial result's table reads the
+    whole revolutions it holds. Attributes that do not fit the record raise ConfigError (:func:`checked_record`)."""
+    record = checked_record(ds)
+    if record.samples < ds.sizes["time"]:
+        ds = ds.isel(time=slice(0, record.samples))
+    dt, f_r, n_blades, revolutions = record.dt, record.f_r, record.n_blades, record.revolutions
+    passing, casing_stage = list(record.passing), record.casing_stage
     casing = ds.casing_frequency_hz.values.ravel() if "casing_frequency_hz" in ds else np.zeros(0)
     casing = casing[np.isfinite(casing)]   # a stage without a casing has none
     natural = np.concatenate([ds.natural_frequency_hz.values, casing])
@@ -35,7 +149,7 @@ def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
     signals = {}
     names = list(FEATURE_SIGNALS) + [f"blade{b}_bending" for b in range(2, n_blades + 1)]
     for name in names:
-        if (name.startswith("blade") and n_blades == 0) or FEATURE_SIGNALS.get(name, (name,))[0] not in ds:
+        if (name.startswith("blade") and n_blades == 0) or FEATURE_SIGNALS.get(name, ("blade_bending",))[0] not in ds:
             continue  # no blades, or no casing (a plain rotor)
         phasors = harmonic_phasors(signal(ds, name), dt, revolutions, n_max, t0=float(ds.time.values[0]))
         amps = np.abs(phasors)
