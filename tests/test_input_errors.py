@@ -148,6 +148,27 @@ FILE_CASES = [
     ("torsional-restraint-node-12", setv("torsional_restraint.node", 12), "torsional_restraint.node"),
     ("torsional-restraint-stiffness-0", setv("torsional_restraint.stiffness", 0.0),
      "torsional_restraint.stiffness"),
+    # absolute bounds (keys.py): magnitudes no part of a rotor has
+    ("element-1e-300-m", setv("shaft.element_lengths[0]", 1e-300), "shaft.element_lengths[0]"),
+    ("disk-1e308-kg", setv("disks[0].mass", 1e308), "disks[0].mass"),
+    ("density-1e30", setv("materials.steel.density", 1e30), "materials.steel.density"),
+    ("youngs-modulus-1e-300", setv("materials.steel.youngs_modulus", 1e-300), "materials.steel.youngs_modulus"),
+    ("bearing-kxx-1e300", setv("bearings[0].kx", 1e300), "bearings[0].kx"),
+    ("bearing-cross-term-minus-1e300", setv("bearings[1].kxy", -1e300), "bearings[1].kxy"),
+    ("bearing-table-entry-1e300", both(setv("bearings[0].speeds_rpm", [0.0, 1000.0]),
+                                       setv("bearings[0].kx", [1.5e7, 1e300])), "bearings[0].kx[1]"),
+    ("casing-mass-1e-300", setv("casing.mass", 1e-300), "casing.mass"),
+    ("blade-thickness-1e-300", setv("blades.thickness", 1e-300), "blades.thickness"),
+    ("override-width-1e-300", setv("blades.overrides", [{"blade": 2, "width": 1e-300}]), "blades.overrides[0].width"),
+    ("stagger-angle-1e300", setv("blades.stagger_angle_deg", 1e300), "blades.stagger_angle_deg"),
+    ("disk-inertia-1e-300", setv("disks[1].polar_inertia", 1e-300), "disks[1].polar_inertia"),
+    ("restraint-1e300", setv("torsional_restraint.stiffness", 1e300), "torsional_restraint.stiffness"),
+    ("inline-material-1e30-Pa", setv("shaft.material", {"density": 7800.0, "youngs_modulus": 1e30}),
+     "shaft.material.youngs_modulus"),
+    # conditioning: each value within its bounds, the parts 1e12 apart
+    ("stiffness-spread", both(setv("shaft.element_lengths[0]", 1e-4), setv("shaft.outer_diameters[0]", 1.0)),
+     "shaft.element_lengths[0]"),
+    ("mass-spread", both(setv("disks[0].mass", 1e5), setv("materials.steel.density", 1e-3)), "disks[0].mass"),
 ]
 
 
@@ -435,3 +456,51 @@ def test_valid_override_is_accepted(tmp_path, capsys):
 def test_enough_cases():
     assert len(FILE_CASES) + len(TEXT_CASES) + len(ARG_CASES) >= 25
 
+
+
+def test_a_spread_of_stiffness_names_both_ends(tmp_path, capsys):
+    data = copy.deepcopy(BASE)
+    data["shaft"]["element_lengths"][0], data["shaft"]["outer_diameters"][0] = 1e-4, 1.0
+    path = tmp_path / "system.toml"
+    path.write_text(to_toml(data), encoding="utf-8")
+    line = assert_one_error_line(["check", str(path)], capsys, "shaft.element_lengths[0]")
+    # 12 E I / L^3 of a 1 m element 0.1 mm long, and 3 E I / L^3 of the rig's blade (closed forms)
+    bending = 12 * 2e11 * math.pi / 64 / 1e-12
+    blade = 3 * 2e11 * 0.00475 * 0.006654**3 / 12 / 0.122**3
+    assert f"the bending stiffness of shaft element 1, {bending:.3g}, is {bending / blade:.2g} times" in line
+    assert f"the bending stiffness of stage 1's blade 1 (blades.length), {blade:.3g}" in line
+
+
+def test_each_bound_is_the_loaders_and_the_schemas(tmp_path):
+    """Just beyond each bound the loader refuses the value and the schema does too; the preset's own lie within."""
+    import jsonschema
+
+    from bladerub.errors import ConfigError
+    from bladerub.model import keys
+    from bladerub.model.schema import json_schema
+
+    validator = jsonschema.Draft202012Validator(json_schema("system"))
+    places = {"material": "materials.steel", "shaft": "shaft", "bearing": "bearings[1]", "disk": "disks[0]",
+              "torsional_restraint": "torsional_restraint", "blades": "blades", "casing": "casing"}
+    checked = 0
+    for table, place in places.items():
+        for name, key in keys.TABLES[table].items():
+            if key.kind not in ("positive", "non_negative", "number", "numbers", "coefficient") or key.maximum is None:
+                continue
+            for beyond in (key.maximum * 1.5 + 1.0, (key.minimum or 0.0) - abs(key.minimum or 1.0) * 0.5 - 1e-12):
+                data = copy.deepcopy(BASE)
+                for old, new in (("kx", "kxx"), ("ky", "kyy"), ("cx", "cxx"), ("cy", "cyy")):   # one name each
+                    data["bearings"][1][new] = data["bearings"][1].pop(old)
+                value = beyond
+                if key.kind == "numbers":     # the first number beyond, the others valid (speeds ascending)
+                    rest = {"element_lengths": BASE["shaft"]["element_lengths"][1:], "speeds_rpm": [abs(beyond) + 1.0],
+                            "outer_diameters": BASE["shaft"]["outer_diameters"][1:], "inner_diameters": [0.0] * 9}
+                    value = [beyond] + rest[name]
+                setv(f"{place}.{name}", value)(data)
+                with pytest.raises(ConfigError) as info:
+                    System.from_dict(data)
+                field = f"{place}.{name}" + ("[0]" if key.kind == "numbers" else "")
+                assert info.value.field == field, (field, str(info.value))
+                assert not validator.is_valid(data), (table, name, beyond)
+                checked += 1
+    assert checked >= 40

@@ -101,7 +101,7 @@ def checked_delta0_um(field_name: str, value) -> float:
     return value
 
 
-MAX_SPEED_RPM = 1e6   # far beyond any rotor (a 0.1 m disk's rim would pass 10 km/s)
+MAX_SPEED_RPM = keys.MAX_SPEED_RPM
 
 CASE_KEYS = set(keys.CASE)
 

@@ -11,7 +11,11 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Key:
-    """One key: its kind (how the schema describes it) and what it means, with its unit."""
+    """One key: its kind (how the schema describes it) and what it means, with its unit.
+
+    ``minimum`` and ``maximum`` are absolute bounds, in the key's unit, on a number (on each number of
+    a list): the loader refuses a value beyond them (``validate.within_bounds``), the schema states them.
+    """
 
     kind: str   # number, positive, non_negative, integer, string, node, nodes, material, numbers, coefficient,
     #             rubbing_blades, or "table:NAME" / "tables:NAME" / "named:NAME" for nested tables
@@ -20,15 +24,35 @@ class Key:
     maximum: float | None = None
 
 
+# Absolute bounds: far beyond any rotor-blade-casing system (and the extremes the tests use, a
+# near-massless or near-rigid part), and far inside what the matrices and the step can hold: a
+# 1e-300 m element, a 1e308 kg disk are typing errors, not rotors.
+# Largest plausible sizes (m), and far below what the same size in millimetres reads as in metres:
+# a 107 mm shaft element entered as 107 is refused (with that hint, by ``validate.length_m``).
+MAX_LENGTH_M = {"element": 20.0, "diameter": 5.0, "disk radius": 5.0, "eccentricity": 0.05, "blade length": 5.0,
+                "blade width": 2.0, "blade thickness": 0.5, "casing radius": 10.0}
+MASS_KG = (1e-6, 1e6)
+INERTIA_KG_M2 = (1e-12, 1e7)
+MIN_STIFFNESS, MAX_STIFFNESS = 1e-3, 1e15     # N/m
+MAX_DAMPING = 1e12                            # N s/m
+ANGLE_DEG = (-3600.0, 3600.0)                 # ten turns either way
+MAX_SPEED_RPM = 1e6   # far beyond any rotor (a 0.1 m disk's rim would pass 10 km/s)
+
+
+def _signed_if(direction: str, top: float) -> tuple[float, float]:
+    """The bounds of a bearing coefficient: a cross-coupled one (xy, yx) may be negative."""
+    return (-top, top) if direction in ("xy", "yx") else (0.0, top)
+
+
 MATERIAL = {
-    "density": Key("positive", "density (kg/m^3)"),
-    "youngs_modulus": Key("positive", "Young's modulus (Pa)"),
+    "density": Key("positive", "density (kg/m^3)", 1e-6, 1e5),
+    "youngs_modulus": Key("positive", "Young's modulus (Pa)", 1e3, 1e18),
     "poisson_ratio": Key("number", "Poisson's ratio, in (-1, 0.5); default 0.3", -1.0, 0.5),
 }
 SHAFT = {
-    "element_lengths": Key("numbers", "length of each shaft element, node to node (m)"),
-    "outer_diameters": Key("numbers", "outer diameter of each element (m)"),
-    "inner_diameters": Key("numbers", "inner diameter of each element (m); default solid"),
+    "element_lengths": Key("numbers", "length of each shaft element, node to node (m)", 1e-4, MAX_LENGTH_M["element"]),
+    "outer_diameters": Key("numbers", "outer diameter of each element (m)", 1e-4, MAX_LENGTH_M["diameter"]),
+    "inner_diameters": Key("numbers", "inner diameter of each element (m); default solid", 0.0, MAX_LENGTH_M["diameter"]),
     "material": Key("material", "a [materials] name, or a material table"),
 }
 _DIRECTION = {"xx": "X force per X motion", "xy": "X force per Y motion (cross-coupling)",
@@ -36,64 +60,69 @@ _DIRECTION = {"xx": "X force per X motion", "xy": "X force per Y motion (cross-c
 BEARING = {
     "node": Key("node", "shaft node of the bearing (from 1)"),
     "speeds_rpm": Key("numbers", "speeds (rev/min, ascending) of the coefficient tables; a coefficient given as a "
-                                 "list has one value per speed, interpolated linearly, held beyond the ends"),
-    **{f"k{d}": Key("coefficient", f"stiffness, {text} (N/m); a number or a list per speeds_rpm")
-       for d, text in _DIRECTION.items()},
-    "kz": Key("coefficient", "axial stiffness (N/m)"),
-    **{f"c{d}": Key("coefficient", f"damping, {text} (N s/m); a number or a list per speeds_rpm")
-       for d, text in _DIRECTION.items()},
-    "cz": Key("coefficient", "axial damping (N s/m)"),
-    "kx": Key("coefficient", "the same as kxx (the first file format)"),
-    "ky": Key("coefficient", "the same as kyy (the first file format)"),
-    "cx": Key("coefficient", "the same as cxx (the first file format)"),
-    "cy": Key("coefficient", "the same as cyy (the first file format)"),
+                                 "list has one value per speed, interpolated linearly, held beyond the ends",
+                      0.0, MAX_SPEED_RPM),
+    **{f"k{d}": Key("coefficient", f"stiffness, {text} (N/m); a number or a list per speeds_rpm",
+                    *_signed_if(d, MAX_STIFFNESS)) for d, text in _DIRECTION.items()},
+    "kz": Key("coefficient", "axial stiffness (N/m)", 0.0, MAX_STIFFNESS),
+    **{f"c{d}": Key("coefficient", f"damping, {text} (N s/m); a number or a list per speeds_rpm",
+                    *_signed_if(d, MAX_DAMPING)) for d, text in _DIRECTION.items()},
+    "cz": Key("coefficient", "axial damping (N s/m)", 0.0, MAX_DAMPING),
+    "kx": Key("coefficient", "the same as kxx (the first file format)", 0.0, MAX_STIFFNESS),
+    "ky": Key("coefficient", "the same as kyy (the first file format)", 0.0, MAX_STIFFNESS),
+    "cx": Key("coefficient", "the same as cxx (the first file format)", 0.0, MAX_DAMPING),
+    "cy": Key("coefficient", "the same as cyy (the first file format)", 0.0, MAX_DAMPING),
 }
 TORSIONAL_RESTRAINT = {
     "node": Key("node", "shaft node whose twist is held"),
-    "stiffness": Key("positive", "torsional spring (N m/rad); without it the twist is held rigidly"),
+    "stiffness": Key("positive", "torsional spring (N m/rad); without it the twist is held rigidly", 1e-6, 1e15),
 }
 DISK = {
     "node": Key("node", "shaft node of the disk"),
-    "mass": Key("positive", "mass (kg)"),
-    "polar_inertia": Key("positive", "polar moment of inertia J_p (kg m^2)"),
-    "diametral_inertia": Key("positive", "diametral moment of inertia J_d (kg m^2)"),
-    "radius": Key("positive", "radius where the blade roots sit, R_d (m)"),
-    "eccentricity": Key("non_negative", "distance of the mass centre from the axis: the unbalance (m)"),
-    "eccentricity_phase_deg": Key("number", "angle of the mass centre from blade 1 (degrees)"),
+    "mass": Key("positive", "mass (kg)", *MASS_KG),
+    "polar_inertia": Key("positive", "polar moment of inertia J_p (kg m^2)", *INERTIA_KG_M2),
+    "diametral_inertia": Key("positive", "diametral moment of inertia J_d (kg m^2)", *INERTIA_KG_M2),
+    "radius": Key("positive", "radius where the blade roots sit, R_d (m)", 1e-4, MAX_LENGTH_M["disk radius"]),
+    "eccentricity": Key("non_negative", "distance of the mass centre from the axis: the unbalance (m)", 0.0,
+                        MAX_LENGTH_M["eccentricity"]),
+    "eccentricity_phase_deg": Key("number", "angle of the mass centre from blade 1 (degrees)", *ANGLE_DEG),
     "blades": Key("table:blades", "this disk's blades, one stage of several ([disks.blades]; without its 'disk' key)"),
     "casing": Key("table:casing", "the casing this disk's blades rub ([disks.casing])"),
 }
 BLADE_OVERRIDE = {
     "blade": Key("integer", "the blade this entry changes (from 1)", 1),
-    "length": Key("positive", "this blade's length (m)"),
-    "width": Key("positive", "this blade's width (m)"),
-    "thickness": Key("positive", "this blade's thickness, along its bending (m)"),
+    "length": Key("positive", "this blade's length (m)", 1e-4, MAX_LENGTH_M["blade length"]),
+    "width": Key("positive", "this blade's width (m)", 1e-5, MAX_LENGTH_M["blade width"]),
+    "thickness": Key("positive", "this blade's thickness, along its bending (m)", 1e-5, MAX_LENGTH_M["blade thickness"]),
     "material": Key("material", "this blade's material"),
-    "stagger_angle_deg": Key("number", "this blade's stagger angle (degrees)"),
-    "angle_deg": Key("number", "this blade's position on the disk (degrees; default evenly spaced)"),
+    "stagger_angle_deg": Key("number", "this blade's stagger angle (degrees)", *ANGLE_DEG),
+    "angle_deg": Key("number", "this blade's position on the disk (degrees; default evenly spaced)", *ANGLE_DEG),
 }
 BLADES = {
-    "count": Key("integer", "number of blades, evenly spaced (0: no blades)", 0),
+    "count": Key("integer", "number of blades, evenly spaced (0: no blades)", 0, 1000),
     "disk": Key("integer", "the [[disks]] entry the blades sit on (from 1)", 1),
     "n_modes": Key("integer", "assumed modes per field (u, v, ψ) of each blade", 1, 20),
-    "length": Key("positive", "blade length, root to tip (m)"),
-    "width": Key("positive", "blade width (m)"),
-    "thickness": Key("positive", "blade thickness, along the bending direction (m)"),
+    "length": Key("positive", "blade length, root to tip (m)", 1e-4, MAX_LENGTH_M["blade length"]),
+    "width": Key("positive", "blade width (m)", 1e-5, MAX_LENGTH_M["blade width"]),
+    "thickness": Key("positive", "blade thickness, along the bending direction (m)", 1e-5,
+                     MAX_LENGTH_M["blade thickness"]),
     "material": Key("material", "a [materials] name, or a material table"),
-    "stagger_angle_deg": Key("number", "stagger angle (degrees)"),
+    "stagger_angle_deg": Key("number", "stagger angle (degrees)", *ANGLE_DEG),
     "overrides": Key("tables:blade_override", "per-blade changes (mistuning): [[blades.overrides]] entries"),
-    "shear_coefficient": Key("positive", "Timoshenko shear coefficient; default Cowper's for a rectangle"),
+    "shear_coefficient": Key("positive", "Timoshenko shear coefficient; default Cowper's for a rectangle", 1e-3, 10.0),
 }
 CASING = {
-    "mass": Key("positive", "casing mass (kg)"),
-    "kx": Key("positive", "casing mount stiffness in X (N/m)"),
-    "ky": Key("positive", "casing mount stiffness in Y (N/m)"),
-    "cx": Key("non_negative", "casing mount damping in X (N s/m)"),
-    "cy": Key("non_negative", "casing mount damping in Y (N s/m)"),
-    "radius": Key("positive", "inner radius of the casing R_c; R_c - (R_d + L) is the concentric gap (m)"),
+    "mass": Key("positive", "casing mass (kg)", *MASS_KG),
+    "kx": Key("positive", "casing mount stiffness in X (N/m)", MIN_STIFFNESS, MAX_STIFFNESS),
+    "ky": Key("positive", "casing mount stiffness in Y (N/m)", MIN_STIFFNESS, MAX_STIFFNESS),
+    "cx": Key("non_negative", "casing mount damping in X (N s/m)", 0.0, MAX_DAMPING),
+    "cy": Key("non_negative", "casing mount damping in Y (N s/m)", 0.0, MAX_DAMPING),
+    "radius": Key("positive", "inner radius of the casing R_c; R_c - (R_d + L) is the concentric gap (m)", 1e-4,
+                  MAX_LENGTH_M["casing radius"]),
     "friction_coefficient": Key("non_negative", "Coulomb friction coefficient μ at the tips", 0.0, 2.0),
     "contact_stiffness": Key("positive", "local stiffness of the wall or coating, the rub law's k_c (N/m); "
-                                         "default kx, the paper's choice (the mount then counts twice)"),
+                                         "default kx, the paper's choice (the mount then counts twice)",
+                              MIN_STIFFNESS, MAX_STIFFNESS),
 }
 DAMPING = {
     "xi1": Key("non_negative", "Rayleigh damping ratio on the first natural frequency", 0.0, 1.0),
@@ -115,7 +144,7 @@ SYSTEM = {
 CASE = {
     "name": Key("string", "the case's name (default: the file's name)"),
     "system": Key("string", "a preset name or a system TOML path (relative: to the case file's folder)"),
-    "speed_rpm": Key("positive", "running speed (rev/min)"),
+    "speed_rpm": Key("positive", "running speed (rev/min)", None, MAX_SPEED_RPM),
     "delta0_um": Key("number", "initial penetration δ0 of the eccentric casing (µm)", -2000.0, 2000.0),
     "rubbing_blades": Key("rubbing_blades", 'the blades that may rub (numbers from 1, stage by stage), "all", '
                                             'or a table by stage: {1 = "all", 2 = [3]}'),

@@ -12,8 +12,12 @@ from typing import Any
 from ..errors import ConfigError
 from .keys import TABLES, Key
 
-_NUMBERS = {"type": "array", "items": {"type": "number"}}
 _MATERIAL_REF = {"anyOf": [{"type": "string"}, {"$ref": "#/$defs/material"}]}
+
+
+def _bounds(key: Key) -> dict[str, float]:
+    """The key's absolute bounds, as JSON Schema states them of a number."""
+    return {k: v for k, v in (("minimum", key.minimum), ("maximum", key.maximum)) if v is not None}
 
 
 def _value(key: Key) -> dict[str, Any]:
@@ -23,8 +27,10 @@ def _value(key: Key) -> dict[str, Any]:
         ref = {"$ref": f"#/$defs/{name}"}
         out = {"table": ref, "tables": {"type": "array", "items": ref},
                "named": {"type": "object", "additionalProperties": ref}}[form]
-    elif kind == "coefficient":
-        out = {"anyOf": [{"type": "number"}, _NUMBERS]}
+    elif kind in ("coefficient", "numbers"):      # a number or a list of them, each within the bounds
+        number = {"type": "number", **_bounds(key)}
+        numbers = {"type": "array", "items": number}
+        out = {"anyOf": [number, numbers]} if kind == "coefficient" else numbers
     elif kind == "material":
         out = dict(_MATERIAL_REF)
     elif kind == "rubbing_blades":
@@ -36,12 +42,8 @@ def _value(key: Key) -> dict[str, Any]:
         out = {"number": {"type": "number"}, "positive": {"type": "number", "exclusiveMinimum": 0},
                "non_negative": {"type": "number", "minimum": 0}, "integer": {"type": "integer"},
                "node": {"type": "integer", "minimum": 1}, "nodes": {"type": "array", "items": {"type": "integer", "minimum": 1}},
-               "string": {"type": "string"}, "numbers": _NUMBERS}[kind]
-        out = dict(out)
-        if key.minimum is not None:
-            out["minimum"] = key.minimum
-        if key.maximum is not None:
-            out["maximum"] = key.maximum
+               "string": {"type": "string"}}[kind]
+        out = {**out, **_bounds(key)}
     return {**out, "description": key.doc}
 
 

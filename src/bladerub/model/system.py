@@ -18,7 +18,8 @@ from . import keys
 from .parts import (Bearing, BladeSet, Casing, Damping, Disk, Material, Shaft, Stage, TorsionalRestraint,
                     _node)
 from .serialise import system_to_dict, system_toml, with_changes
-from .validate import as_table, field_name, no_huge_integers, no_unknown_keys, parse_toml
+from .validate import (as_table, field_name, no_huge_integers, no_unknown_keys, parse_toml, well_conditioned,
+                       within_bounds)
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,9 @@ class System:
         system = cls(name=name, shaft=shaft, bearings=bearings, disks=disks, stages=stages,
                      damping=damping, torsional_restraint=restraint, description=description,
                      output_node=output_node, materials=materials)
+        within_bounds("system", d)      # after the parts' own checks (kind, sign, unit), before what spans parts
         system._check_geometry()
+        system._check_conditioning()
         return system
 
     # ------------------------------------------------------------------ writing back, variants
@@ -118,6 +121,34 @@ class System:
         """A variant, checked as a file would be: ``s.replace("blades.count", 12)``,
         ``s.replace(**{"casing.radius": 0.23, "bearings[0].kxy": 1e6})``; a value None removes the field."""
         return with_changes(self, ({path: value} if path is not None else {}) | changes)
+
+    def _check_conditioning(self) -> None:
+        """The parts' stiffnesses (N/m) and masses within MAX_SPREAD of each other (validate.well_conditioned)."""
+        shaft, steel = self.shaft, self.shaft.material
+        stiffness, mass = [], []
+        for i, (length, do, di) in enumerate(zip(shaft.element_lengths, shaft.outer_diameters, shaft.inner_diameters)):
+            area, inertia, where = np.pi / 4 * (do**2 - di**2), np.pi / 64 * (do**4 - di**4), f"shaft.element_lengths[{i}]"
+            stiffness += [(12 * steel.youngs_modulus * inertia / length**3, where, f"bending stiffness of shaft element {i + 1}"),
+                          (steel.youngs_modulus * area / length, where, f"axial stiffness of shaft element {i + 1}")]
+            mass.append((steel.density * area * length, where, f"mass of shaft element {i + 1}"))
+        for i, bearing in enumerate(self.bearings):
+            for key in ("kxx", "kyy", "kz"):
+                stiffness += [(v, f"bearings[{i}].{key}", f"bearing {i + 1}'s {key}") for v in np.ravel(getattr(bearing, key))]
+        mass += [(disk.mass, f"disks[{i}].mass", f"mass of disk {i + 1}") for i, disk in enumerate(self.disks)]
+        for k, stage in enumerate(self.stages, 1):
+            if stage.casing is not None:
+                c, where = stage.casing, stage.casing_field
+                stiffness += [(c.kx, f"{where}.kx", f"stage {k}'s casing kx"), (c.ky, f"{where}.ky", f"stage {k}'s casing ky"),
+                              (c.rub_stiffness, f"{where}.contact_stiffness", f"stage {k}'s contact stiffness")]
+                mass.append((c.mass, f"{where}.mass", f"mass of stage {k}'s casing"))
+            for b, (blade, where) in enumerate(zip(stage.blades.blades, stage.blades.length_fields), 1):
+                e, area = blade.material.youngs_modulus, blade.width * blade.thickness
+                what = f"stage {k}'s blade {b}"
+                stiffness += [(3 * e * blade.width * blade.thickness**3 / 12 / blade.length**3, where,
+                               f"bending stiffness of {what}"), (e * area / blade.length, where, f"axial stiffness of {what}")]
+                mass.append((blade.material.density * area * blade.length, where, f"mass of {what}"))
+        well_conditioned("stiffness (N/m)", stiffness)
+        well_conditioned("mass (kg)", mass)
 
     def _check_geometry(self) -> None:
         for stage in self.stages:

@@ -13,6 +13,8 @@ import tomllib
 from typing import Any
 
 from ..errors import ConfigError
+from . import keys
+from .keys import MAX_LENGTH_M
 
 
 def finite_number(path: str, value: Any) -> float:
@@ -35,10 +37,6 @@ def positive_number(path: str, value: Any, unit: str) -> float:
     return v
 
 
-# Largest plausible sizes (m). Far beyond any rotor of this kind, and far below what the same
-# size in millimetres reads as in metres: a 107 mm shaft element entered as 107 is refused.
-MAX_LENGTH_M = {"element": 20.0, "diameter": 5.0, "disk radius": 5.0, "eccentricity": 0.05, "blade length": 5.0,
-                "blade width": 2.0, "blade thickness": 0.5, "casing radius": 10.0}
 
 
 def length_m(path: str, value: Any, what: str, allow_zero: bool = False) -> float:
@@ -135,3 +133,64 @@ def parse_toml(text: str, origin: str) -> dict:
     except ValueError as exc:  # int() refuses a decimal literal of more than 4300 digits
         reason = str(exc).split(";")[0]  # without its advice to call sys.set_int_max_str_digits()
         raise ConfigError(origin, None, f"valid TOML with numbers of sensible size ({reason})") from None
+
+
+def within_bounds(table: str, d: Any, path: str = "") -> None:
+    """Every number of a file's table, and of the tables inside it, within its key's absolute bounds (keys.py).
+
+    Run after the parts' own checks, which say first what is of the wrong kind, sign or unit; this
+    catches the magnitudes no part of a rotor has (a 1e-300 m element, a 1e308 kg disk).
+    """
+    spec = keys.TABLES[table]
+    if not isinstance(d, dict):
+        return
+    for name, value in d.items():
+        key = spec.get(name)
+        if key is None:
+            continue
+        field = field_name(path, name)
+        kind = key.kind
+        form, _, inner = kind.partition(":")
+        if form == "table" or (kind == "material" and isinstance(value, dict)):
+            within_bounds(inner or "material", value, field)
+        elif form == "tables" and isinstance(value, list):
+            for i, entry in enumerate(value):
+                within_bounds(inner, entry, f"{field}[{i}]")
+        elif form == "named" and isinstance(value, dict):
+            for entry_name, entry in value.items():
+                within_bounds(inner, entry, field_name(field, entry_name))
+        elif isinstance(value, list):
+            for i, x in enumerate(value):
+                _bounded(f"{field}[{i}]", x, key)
+        else:
+            _bounded(field, value, key)
+
+
+def _bounded(path: str, value: Any, key: keys.Key) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return
+    low = -math.inf if key.minimum is None else key.minimum
+    high = math.inf if key.maximum is None else key.maximum
+    if not low <= value <= high:
+        span = (f"from {low:g} to {high:g}" if key.minimum is not None and key.maximum is not None
+                else f"at least {low:g}" if key.maximum is None else f"at most {high:g}")
+        raise ConfigError(path, value, f"a value {span} for the {key.doc}")
+
+
+# Beyond this ratio of a system's largest to its smallest stiffness (or mass), its matrices hold
+# no digits of the smaller part: double precision keeps 16, an eigen solve or a step loses some.
+MAX_SPREAD = 1e12
+
+
+def well_conditioned(quantity: str, parts: list[tuple[float, str, str]]) -> None:
+    """Refuse a system whose largest ``quantity`` ("stiffness (N/m)", "mass (kg)") exceeds its smallest by
+    more than MAX_SPREAD. ``parts``: (value, field, what) of each part; the error names both ends."""
+    parts = [p for p in parts if p[0] > 0]
+    if len(parts) < 2:
+        return
+    top, bottom = max(parts), min(parts)
+    if top[0] > MAX_SPREAD * bottom[0]:
+        raise ConfigError(top[1], None, f"a {quantity} within {MAX_SPREAD:g} times the system's smallest: "
+                                        f"the {top[2]}, {top[0]:.3g}, is {top[0] / bottom[0]:.2g} times the "
+                                        f"{bottom[2]} ({bottom[1]}), {bottom[0]:.3g}: the matrices would keep "
+                                        "no digit of the smaller")
