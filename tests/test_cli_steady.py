@@ -62,3 +62,13 @@ def test_continue_in_speed_writes_the_branch(tmp_path):
     z, _, _ = SteadyProblem(replace(BUILTIN_CASES["case2"], speed_rpm=950.0), 6).solve(speed_rpm=mid)
     assert at.sizes["point"] == 1 and at.speed_rpm.values[0] == mid
     assert np.abs(at.state.values[0] - z).max() < 1e-6 * np.abs(z).max()
+
+
+def test_continue_without_timed_leaves_no_earlier_timed_results(tmp_path):
+    out = tmp_path / "co"
+    branch = ["continue", "case1", "--from-rpm", "900", "--to-rpm", "950", "--harmonics", "2", "--max-points", "3",
+              "--no-stability", "--out", str(out), "--quiet"]
+    assert main(branch + ["--timed", "1"]) == 0
+    assert (out / "timed.nc").exists() and (out / "branch_at_timed.nc").exists()
+    assert main(branch) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["branch.nc", "branch.png"]

@@ -214,6 +214,10 @@ TEXT_CASES = [
     ("empty-file", _empty, "shaft"),
     ("a-directory", _directory, "system"),
     ("no-such-file", _missing, "system"),
+    ("unknown-key-1000-tables-deep", lambda p: p.write_text(BASE_TEXT + "\n[zz]\n" + "a." * 1000 + "b = 1\n"), "zz"),
+    ("unknown-key-of-1-MB", lambda p: p.write_text(f'zz = "{"x" * 1_000_000}"\n' + BASE_TEXT), "zz"),
+    ("unknown-key-1-MB-long", lambda p: p.write_text(f'{"k" * 1_000_000} = 1\n' + BASE_TEXT),
+     "k" * 200 + "... (1,000,000 characters)"),
 ]
 
 # CLI argument errors on the preset: (id, argv, field). {tmp} is a scratch folder.
@@ -504,3 +508,39 @@ def test_each_bound_is_the_loaders_and_the_schemas(tmp_path):
                 assert not validator.is_valid(data), (table, name, beyond)
                 checked += 1
     assert checked >= 40
+
+
+def test_an_echoed_value_or_field_is_a_short_line(tmp_path, capsys):
+    for text, size in ((f'zz = "{"x" * 1_000_000}"\n', "1,000,002 characters"),
+                       ("[zz]\n" + "a." * 1000 + "b = 1\n", "nested too deeply to show"),
+                       (f'{"k" * 1_000_000} = 1\n', "1,000,000 characters")):
+        path = tmp_path / "system.toml"
+        path.write_text(text + BASE_TEXT, encoding="utf-8")
+        code, out, err = run_cli(["check", str(path)], capsys)
+        assert code == 2 and len(err) < 1000 and size in err, (code, err[:300])
+
+
+def test_a_byte_order_mark_is_read_past(tmp_path, capsys):
+    """Some editors begin a UTF-8 file with U+FEFF; the system and the case read as without it."""
+    from bladerub.model.case import load_case
+
+    path = tmp_path / "rig.toml"
+    path.write_text("\ufeff" + BASE_TEXT, encoding="utf-8")
+    code, out, err = run_cli(["check", str(path)], capsys)
+    assert code == 0 and err == "", err
+    assert load_system(str(path)) == load_system("test-rig")
+    case = tmp_path / "case.toml"
+    case.write_bytes(b"\xef\xbb\xbf" + b'system = "rig.toml"\nspeed_rpm = 986.4\ndelta0_um = 50\nrubbing_blades = [1]\n')
+    assert load_case(str(case)).speed_rpm == 986.4
+
+
+@pytest.mark.parametrize("per_rev", [1, 2, 7, 2.5, True])
+def test_a_record_of_fewer_than_8_samples_a_revolution_is_refused(per_rev):
+    """One sample a revolution gave a record with no harmonics at all (2 rows for 0.1 s) and no word."""
+    from bladerub.errors import ConfigError
+    from bladerub.model.case import BUILTIN_CASES, RunOptions
+    from bladerub.studies.simulate import simulate
+
+    with pytest.raises(ConfigError, match=r"^samples_per_revolution = .*: expected a whole number of samples per "
+                                          r"revolution from 8"):
+        simulate(BUILTIN_CASES["case1"], RunOptions(duration=0.1, transient=0.0, samples_per_revolution=per_rev))

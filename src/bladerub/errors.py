@@ -1,5 +1,25 @@
 """Errors that the CLI turns into one clear line and an exit code instead of a traceback."""
 
+import reprlib
+
+SHOWN_CHARACTERS = 200     # of a value or field echoed in a message: a line, not a megabyte
+
+
+def shown(value, limit: int = SHOWN_CHARACTERS) -> str:
+    """repr(value) cut to ``limit`` characters, saying how long it was; a table nested too deeply for repr
+    is shown a few levels deep."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        short = reprlib.Repr()
+        short.maxlevel, short.maxstring, short.maxother = 3, 60, 60
+        return short.repr(value) + " (nested too deeply to show)"
+    return _cut(text, limit)
+
+
+def _cut(text: str, limit: int = SHOWN_CHARACTERS) -> str:
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text):,} characters)"
+
 
 class BladerubError(Exception):
     """Base of the errors a user can cause and fix."""
@@ -14,8 +34,8 @@ class ConfigError(BladerubError, ValueError):
         self.field = field
         self.value = value
         self.expected = expected
-        shown = "" if value is None else f" = {value!r}"
-        super().__init__(f"{field}{shown}: expected {expected}")
+        echoed = "" if value is None else f" = {shown(value)}"
+        super().__init__(f"{_cut(str(field))}{echoed}: expected {expected}")
 
 
 class IntegrationError(RuntimeError):

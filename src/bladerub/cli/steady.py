@@ -64,6 +64,9 @@ def cmd_steady(args) -> int:
     return 0
 
 
+TIMED_OUTPUTS = ("branch_at_timed.nc", "timed.nc")
+
+
 def cmd_continue(args) -> int:
     from dataclasses import replace
 
@@ -104,6 +107,8 @@ def cmd_continue(args) -> int:
                            step=args.step, max_points=args.max_points, stability=not args.no_stability,
                            run=case.run, progress=not args.quiet, stability_every=args.stability_every)
     replace_atomically(out / "branch.nc", lambda tmp: branch.to_netcdf(tmp, engine="h5netcdf"))
+    for name in TIMED_OUTPUTS:      # an earlier run's, compared with another branch
+        (out / name).unlink(missing_ok=True)
     timed = None
     if args.timed:
         values = np.linspace(start, end, args.timed)

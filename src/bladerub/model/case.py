@@ -183,6 +183,10 @@ def _is_whole_number_from_1(value) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 10**6
 
 
+# the fewest samples per revolution a record may have: orders 1 to 3 below Nyquist (the CLI's --samples-per-rev too)
+MIN_SAMPLES_PER_REVOLUTION = 8
+
+
 def recording_steps(run: RunOptions, speed_rpm: float) -> tuple[float, int, int]:
     """(time step, steps between samples, transient steps) of a constant-speed run.
 
@@ -192,6 +196,12 @@ def recording_steps(run: RunOptions, speed_rpm: float) -> tuple[float, int, int]
     """
     if not run.samples_per_revolution:
         return run.dt, run.output_every, int(round(run.transient / run.dt))
+    per_rev = run.samples_per_revolution
+    if isinstance(per_rev, bool) or not isinstance(per_rev, (int, np.integer)) or per_rev < MIN_SAMPLES_PER_REVOLUTION:
+        raise ConfigError("samples_per_revolution", per_rev, f"a whole number of samples per revolution from "
+                                                             f"{MIN_SAMPLES_PER_REVOLUTION} (fewer put the low harmonics "
+                                                             "at or past Nyquist), or None or 0 for every "
+                                                             "output_every-th step")
     period = 60.0 / speed_rpm
     every = max(1, int(np.ceil(period / (run.samples_per_revolution * run.dt) - 1e-9)))
     dt = period / (run.samples_per_revolution * every)

@@ -125,7 +125,7 @@ def no_huge_integers(data: Any) -> None:
 def parse_toml(text: str, origin: str) -> dict:
     """TOML text as a dict; anything tomllib refuses (or chokes on) as a ConfigError on ``origin``."""
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text.removeprefix("\ufeff"))   # a byte-order mark, as some editors write, is no content
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(origin, None, f"valid TOML ({exc})") from None
     except RecursionError:  # tomllib recurses once per level of nested arrays and inline tables
