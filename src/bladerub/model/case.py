@@ -132,7 +132,7 @@ def checked_delta0_um(field_name: str, value) -> float:
     return value
 
 
-MAX_SPEED_RPM = 1e6   # far beyond any rotor (a 0.1 m disk's rim would pass 10 km/s)
+MAX_SPEED_RPM = keys.MAX_SPEED_RPM
 
 CASE_KEYS = set(keys.CASE)
 
@@ -217,6 +217,10 @@ def _is_whole_number_from_1(value) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 10**6
 
 
+# the fewest samples per revolution a record may have: orders 1 to 3 below Nyquist (the CLI's --samples-per-rev too)
+MIN_SAMPLES_PER_REVOLUTION = 8
+
+
 def recording_interval(run: RunOptions, speed_rpm: float) -> tuple[float, int]:
     """(time step, steps between samples) of a constant-speed run.
 
@@ -225,6 +229,12 @@ def recording_interval(run: RunOptions, speed_rpm: float) -> tuple[float, int]:
     """
     if not run.samples_per_revolution:
         return run.dt, run.output_every
+    per_rev = run.samples_per_revolution
+    if isinstance(per_rev, bool) or not isinstance(per_rev, (int, np.integer)) or per_rev < MIN_SAMPLES_PER_REVOLUTION:
+        raise ConfigError("samples_per_revolution", per_rev, f"a whole number of samples per revolution from "
+                                                             f"{MIN_SAMPLES_PER_REVOLUTION} (fewer put the low harmonics "
+                                                             "at or past Nyquist), or None or 0 for every "
+                                                             "output_every-th step")
     period = 60.0 / speed_rpm
     every = max(1, int(np.ceil(period / (run.samples_per_revolution * run.dt) - 1e-9)))
     return period / (run.samples_per_revolution * every), every

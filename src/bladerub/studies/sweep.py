@@ -11,21 +11,23 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import warnings
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from ..errors import ConfigError
+from ..errors import ClusterLost, ConfigError
 from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_interval
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
-from ..store.runstore import inputs_hash, replace_atomically
+from ..store.runstore import replace_atomically
 from .campbell import campbell
-from .simulate import run_inputs, simulate
+from .simulate import inputs_digest, simulate
 
 SWEEP_SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x_acc")
 
@@ -68,7 +70,7 @@ def point_cases(base: Case, grid: SweepGrid, run: RunOptions) -> list[tuple[tupl
 
 def point_path(folder: Path, case: Case) -> Path:
     """A point's file, named by its inputs' hash so that a changed input is never mistaken for done."""
-    return Path(folder) / "points" / f"{case.name}-{inputs_hash(run_inputs(case, case.run))[:12]}.nc"
+    return Path(folder) / "points" / f"{case.name}-{inputs_digest(case, case.run)[:12]}.nc"
 
 
 def data_hash(ds: xr.Dataset) -> str:
@@ -87,7 +89,7 @@ def verified_point(path: Path, case: Case) -> xr.Dataset | None:
     except Exception:  # noqa: BLE001 - a truncated or overwritten HDF5 file fails in many ways
         return None
     ok = (ds.attrs.get("status") == "complete" and ds.attrs.get("data_sha256") == data_hash(ds)
-          and ds.attrs.get("inputs_sha256") == inputs_hash(run_inputs(case, case.run)))
+          and ds.attrs.get("inputs_sha256") == inputs_digest(case, case.run))
     return ds if ok else None
 
 
@@ -223,22 +225,47 @@ def local_cluster(workers: int):
 def _run_on_dask(todo, workers: int, scheduler: str | None, bar, task=run_point,
                  connect_timeout: float = 30.0) -> None:
     from dask.distributed import Client, as_completed
+    from distributed.client import FutureCancelledError
+    from distributed.comm import CommClosedError
 
     if scheduler is not None:
         client, cluster = _connect(scheduler, connect_timeout), None
     else:
         cluster = local_cluster(workers)
         client = Client(cluster)
+    lost = False
     try:
         futures = client.map(task, [c for c, _ in todo], [p for _, p in todo], pure=False)
         for future in as_completed(futures):
-            future.result()                               # a failed point raises here, with its error
+            try:
+                future.result()                           # a failed point raises here, with its error
+            except (FutureCancelledError, CommClosedError):   # the scheduler went away, not the point
+                lost = True
+                break
             if bar is not None:
                 bar.update(1)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # a client that lost its scheduler logs its failure to reconnect, as tracebacks, when it is closed
+        with _logging_off():
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if lost:
+        saved = sum(Path(p).is_file() for _, p in todo)
+        where = f"Dask scheduler at {scheduler}" if scheduler is not None else "local Dask cluster's scheduler"
+        raise ClusterLost(f"the connection to the {where} was lost mid-run; {saved} of the {len(todo)} points "
+                          "left to compute were saved: run the same command again to compute the rest")
+
+
+@contextmanager
+def _logging_off():
+    """No log records for a moment (Dask's loggers set their own levels, so a parent's would not hold them)."""
+    before = logging.root.manager.disable
+    logging.disable(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        logging.disable(before)
 
 
 def _variable(signal_name: str) -> str:
