@@ -90,12 +90,17 @@ def _output_folder(text: str) -> Path:
 
 
 def _save(fig, out: Path, **kwargs) -> None:
+    """Write the figure, then close it: a command run in-process (from Python, or the tests) keeps no figure open."""
     try:
         fig.savefig(out, **kwargs)
     except OSError as exc:
         if exc.errno == errno.ENOSPC:
             raise StorageError(f"could not write {out} ({exc.strerror})") from None
         raise ConfigError("--out", str(out), f"a writable file ({exc.strerror})") from None
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
 
 
 def _seconds_option(name: str, value, allow_zero: bool = False):
