@@ -31,15 +31,15 @@ def test_the_default_case4_run_is_accepted():
 
 
 def test_a_coarse_step_is_refused_naming_the_step_that_would_do_and_that_step_is_accurate():
-    coarse = check_accuracy(CASE4, replace(CASE4.run, dt=1e-3, samples_per_revolution=0))
+    coarse = check_accuracy(CASE4, replace(CASE4.run, dt=1e-3, samples_per_revolution=None))
     assert coarse.verdict == "refuse"
     assert "steps per rub contact" in coarse.message and "cannot hold the 40th order" in coarse.message
     suggested = float(coarse.message.split("dt <= ")[1].split(" s")[0])
     assert suggested <= coarse.dt_needed
     run = dict(duration=0.4, transient=0.1)
-    fine = simulate(CASE4, RunOptions(dt=suggested / 8, output_every=40, samples_per_revolution=0, **run))
-    at_suggested = simulate(CASE4, RunOptions(dt=suggested, output_every=5, samples_per_revolution=0, **run))
-    wrong = simulate(CASE4, RunOptions(dt=1e-3, output_every=1, samples_per_revolution=0, **run))  # taken as given
+    fine = simulate(CASE4, RunOptions(dt=suggested / 8, output_every=40, samples_per_revolution=None, **run))
+    at_suggested = simulate(CASE4, RunOptions(dt=suggested, output_every=5, samples_per_revolution=None, **run))
+    wrong = simulate(CASE4, RunOptions(dt=1e-3, output_every=1, samples_per_revolution=None, **run))  # taken as given
     peak = {name: float(ds.normal_force.max()) for name, ds in (("fine", fine), ("ok", at_suggested),
                                                                  ("coarse", wrong))}
     assert abs(peak["ok"] / peak["fine"] - 1) < 0.02, peak
@@ -47,7 +47,7 @@ def test_a_coarse_step_is_refused_naming_the_step_that_would_do_and_that_step_is
 
 
 def test_a_recording_that_aliases_the_top_order_is_refused():
-    verdict = check_accuracy(CASE4, replace(CASE4.run, output_every=50, samples_per_revolution=0))  # 500 Hz
+    verdict = check_accuracy(CASE4, replace(CASE4.run, output_every=50, samples_per_revolution=None))  # 500 Hz
     assert verdict.verdict == "refuse" and "cannot hold the 40th order" in verdict.message
 
 
@@ -68,6 +68,6 @@ def test_cli_refuses_dt_1e3_in_one_line_and_warns_on_a_marginal_step(tmp_path, c
 
 def test_no_rubbing_means_no_contact_criterion():
     case1 = BUILTIN_CASES["case1"]
-    verdict = check_accuracy(case1, replace(case1.run, dt=2e-4, samples_per_revolution=0))
+    verdict = check_accuracy(case1, replace(case1.run, dt=2e-4, samples_per_revolution=None))
     assert "rub contact" not in verdict.message and "period of the 40th order" in verdict.message
     assert np.isclose(verdict.dt_needed, 1.0 / (STEPS_PER_PERIOD * TOP_ORDER * case1.speed_rpm / 60.0))

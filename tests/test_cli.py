@@ -259,12 +259,13 @@ def test_simulate_writes_result_features_and_figure(tmp_path, capsys):
     assert "blade 1: peak" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("gamma, beta", [("0.4", "0.25"), ("0.5", "-0.1"), ("1.5", "0.25"), ("0.5", "0.7")])
-def test_simulate_rejects_newmark_parameters_out_of_range(tmp_path, capsys, gamma, beta):
+@pytest.mark.parametrize("gamma, beta, field", [("0.4", "0.25", "--gamma"), ("0.5", "-0.1", "--beta"),
+                                                ("1.5", "0.25", "--gamma"), ("0.5", "0.7", "--beta")])
+def test_simulate_rejects_newmark_parameters_out_of_range(tmp_path, capsys, gamma, beta, field):
     from bladerub.cli import main
 
     assert main(["simulate", "case1", "--out", str(tmp_path), "--gamma", gamma, "--beta", beta]) == 2
-    assert "--gamma/--beta" in capsys.readouterr().err
+    assert f"bladerub: error: {field} = " in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("text, field", [

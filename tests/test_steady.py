@@ -166,7 +166,7 @@ def test_case4_rubbing_solution_called_unstable_is_left_by_time_integration():
 
 @pytest.mark.filterwarnings("ignore:harmonic balance with H")   # H = 10 is short of the casing's resonance here
 def test_a_branch_past_the_small_deformation_range_says_so_where_simulate_stops():
-    """Case 4 at 3000 rev/min with δ0 continued from 0.5 to 2.5 mm (API only): beyond about 2.2 mm a blade's
+    """Case 4 at 3000 rev/min with δ0 continued from 0.5 to 2.5 mm: beyond about 2.2 mm a blade's
     assumed-mode coordinate exceeds ``divergence_limit`` (1 m or rad) on the periodic solution. The branch
     says so (a warning naming the coordinate, ``largest_coordinate`` per point), and a time integration
     of the same equations at the last point stops there as diverged: the same limit, reached by another

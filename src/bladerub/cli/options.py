@@ -98,30 +98,25 @@ def _save(fig, out: Path, **kwargs) -> None:
         raise ConfigError("--out", str(out), f"a writable file ({exc.strerror})") from None
 
 
-def _seconds_option(name: str, value, allow_zero: bool = False):
-    if value is not None and (not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero)):
-        raise ConfigError(name, value, "a number of seconds >= 0" if allow_zero else "a positive number of seconds")
-    return value
+# the run options the command line sets, by their RunOptions field: a refusal names the option
+RUN_OPTION_FLAGS = {"duration": "--duration", "transient": "--transient", "dt": "--dt", "gamma": "--gamma",
+                    "beta": "--beta", "integrator": "--integrator", "checkpoint_every": "--checkpoint-every",
+                    "samples_per_revolution": "--samples-per-rev"}
 
 
 def _with_cli_run_options(case, args):
-    """The case with --duration, --transient, --dt (and where given --gamma, --beta, ...) applied and checked."""
+    """The case with --duration, --transient, --dt (and where given --gamma, --beta, ...) applied, checked by
+    RunOptions itself (the checks a RunOptions made in Python goes through), a refusal naming the option."""
     from ..model.case import with_run_options
 
-    every = getattr(args, "checkpoint_every", None)
-    if every is not None and every < 1:
-        raise ConfigError("--checkpoint-every", every, "a positive number of steps")
-    per_rev = getattr(args, "samples_per_rev", None)
-    if per_rev is not None and per_rev < 8:
-        raise ConfigError("--samples-per-rev", per_rev, "at least 8 samples per revolution")
-    case = with_run_options(case, duration=_seconds_option("--duration", args.duration),
-                            transient=_seconds_option("--transient", args.transient, allow_zero=True),
-                            dt=_seconds_option("--dt", args.dt), gamma=getattr(args, "gamma", None),
-                            beta=getattr(args, "beta", None), integrator=getattr(args, "integrator", None),
-                            checkpoint_every=every, samples_per_revolution=per_rev)
+    given = {name: getattr(args, flag[2:].replace("-", "_"), None) for name, flag in RUN_OPTION_FLAGS.items()}
+    try:
+        case = with_run_options(case, **given)
+    except ConfigError as exc:
+        if exc.field not in RUN_OPTION_FLAGS:
+            raise
+        raise ConfigError(RUN_OPTION_FLAGS[exc.field], exc.value, exc.expected) from None
     gamma, beta = case.run.gamma, case.run.beta
-    if not (0.5 <= gamma <= 1.0 and 0.0 <= beta <= 0.5):
-        raise ConfigError("--gamma/--beta", (gamma, beta), "Newmark parameters with 1/2 <= γ <= 1 and 0 <= β <= 1/2")
     if beta < 0.25 * (0.5 + gamma) ** 2:
         print(f"bladerub: warning: γ = {gamma:g}, β = {beta:g} is only conditionally stable; "
               "β >= (γ + 1/2)²/4 is stable for any dt", file=sys.stderr)

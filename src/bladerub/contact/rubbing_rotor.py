@@ -28,7 +28,8 @@ class RubbingRotor:
     stages that have one. Without any (a plain rotor's unbalance response) nothing can rub.
     """
 
-    def __init__(self, system: System, case: Case, model: RotorModel | None = None):
+    def __init__(self, system: System, case: Case, model: RotorModel | None = None, speed_rpm: float | None = None):
+        """``speed_rpm``: the speed the equations start at, where it is not the case's (a run-up's first speed, 0 included)."""
         if case.rubbing_blades and all(stage.casing is None for stage in system.stages):
             raise ConfigError("casing", None, "a [casing] table to simulate rubbing")
         n_blades = system.n_blades
@@ -43,8 +44,9 @@ class RubbingRotor:
                                   f"a casing table for stage {k}'s blades to rub (blade {b} is one of them)")
         self.main_node, self.output_nodes = output_nodes(case, system)
         self.system, self.case = system, case
-        self.model = model or build_model(system, case.speed_rpm)   # bearing coefficients at the case's speed
-        self.speed = case.speed_rpm * RPM
+        self.speed_rpm = case.speed_rpm if speed_rpm is None else speed_rpm
+        self.model = model or build_model(system, self.speed_rpm)   # bearing coefficients at this speed
+        self.speed = self.speed_rpm * RPM
         m = self.model
         nr = m.n_dof
         self.n_rotor = nr

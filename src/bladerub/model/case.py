@@ -6,6 +6,8 @@ project's notes on it. Case files are TOML with the keys of :data:`CASE_KEYS`.
 
 from __future__ import annotations
 
+import numbers
+import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -15,11 +17,17 @@ from ..errors import ConfigError
 from ..store.presets import names as preset_names
 from . import keys
 from .system import System, load_system
-from .validate import field_name, finite_number, parse_toml, positive_number
+from .validate import as_integer, field_name, finite_number, non_negative, parse_toml, positive_number
+
+
+INTEGRATORS = ("compiled", "reference")
+MIN_SAMPLES_PER_REVOLUTION = 8
 
 
 @dataclass(frozen=True)
 class RunOptions:
+    """How a case is integrated and recorded; checked as it is made (``ConfigError`` naming the field)."""
+
     duration: float = 1.0     # recorded time (s), rounded to whole revolutions
     transient: float = 0.4    # integrated and discarded first (s)
     dt: float = 4.0e-5        # the largest time step; see samples_per_revolution
@@ -35,35 +43,63 @@ class RunOptions:
     checkpoint_every: int = 250_000  # steps between checkpoints of a run that has a folder
     divergence_limit: float = 1.0    # a run whose |q_i| exceeds this (m, rad) has diverged
 
+    def __post_init__(self):
+        for name, value in _checked_run_options(self).items():
+            object.__setattr__(self, name, value)
+
+
+def _checked_run_options(run: RunOptions) -> dict:
+    """The run options' values, checked (the one set of checks: the CLI's options come through here too)."""
+    out = {"duration": positive_number("duration", run.duration, "s"),
+           "transient": non_negative("transient", run.transient, "s"),
+           "dt": positive_number("dt", run.dt, "s")}
+    per_rev = run.samples_per_revolution
+    out["samples_per_revolution"] = None if per_rev is None else as_integer(
+        "samples_per_revolution", per_rev, MIN_SAMPLES_PER_REVOLUTION)
+    out["output_every"] = as_integer("output_every", run.output_every, 1)
+    gamma, beta = finite_number("gamma", run.gamma), finite_number("beta", run.beta)
+    if not 0.5 <= gamma <= 1.0:
+        raise ConfigError("gamma", run.gamma, "a Newmark γ from 1/2 to 1")
+    if not 0.0 <= beta <= 0.5:
+        raise ConfigError("beta", run.beta, "a Newmark β from 0 to 1/2")
+    out["gamma"], out["beta"] = gamma, beta
+    if run.integrator not in INTEGRATORS:
+        raise ConfigError("integrator", run.integrator, f"one of {', '.join(INTEGRATORS)}")
+    out["checkpoint_every"] = as_integer("checkpoint_every", run.checkpoint_every, 1)
+    limit = run.divergence_limit
+    if isinstance(limit, bool) or not isinstance(limit, numbers.Real) or not limit > 0:
+        raise ConfigError("divergence_limit", limit, "a bound > 0 on |q| (m, rad), or inf for none")
+    out["divergence_limit"] = float(limit)
+    return out
+
 
 @dataclass(frozen=True)
 class Case:
-    """One simulation: a system, a speed, an initial penetration and which blades may rub."""
+    """One simulation: a system, a speed, an initial penetration and which blades may rub.
+
+    Checked as it is made, by the same checks a case file goes through (:func:`load_case` builds
+    its Case from the file's values), so that the same values give the same Case or the same
+    ``ConfigError``. ``rubbing_blades`` takes what a case file does: blade numbers, ``"all"``, or a
+    table by stage (``{2: "all"}``, ``{1: [3]}``), kept as the tuple of blade numbers it names.
+    """
 
     name: str
     system: str | System                 # preset name, TOML path, or the System itself
     speed_rpm: float
     delta0_um: float
-    rubbing_blades: tuple[int, ...]      # 1-based; () for no rubbing
+    rubbing_blades: tuple[int, ...]      # 1-based, stage by stage; () for no rubbing
     output_node: int | None = None       # the main output node; None: the system's (see output_nodes)
     output_nodes: tuple[int, ...] = ()   # further shaft nodes to record
     friction_coefficient: float | None = None   # overrides the system's casing.friction_coefficient
     run: RunOptions = field(default_factory=RunOptions)
 
+    def __post_init__(self):
+        for name, value in _checked_case(self).items():
+            object.__setattr__(self, name, value)
+
     @property
     def delta0(self) -> float:
         return self.delta0_um * 1e-6
-
-
-# Table 6 of the paper, read as in NOTES.md
-# (node 9, beside the right bearing, is where the paper reads the rotor's response)
-BUILTIN_CASES = {
-    "case1": Case("case1", "test-rig", 986.4, 0.0, (), output_node=9),
-    "case2": Case("case2", "test-rig", 986.4, 50.0, (1,), output_node=9),
-    "case3": Case("case3", "test-rig", 1478.4, 50.0, (1,), output_node=9),
-    "case4": Case("case4", "test-rig", 986.4, 50.0, (1, 2, 3, 4), output_node=9),
-    "case5": Case("case5", "test-rig", 1478.4, 50.0, (1, 2, 3, 4), output_node=9),
-}
 
 
 def casing_stage(case: Case, system: System) -> int:
@@ -92,11 +128,17 @@ def output_nodes(case: Case, system: System) -> tuple[int, tuple[int, ...]]:
     return main, tuple(sorted({main, *case.output_nodes}))
 
 
+# A δ0 this deep is far past the model's small deformations (docs/rubbing.md: on case 4 at 3,000 rev/min
+# a blade's section rotation passes 1 rad from about 2.2 mm) but inside the stability studies made there
+# (to 3.7 mm); the rub law's own limit, δ*/2, is checked against each rubbing blade before a run.
+MAX_DELTA0_UM = keys.CASE["delta0_um"].maximum
+
+
 def checked_delta0_um(field_name: str, value) -> float:
     """An initial penetration in µm, refusing values that look like metres (5e-5) or are out of range."""
     value = finite_number(field_name, value)
-    if abs(value) > 2000 or 0 < abs(value) < 1e-3:
-        raise ConfigError(field_name, value, "a penetration in micrometres, 0.001 to 2000 µm in size "
+    if abs(value) > MAX_DELTA0_UM or 0 < abs(value) < 1e-3:
+        raise ConfigError(field_name, value, f"a penetration in micrometres, 0.001 to {MAX_DELTA0_UM:g} µm in size "
                                              "(was it given in metres or millimetres?)")
     return value
 
@@ -121,38 +163,58 @@ def load_case(source: str) -> Case:
         if key not in CASE_KEYS:
             raise ConfigError(field_name("", key), None,
                               f"no such key; known keys here: {', '.join(sorted(CASE_KEYS))}")
-    speed = positive_number("speed_rpm", d.get("speed_rpm"), "rev/min")
+    system = d.get("system", "test-rig")
+    if isinstance(system, str) and system not in preset_names() and not Path(system).is_absolute():
+        system = str(Path(source).parent / system)   # a relative path is the case file's neighbour
+    # what the file gives, checked by Case itself: the checks a Case made in Python goes through
+    return Case(name=d.get("name", Path(source).stem), system=system, speed_rpm=d.get("speed_rpm"),
+                delta0_um=d.get("delta0_um", 0.0), rubbing_blades=d.get("rubbing_blades", []),
+                output_node=d.get("output_node"), output_nodes=d.get("output_nodes", []),
+                friction_coefficient=d.get("friction_coefficient"))
+
+
+def _listed(value):
+    """A tuple given in Python as the list a TOML array is (so that both read, and print, alike)."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _checked_case(case: Case) -> dict:
+    """The case's values, checked and normalised: the one set of checks of case files and of Cases made in Python."""
+    speed = positive_number("speed_rpm", case.speed_rpm, "rev/min")
     if speed > MAX_SPEED_RPM:
         raise ConfigError("speed_rpm", speed, f"a speed up to {MAX_SPEED_RPM:g} rev/min")
-    delta = checked_delta0_um("delta0_um", d.get("delta0_um", 0.0))
-    system = d.get("system", "test-rig")
-    if not isinstance(system, str):
-        raise ConfigError("system", system, "a preset name or the path of a system TOML file")
-    if system not in preset_names() and not Path(system).is_absolute():
-        system = str(Path(source).parent / system)   # a relative path is the case file's neighbour
-    blades = d.get("rubbing_blades", [])
+    delta = checked_delta0_um("delta0_um", case.delta0_um)
+    system = case.system
+    if isinstance(system, os.PathLike):
+        system = os.fspath(system)
+    if not isinstance(system, (str, System)):
+        raise ConfigError("system", system, "a preset name or the path of a system TOML file (in Python, or a System)")
+    blades = _listed(case.rubbing_blades)
     if blades == "all" or isinstance(blades, dict):
         blades = _rubbing_blades(blades, load_system(system))
-    if not isinstance(blades, list) or not all(isinstance(b, int) and not isinstance(b, bool) and 1 <= b <= 10**6
-                                               for b in blades):
+    if not isinstance(blades, list) or not all(_is_whole_number_from_1(b) for b in blades):
         raise ConfigError("rubbing_blades", blades if isinstance(blades, (list, str)) else None,
                           'a list of blade numbers (from 1), "all", or a table by stage such as {1 = "all", 2 = [3]}')
-    node = d.get("output_node")
+    node = case.output_node
     if node is not None and not _is_whole_number_from_1(node):
-        raise ConfigError("output_node", None if isinstance(node, int) and not isinstance(node, bool) else node,
-                          "a shaft node number (from 1)")
-    nodes = d.get("output_nodes", [])
+        raise ConfigError("output_node", None if isinstance(node, numbers.Integral) and not isinstance(node, bool)
+                          else node, "a shaft node number (from 1)")
+    nodes = _listed(case.output_nodes)
     if not isinstance(nodes, list) or not all(_is_whole_number_from_1(x) for x in nodes):
         raise ConfigError("output_nodes", nodes if isinstance(nodes, (list, str)) else None,
                           "a list of shaft node numbers (from 1)")
-    mu = d.get("friction_coefficient")
+    mu = case.friction_coefficient
     if mu is not None:
         mu = finite_number("friction_coefficient", mu)
         if not 0 <= mu <= 2:
             raise ConfigError("friction_coefficient", mu, "a friction coefficient between 0 and 2")
-    return Case(name=str(d.get("name", Path(source).stem)), system=system, speed_rpm=speed, delta0_um=delta,
-                rubbing_blades=tuple(blades), output_node=node, output_nodes=tuple(nodes),
-                friction_coefficient=mu)
+    if not isinstance(case.name, str):
+        raise ConfigError("name", case.name, "a string")
+    if not isinstance(case.run, RunOptions):
+        raise ConfigError("run", case.run, "RunOptions")
+    return {"system": system, "speed_rpm": speed, "delta0_um": delta, "rubbing_blades": tuple(int(b) for b in blades),
+            "output_node": None if node is None else int(node), "output_nodes": tuple(int(x) for x in nodes),
+            "friction_coefficient": mu}
 
 
 def _rubbing_blades(value, system: System) -> list[int]:
@@ -166,10 +228,12 @@ def _rubbing_blades(value, system: System) -> list[int]:
     out = []
     for key, chosen in value.items():
         field = f"rubbing_blades.{key}"
-        if not (key.isdigit() and 1 <= int(key) <= len(counts)):
+        # a TOML table's keys are text ("2"); a Python dict's may be the stage numbers themselves
+        stage = key if _is_whole_number_from_1(key) else int(key) if isinstance(key, str) and key.isdigit() else None
+        if stage is None or not 1 <= stage <= len(counts):
             raise ConfigError(field, None, f"a stage number from 1 to {len(counts)} as the key")
-        stage = int(key)
         first, count = sum(counts[:stage - 1]), counts[stage - 1]
+        chosen = _listed(chosen)
         if chosen == "all":
             chosen = list(range(1, count + 1))
         if not isinstance(chosen, list) or not all(_is_whole_number_from_1(b) and b <= count for b in chosen):
@@ -180,7 +244,18 @@ def _rubbing_blades(value, system: System) -> list[int]:
 
 
 def _is_whole_number_from_1(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 10**6
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool) and 1 <= value <= 10**6
+
+
+# Table 6 of the paper, read as in NOTES.md
+# (node 9, beside the right bearing, is where the paper reads the rotor's response)
+BUILTIN_CASES = {
+    "case1": Case("case1", "test-rig", 986.4, 0.0, (), output_node=9),
+    "case2": Case("case2", "test-rig", 986.4, 50.0, (1,), output_node=9),
+    "case3": Case("case3", "test-rig", 1478.4, 50.0, (1,), output_node=9),
+    "case4": Case("case4", "test-rig", 986.4, 50.0, (1, 2, 3, 4), output_node=9),
+    "case5": Case("case5", "test-rig", 1478.4, 50.0, (1, 2, 3, 4), output_node=9),
+}
 
 
 def recording_steps(run: RunOptions, speed_rpm: float) -> tuple[float, int, int]:

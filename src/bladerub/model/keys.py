@@ -116,7 +116,7 @@ CASE = {
     "name": Key("string", "the case's name (default: the file's name)"),
     "system": Key("string", "a preset name or a system TOML path (relative: to the case file's folder)"),
     "speed_rpm": Key("positive", "running speed (rev/min)"),
-    "delta0_um": Key("number", "initial penetration δ0 of the eccentric casing (µm)", -2000.0, 2000.0),
+    "delta0_um": Key("number", "initial penetration δ0 of the eccentric casing (µm)", -5000.0, 5000.0),
     "rubbing_blades": Key("rubbing_blades", 'the blades that may rub (numbers from 1, stage by stage), "all", '
                                             'or a table by stage: {1 = "all", 2 = [3]}'),
     "output_node": Key("node", "the main shaft node recorded, read by the features and figures "

@@ -62,9 +62,11 @@ def _blades(blades: BladeSet, names, name_disk: bool = True) -> dict:
 
     ``name_disk``: the table names its disk (the top-level [blades] form); inside a [[disks]] entry it does not.
     """
-    base = blades.blades[0]
     out: dict[str, Any] = {"count": blades.count, **({"disk": blades.disk + 1} if name_disk else {}),
                            "n_modes": blades.n_modes}
+    if not blades.count:
+        return out
+    base = blades.blades[0]
     if blades.shear_coefficient is not None:
         out["shear_coefficient"] = blades.shear_coefficient
     out.update({k: getattr(base, k) for k in BLADE_FIELDS})

@@ -7,7 +7,8 @@ the system checks what spans parts: nodes, stages, the blades' tips inside their
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from contextvars import ContextVar
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,9 +22,20 @@ from .serialise import system_to_dict, system_toml, with_changes
 from .validate import as_table, field_name, no_huge_integers, no_unknown_keys, parse_toml
 
 
+# set while System.from_dict builds a System of parts it has just checked
+_FROM_CHECKED_PARTS = ContextVar("_from_checked_parts", default=False)
+
+
 @dataclass(frozen=True)
 class System:
-    """A whole rotor-blade-casing system."""
+    """A whole rotor-blade-casing system.
+
+    However it is made, a System is checked as its file would be: one built in Python (its
+    constructor, ``dataclasses.replace`` on it, or on a part it then holds) is written as the tables
+    of its file and read back by :meth:`from_dict`, so that it raises the ConfigError the file
+    would, naming the field as the file spells it (``disks[0].radius``), and holds what the file
+    would give (tuples, floats). The parts alone (``parts``) are plain data until a System holds them.
+    """
 
     name: str
     shaft: Shaft
@@ -35,6 +47,14 @@ class System:
     description: str = ""
     output_node: int | None = None   # where a case records the rotor unless it says otherwise
     materials: dict[str, Material] = field(default_factory=dict, compare=False, hash=False)
+
+    def __post_init__(self):
+        if _FROM_CHECKED_PARTS.get():
+            return
+        _check_part_types(self)
+        checked = System.from_dict(system_to_dict(self))
+        for f in fields(self):
+            object.__setattr__(self, f.name, getattr(checked, f.name))
 
     @property
     def speed_dependent_bearings(self) -> bool:
@@ -100,9 +120,13 @@ class System:
             restraint = TorsionalRestraint.from_dict("torsional_restraint", d["torsional_restraint"], n)
         damping = Damping.from_dict("damping", d.get("damping", {}))
         output_node = _node("output_node", d["output_node"], n) if "output_node" in d else None
-        system = cls(name=name, shaft=shaft, bearings=bearings, disks=disks, stages=stages,
-                     damping=damping, torsional_restraint=restraint, description=description,
-                     output_node=output_node, materials=materials)
+        token = _FROM_CHECKED_PARTS.set(True)
+        try:
+            system = cls(name=name, shaft=shaft, bearings=bearings, disks=disks, stages=stages,
+                         damping=damping, torsional_restraint=restraint, description=description,
+                         output_node=output_node, materials=materials)
+        finally:
+            _FROM_CHECKED_PARTS.reset(token)
         system._check_geometry()
         return system
 
@@ -133,6 +157,36 @@ class System:
                         f"a blade shorter than {stage.casing_field}.radius - disk radius = "
                         f"{casing.radius - disk.radius:.6g} m (the tip would sit at {tip:.6g} m, "
                         f"beyond the casing at {casing.radius:.6g} m)")
+
+
+def _check_part_types(system: System) -> None:
+    """What a System built in Python must hold for its file form to be written at all; the rest, from_dict checks.
+
+    Several stages are written inside their [[disks]] entries, so they must sit on distinct disks, in
+    the order of those entries (the order that numbers their blades).
+    """
+    kinds = (("shaft", Shaft, False), ("damping", Damping, False), ("torsional_restraint", TorsionalRestraint, True))
+    for name, kind, optional in kinds:
+        value = getattr(system, name)
+        if not (isinstance(value, kind) or (optional and value is None)):
+            raise ConfigError(name, None, f"a {kind.__name__}{' or None' if optional else ''}")
+    for name, kind in (("bearings", Bearing), ("disks", Disk), ("stages", Stage)):
+        value = getattr(system, name)
+        if not isinstance(value, (tuple, list)) or not all(isinstance(x, kind) for x in value):
+            raise ConfigError(name, None, f"a tuple of {kind.__name__} objects")
+    if not isinstance(system.materials, dict) or not all(isinstance(m, Material) for m in system.materials.values()):
+        raise ConfigError("materials", None, "a dict of Material objects by name")
+    for k, stage in enumerate(system.stages):
+        if not isinstance(stage.blades, BladeSet) or not (stage.casing is None or isinstance(stage.casing, Casing)):
+            raise ConfigError(f"stages[{k}]", None, "a Stage of a BladeSet and a Casing (or None)")
+        disk = stage.blades.disk
+        if isinstance(disk, bool) or not isinstance(disk, int) or not 0 <= disk < len(system.disks):
+            raise ConfigError(f"stages[{k}].blades.disk", disk, f"the index of a disk in System.disks, "
+                                                                f"0 to {len(system.disks) - 1}")
+    on = [stage.blades.disk for stage in system.stages]
+    if len(on) > 1 and any(b <= a for a, b in zip(on, on[1:])):
+        raise ConfigError("stages", [d + 1 for d in on], "stages on distinct disks (numbered from 1), in the order of System.disks "
+                                        "(each [[disks]] entry holds its own stage)")
 
 
 def _disks_and_stages(d: dict, n_nodes: int, materials: dict[str, Material]) -> tuple[tuple[Disk, ...], tuple[Stage, ...]]:

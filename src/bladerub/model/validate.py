@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import re
 import tomllib
 from typing import Any
@@ -16,7 +17,8 @@ from ..errors import ConfigError
 
 
 def finite_number(path: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    # numbers.Real: what TOML gives (int, float) and what Python code may hand over (numpy's scalars)
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigError(path, value, "a number")
     try:
         v = float(value)  # an integer beyond the float range (~1.8e308) raises OverflowError here
@@ -59,11 +61,9 @@ def non_negative(path: str, value: Any, unit: str) -> float:
 
 
 def as_integer(path: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
         raise ConfigError(path, value, f"an integer >= {minimum}")
-    if value < minimum:
-        raise ConfigError(path, value, f"an integer >= {minimum}")
-    return value
+    return int(value)
 
 
 def as_table(path: str, value: Any) -> dict:

@@ -110,7 +110,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         return signal[name] if name in signal else np.zeros((count, n_t))
 
     text = system_text(case.system)
-    modes = natural_modes(rotor.model, case.speed_rpm, count=24)
+    modes = natural_modes(rotor.model, rotor.speed_rpm, count=24)
     main = rotor.output_nodes.index(rotor.main_node)
     n_stages = len(rotor.stage_disk_nodes)
     n_bearings = len(system.bearings)
@@ -187,7 +187,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         for name in ("casing_x", "casing_y", "casing_x_acc", "penetration", "normal_force", "tangential_force"):
             del data[name]
     ds = xr.Dataset(data, coords=coords, attrs={
-        "case": case.name, "speed_rpm": case.speed_rpm, "f_r_hz": case.speed_rpm / 60.0,
+        "case": case.name, "speed_rpm": rotor.speed_rpm, "f_r_hz": rotor.speed_rpm / 60.0,
         "delta0_um": case.delta0_um, "rubbing_blades": json.dumps(list(case.rubbing_blades)),
         "friction_coefficient": mu[shown - 1] if mu else 0.0,
         "output_node": rotor.main_node, "casing_stage": shown, "n_blades": n_b, "revolutions": n_rev,

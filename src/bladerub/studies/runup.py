@@ -13,7 +13,7 @@ Newmark integrator (dense solve every step): the compiled one assumes a constant
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import xarray as xr
@@ -92,7 +92,7 @@ class RunUpRotor(RubbingRotor):
             raise ConfigError(f"bearings[{dependent}].speeds_rpm", list(system.bearings[dependent].speeds_rpm),
                               "constant bearing coefficients in a run-up (speed-dependent bearings are not "
                               "followed along a ramp: simulate or sweep at constant speeds)")
-        super().__init__(system, replace(case, speed_rpm=float(ramp.start_rpm)))
+        super().__init__(system, case, speed_rpm=float(ramp.start_rpm))
         self.ramp = ramp
         _, d0, k0, f0 = self.equation_harmonics(0.0, 0.0)
         _, d1, k1, f1 = self.equation_harmonics(1.0, 0.0)
@@ -148,7 +148,6 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=f"{case.name} run-up", mininterval=0.5)
-    speed_case = replace(case, speed_rpm=float(ramp.start_rpm))
 
     def revolutions(n_rows: int) -> int:
         return max(1, int(ramp.angle(times[n_rows - 1]) / (2 * np.pi))) if n_rows else 1
@@ -158,7 +157,7 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
                            on_chunk=(lambda s, done: bar.update(done)) if bar is not None else None)
     except IntegrationError as exc:
         n_rows = max(0, (exc.step - 1) // run.output_every)
-        exc.dataset = result_dataset(speed_case, run, system, rotor, names, rows[:n_rows], times[:n_rows],
+        exc.dataset = result_dataset(case, run, system, rotor, names, rows[:n_rows], times[:n_rows],
                                       revolutions(n_rows))
         exc.dataset["speed_rpm"] = ("time", ramp.speed(times[:n_rows]) / RPM, {"units": "rev/min"})
         exc.dataset.attrs["status"] = f"failed: {exc}"
@@ -167,7 +166,7 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
     finally:
         if bar is not None:
             bar.close()
-    ds = result_dataset(speed_case, run, system, rotor, names, rows, times, revolutions(n_out))
+    ds = result_dataset(case, run, system, rotor, names, rows, times, revolutions(n_out))
     speed_rpm = ramp.speed(times) / RPM
     theta = ramp.angle(times)
     ds["speed_rpm"] = ("time", speed_rpm, {"units": "rev/min", "long_name": "rotating speed"})

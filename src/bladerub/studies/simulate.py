@@ -35,7 +35,6 @@ from .diagnosis import divergence_cause
 from .result import recorded_channels, result_dataset
 
 
-INTEGRATORS = ("compiled", "reference")
 # with a varying speed the compiled solver is factorised anew at each chunk's middle speed
 REFREEZE_STEPS = 500
 CHUNK_STEPS = 20_000      # steps between returns to Python: progress, rows to disk, checkpoints, signals
@@ -102,8 +101,8 @@ def simulate(case: Case, run: RunOptions | None = None, progress: bool = False, 
     deflection at rest.
     """
     run = run or case.run
-    if run.integrator not in INTEGRATORS:
-        raise ConfigError("integrator", run.integrator, f"one of {', '.join(INTEGRATORS)}")
+    if not isinstance(run, RunOptions):
+        raise ConfigError("run", run, "RunOptions")
     if folder is None:
         return _simulate(case, run, progress, None, resume, from_verified, overwrite, initial)
     with folder_lock(folder):
