@@ -8,8 +8,10 @@ keys, and a casing with or without a contact stiffness.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import os
+import tomllib
 
 import numpy as np
 import pytest
@@ -18,7 +20,8 @@ from hypothesis import strategies as st
 
 from bladerub import (BUILTIN_CASES, Case, ConfigError, RunOptions, SpeedRamp, SweepGrid, System, load_case,
                       load_system, natural_modes, run_sweep, run_up, save_system, simulate, with_changes)
-from bladerub.model.parts import Bearing
+from bladerub.model.parts import LEGACY_BEARING_KEYS, Bearing
+from bladerub.store.presets import read_text
 from test_properties import log_uniform, systems  # tests/ is on sys.path under pytest
 
 
@@ -72,6 +75,70 @@ def test_the_preset_written_back_is_the_preset(tmp_path):
     mistuned = rig.replace("blades.overrides", [{"blade": 3, "length": 0.121, "angle_deg": 181.0}])
     assert load_system(save_system(mistuned, tmp_path / "m.toml")) == mistuned
     assert "{ blade = 3, length = 0.121, angle_deg = 181.0 }" in mistuned.to_toml()
+
+
+# ----------------------------------------------------------------------------- written as given
+def not_as_given(given, written, path=""):
+    """Where the written tables differ from the given ones: each key given must be written with its value
+    (the first format's bearing keys kx ... under their names kxx ...); keys left to their defaults may be
+    written out."""
+    if isinstance(given, dict):
+        if not isinstance(written, dict):
+            return [f"{path}: {written!r} for a table"]
+        out = []
+        for key, value in given.items():
+            name = LEGACY_BEARING_KEYS.get(key, key) if path.startswith("bearings") else key
+            out += [f"{path}.{key} left out"] if name not in written else \
+                not_as_given(value, written[name], f"{path}.{key}" if path else key)
+        return out
+    if isinstance(given, list):
+        if not isinstance(written, list) or len(written) != len(given):
+            return [f"{path}: {written!r} for {given!r}"]
+        return [d for i, (a, b) in enumerate(zip(given, written)) for d in not_as_given(a, b, f"{path}[{i}]")]
+    return [] if given == written else [f"{path}: {written!r} for {given!r}"]
+
+
+def two_stage_with(count: int, length: float, overrides: list[dict]) -> dict:
+    d = tomllib.loads(read_text("two-stage")[0])
+    d["disks"][1]["blades"].update(count=count, length=length, overrides=overrides)
+    return d
+
+
+WRITTEN_AS_GIVEN = {
+    "test-rig": tomllib.loads(read_text("test-rig")[0]),
+    "two-stage": tomllib.loads(read_text("two-stage")[0]),
+    # the issue's stage: nominal 0.045 m and blade 1 at 0.0452 m was written as 0.0452 m and 29 overrides
+    "blade-1-mistuned": two_stage_with(30, 0.045, [{"blade": 1, "length": 0.0452}]),
+    # an override that restates the nominal, and two for one blade, are kept as they are
+    "restated-and-repeated": two_stage_with(16, 0.05, [{"blade": 3, "length": 0.05}, {"blade": 2, "length": 0.0495},
+                                                        {"blade": 2, "thickness": 0.0026, "angle_deg": 46.0}]),
+}
+
+
+@pytest.mark.parametrize("name", WRITTEN_AS_GIVEN)
+def test_a_system_is_written_back_as_it_was_given(name, tmp_path):
+    given = WRITTEN_AS_GIVEN[name]
+    system = System.from_dict(copy.deepcopy(given))
+    written = tomllib.loads(save_system(system, tmp_path / "s.toml").read_text())
+    assert not_as_given(given, written) == []
+    assert load_system(tmp_path / "s.toml") == system
+
+
+def test_a_mistuned_blade_1_stays_the_only_one_and_replace_changes_only_the_overrides():
+    system = System.from_dict(WRITTEN_AS_GIVEN["blade-1-mistuned"])
+    lengths = [b.length for b in system.stages[1].blades.blades]
+    assert lengths[0] == 0.0452 and lengths[1:] == [0.045] * 29
+    # the overrides replaced: blade 2 is the long one now, and no other
+    moved = system.replace("disks[1].blades.overrides", [{"blade": 2, "length": 0.0452}])
+    lengths = [b.length for b in moved.stages[1].blades.blades]
+    assert lengths[1] == 0.0452 and lengths[:1] + lengths[2:] == [0.045] * 29
+    assert moved.stages[0] == system.stages[0]
+    # the nominal length changed: every blade but the overridden one follows it
+    longer = system.replace("disks[1].blades.length", 0.046)
+    assert [b.length for b in longer.stages[1].blades.blades] == [0.0452] + [0.046] * 29
+    # written the other way round (the nominal 0.0452, 29 overrides to 0.045): the same blades, not the same System
+    rewritten = System.from_dict(two_stage_with(30, 0.0452, [{"blade": i, "length": 0.045} for i in range(2, 31)]))
+    assert rewritten.stages[1].blades.blades == system.stages[1].blades.blades and rewritten != system
 
 
 def test_replace_changes_only_the_named_fields():

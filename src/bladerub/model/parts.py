@@ -237,20 +237,53 @@ class Blade:
     angle_deg: float
 
 
+# what a [[blades.overrides]] entry may change, besides the blade's position angle_deg
+BLADE_SHAPE = ("length", "width", "thickness", "material", "stagger_angle_deg")
+
+
+@dataclass(frozen=True)
+class BladeOverride:
+    """One ``[[blades.overrides]]`` entry as written: the blade it changes (from 1) and what it gives (None: not given)."""
+
+    blade: int
+    length: float | None = None
+    width: float | None = None
+    thickness: float | None = None
+    material: Material | None = None
+    stagger_angle_deg: float | None = None
+    angle_deg: float | None = None
+
+    def changes(self) -> dict[str, Any]:
+        """The fields this entry gives, by name."""
+        return {k: getattr(self, k) for k in BLADE_SHAPE + ("angle_deg",) if getattr(self, k) is not None}
+
+
 @dataclass(frozen=True)
 class BladeSet:
-    """The blades on one bladed disk. Per-blade overrides make e.g. one longer blade (mistuning)."""
+    """The blades on one bladed disk, as the ``[blades]`` table writes them: ``count`` blades, evenly spaced,
+    each the ``nominal`` one unless an override changes it (mistuning, one longer blade).
+
+    What was written is what is kept (and written back): the nominal blade and the overrides, in their
+    order, each with only the fields it gives; ``blades``, each blade as it is, is derived from them.
+    """
 
     disk: int  # index into System.disks
     n_modes: int
-    blades: tuple[Blade, ...]
+    count: int
+    nominal: Blade | None        # the table's blade, at blade 1's place (angle 0); None without blades
+    overrides: tuple[BladeOverride, ...] = ()
     shear_coefficient: float | None = None  # None: Cowper's value for a rectangle
     # the input field each blade's length came from, for error messages: blades.length or an override's
     length_fields: tuple[str, ...] = field(default=(), compare=False, repr=False)
+    blades: tuple[Blade, ...] = field(init=False, compare=False, repr=False)
 
-    @property
-    def count(self) -> int:
-        return len(self.blades)
+    def __post_init__(self):
+        blades = [replace(self.nominal, angle_deg=360.0 * i / self.count) for i in range(self.count)] \
+            if self.nominal is not None else []
+        for o in self.overrides:
+            if 1 <= o.blade <= len(blades):   # one out of range: the System's check names it
+                blades[o.blade - 1] = replace(blades[o.blade - 1], **o.changes())
+        object.__setattr__(self, "blades", tuple(blades))
 
     @classmethod
     def from_dict(cls, path: str, d: Any, materials: dict[str, Material], disk: int | None, n_disks: int) -> "BladeSet":
@@ -270,16 +303,16 @@ class BladeSet:
         kappa = d.get("shear_coefficient")
         if kappa is not None:
             kappa = positive_number(f"{path}.shear_coefficient", kappa, "dimensionless")
-        blades = []
+        nominal = None
         if count:
-            base = dict(
+            nominal = Blade(
                 length=length_m(f"{path}.length", d.get("length"), "blade length"),
                 width=length_m(f"{path}.width", d.get("width"), "blade width"),
                 thickness=length_m(f"{path}.thickness", d.get("thickness"), "blade thickness"),
                 material=_material_ref(f"{path}.material", d.get("material"), materials),
                 stagger_angle_deg=finite_number(f"{path}.stagger_angle_deg", d.get("stagger_angle_deg", 0.0)),
+                angle_deg=0.0,
             )
-            blades = [Blade(angle_deg=360.0 * i / count, **base) for i in range(count)]
         else:  # no blades, but what is written is still checked: a typo should not wait for count > 0
             for key in ("length", "width", "thickness"):
                 if key in d:
@@ -288,31 +321,32 @@ class BladeSet:
                 _material_ref(f"{path}.material", d["material"], materials)
             if "stagger_angle_deg" in d:
                 finite_number(f"{path}.stagger_angle_deg", d["stagger_angle_deg"])
-        length_fields = [f"{path}.length"] * len(blades)
-        overrides = d.get("overrides", [])
-        if not isinstance(overrides, list):
-            raise ConfigError(f"{path}.overrides", overrides, "a list of tables [[blades.overrides]]")
-        for j, o in enumerate(overrides):
+        length_fields = [f"{path}.length"] * count
+        overrides_in = d.get("overrides", [])
+        if not isinstance(overrides_in, list):
+            raise ConfigError(f"{path}.overrides", overrides_in, "a list of tables [[blades.overrides]]")
+        overrides = []
+        for j, o in enumerate(overrides_in):
             opath = f"{path}.overrides[{j}]"
             o = as_table(opath, o)
             no_unknown_keys(opath, o, set(keys.BLADE_OVERRIDE))
             i = as_integer(f"{opath}.blade", o.get("blade"), 1)
             if i > count:
                 raise ConfigError(f"{opath}.blade", i, f"a blade number from 1 to {count}")
-            changes: dict[str, Any] = {}
+            given: dict[str, Any] = {}
             for key in ("length", "width", "thickness"):
                 if key in o:
-                    changes[key] = length_m(f"{opath}.{key}", o[key], f"blade {key}")
+                    given[key] = length_m(f"{opath}.{key}", o[key], f"blade {key}")
             for key in ("stagger_angle_deg", "angle_deg"):
                 if key in o:
-                    changes[key] = finite_number(f"{opath}.{key}", o[key])
+                    given[key] = finite_number(f"{opath}.{key}", o[key])
             if "material" in o:
-                changes["material"] = _material_ref(f"{opath}.material", o["material"], materials)
-            blades[i - 1] = replace(blades[i - 1], **changes)
-            if "length" in changes:
+                given["material"] = _material_ref(f"{opath}.material", o["material"], materials)
+            overrides.append(BladeOverride(blade=i, **given))
+            if "length" in given:
                 length_fields[i - 1] = f"{opath}.length"
-        return cls(disk=disk, n_modes=n_modes, blades=tuple(blades), shear_coefficient=kappa,
-                   length_fields=tuple(length_fields))
+        return cls(disk=disk, n_modes=n_modes, count=count, nominal=nominal, overrides=tuple(overrides),
+                   shear_coefficient=kappa, length_fields=tuple(length_fields))
 
 
 @dataclass(frozen=True)

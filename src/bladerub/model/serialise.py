@@ -20,7 +20,7 @@ from typing import Any
 import tomli_w
 
 from ..errors import ConfigError
-from .parts import BEARING_DAMPING, BEARING_STIFFNESS, Bearing, BladeSet, Material, Shaft
+from .parts import BEARING_DAMPING, BEARING_STIFFNESS, BLADE_SHAPE, Bearing, BladeSet, Material, Shaft
 
 
 def _plain(value: Any) -> Any:
@@ -54,32 +54,24 @@ def _simple(obj) -> dict:
     return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj) if f.compare and getattr(obj, f.name) is not None}
 
 
-BLADE_FIELDS = ("length", "width", "thickness", "material", "stagger_angle_deg")
-
-
 def _blades(blades: BladeSet, names, name_disk: bool = True) -> dict:
-    """Blade 1's dimensions as the set's, and an override for each blade that differs or sits elsewhere.
+    """The [blades] table as it was written: the nominal blade's fields and the overrides, each as given.
 
     ``name_disk``: the table names its disk (the top-level [blades] form); inside a [[disks]] entry it does not.
     """
     out: dict[str, Any] = {"count": blades.count, **({"disk": blades.disk + 1} if name_disk else {}),
                            "n_modes": blades.n_modes}
-    if not blades.count:
-        return out
-    base = blades.blades[0]
     if blades.shear_coefficient is not None:
         out["shear_coefficient"] = blades.shear_coefficient
-    out.update({k: getattr(base, k) for k in BLADE_FIELDS})
-    out["material"] = _material(base.material, names)
+    if blades.nominal is not None:
+        out.update({k: getattr(blades.nominal, k) for k in BLADE_SHAPE})
+        out["material"] = _material(blades.nominal.material, names)
     overrides = []
-    for i, blade in enumerate(blades.blades):
-        changes: dict[str, Any] = {k: getattr(blade, k) for k in BLADE_FIELDS if getattr(blade, k) != getattr(base, k)}
-        if "material" in changes:
-            changes["material"] = _material(blade.material, names)
-        if blade.angle_deg != 360.0 * i / blades.count:
-            changes["angle_deg"] = blade.angle_deg
-        if changes:
-            overrides.append({"blade": i + 1, **changes})
+    for o in blades.overrides:
+        given = o.changes()
+        if "material" in given:
+            given["material"] = _material(o.material, names)
+        overrides.append({"blade": o.blade, **given})
     if overrides:
         out["overrides"] = overrides
     return out

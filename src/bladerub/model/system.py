@@ -16,8 +16,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from . import keys
-from .parts import (Bearing, BladeSet, Casing, Damping, Disk, Material, Shaft, Stage, TorsionalRestraint,
-                    _node)
+from .parts import (Bearing, Blade, BladeOverride, BladeSet, Casing, Damping, Disk, Material, Shaft, Stage,
+                    TorsionalRestraint, _node)
 from .serialise import system_to_dict, system_toml, with_changes
 from .validate import as_table, field_name, no_huge_integers, no_unknown_keys, parse_toml
 
@@ -179,6 +179,11 @@ def _check_part_types(system: System) -> None:
     for k, stage in enumerate(system.stages):
         if not isinstance(stage.blades, BladeSet) or not (stage.casing is None or isinstance(stage.casing, Casing)):
             raise ConfigError(f"stages[{k}]", None, "a Stage of a BladeSet and a Casing (or None)")
+        blades = stage.blades
+        if not (blades.nominal is None or isinstance(blades.nominal, Blade)) or \
+                not isinstance(blades.overrides, (tuple, list)) or \
+                not all(isinstance(o, BladeOverride) for o in blades.overrides):
+            raise ConfigError(f"stages[{k}].blades", None, "a BladeSet of a nominal Blade and BladeOverride entries")
         disk = stage.blades.disk
         if isinstance(disk, bool) or not isinstance(disk, int) or not 0 <= disk < len(system.disks):
             raise ConfigError(f"stages[{k}].blades.disk", disk, f"the index of a disk in System.disks, "
