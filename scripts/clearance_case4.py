@@ -29,7 +29,7 @@ def main() -> None:
     for radius in (float(r) for r in args.radii.split(",")):
         ds = simulate(replace(case, system=rig.replace("casing.radius", radius)))
         gap = radius - tip
-        ecc = gap + case.delta0
+        ecc = float(ds.casing_offset.sel(stage=1))       # g0 + δ0
         fn = ds.normal_force.sel(blade=1).values
         print(f"| {radius:g} | {gap * 1e3:.2f} | {ecc * 1e3:.3f} | {np.degrees(np.arccos(gap / ecc)):.2f} "
               f"| {np.mean(fn > 0):.4f} | {fn.max():.2f} | {fn.mean():.3f} |")

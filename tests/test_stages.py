@@ -152,6 +152,30 @@ def test_a_rub_in_stage_2_loads_only_stage_2s_blades_and_casing():
     np.testing.assert_array_equal(ds.casing_x_acc.values, ds.stage_casing_x_acc.sel(stage=2).values)
     features = fault_features(ds)
     assert features["blade_passing_orders"] == [12, 16] and features["blade_passing_order"] == 16
-    # stage 1's blades still come near their casing (δ0 at rest), they are only not allowed to touch it
-    assert ds.penetration.values[stage1].max() > 0
+    # stage 1's casing, which nothing may rub, sits concentric: its blades stay their 0.5 mm gap clear, give or
+    # take the disk's whirl and the tips' stretch (before: the casing was offset by δ0 too, and they reached 30 µm in)
+    gap = 0.1805 - (0.120 + 0.060)
+    whirl = np.hypot(ds.disk_x.sel(stage=1).values, ds.disk_y.sel(stage=1).values).max()
+    stretch = np.abs(ds.blade_elongation.values[stage1]).max()
+    assert -gap - whirl - stretch <= ds.penetration.values[stage1].min()
+    assert ds.penetration.values[stage1].max() <= -gap + whirl + stretch < -0.9 * gap
+    assert list(ds.casing_offset.values) == [0.0, pytest.approx(0.1605 - (0.110 + 0.050) + 30e-6, abs=1e-15)]
+    assert np.isnan(ds.stage_delta0_um.sel(stage=1)) and ds.stage_delta0_um.sel(stage=2) == 30.0
     assert list(ds.stage_disk_node.values) == [4, 6] and list(ds.node.values) == [4, 6]
+    # the feature table reports per stage and picks a rubbing blade to show
+    assert features["blade_signal"] == "blade13_bending" and features["signals"]["blade13_bending"]["stage"] == 2
+    assert [(b["stage"], b["stage_blade"], b["may_rub"]) for b in features["blades"]] == \
+        [(1, i, False) for i in range(1, 13)] + [(2, i, True) for i in range(1, 17)]
+    first, second = features["stages"]
+    assert (first["delta0_um"], first["casing_offset_um"], first["rubbing_blades"], first["peak_normal_force_n"]) == \
+        (None, 0.0, [], 0.0)
+    assert second["delta0_um"] == 30.0 and second["rubbing_blades"] == list(range(13, 29))
+    assert second["casing_offset_um"] == pytest.approx(530.0) and second["peak_normal_force_n"] > 1.0
+    # "near natural" is the nearest of all the modes, not of a list cut at the 24th (894 Hz here)
+    every = natural_modes(load_system("two-stage"), 3000.0, count=None)
+    fixed = np.concatenate([every.stationary_hz.values.ravel(), ds.casing_frequency_hz.values.ravel()])
+    fixed = fixed[np.isfinite(fixed)]
+    peaks = [p for name in ("rotor_x", "casing_x_acc") for p in features["signals"][name]["peaks"]]
+    assert max(p["frequency_hz"] for p in peaks) > 1000.0
+    for p in peaks:
+        assert p["near_natural_hz"] == fixed[np.argmin(np.abs(fixed - p["frequency_hz"]))], p

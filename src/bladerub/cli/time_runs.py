@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, IntegrationError
-from ..model.case import MAX_SPEED_RPM
+from ..model.case import MAX_SPEED_RPM, delta0_text
 from .options import (MAX_STEPS, MAX_WORKERS, MIN_ROWS, STEPS_PER_S, _accuracy_gate, _ask_for_yes,
                       _case_from_args, _output_folder, _run_size, _save, _with_cli_run_options,
                       _write_features, parse_range)
@@ -78,6 +78,10 @@ def cmd_sweep(args) -> int:
 
     base = _with_cli_run_options(load_case(args.case), args)
     speeds = parse_range(args.speeds_rpm, "--speeds-rpm")
+    if not args.delta0_um and isinstance(base.delta0_um, tuple):
+        raise ConfigError("--delta0-um", None, f"the δ0 values to sweep (the case gives δ0 by stage: "
+                                               f"{delta0_text(base.delta0_um)}; each value swept applies to every "
+                                               "stage whose blades may rub)")
     deltas = parse_range(args.delta0_um, "--delta0-um") if args.delta0_um else np.array([base.delta0_um])
     mus = tuple(float(m) for m in parse_range(args.mu, "--mu")) if args.mu else (None,)
     grid = SweepGrid(tuple(float(s) for s in speeds), tuple(float(d) for d in deltas), mus)

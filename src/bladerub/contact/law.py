@@ -6,7 +6,8 @@ whirl orbit, +X) and nowhere else:
 
     δ_i = (X_d - X_c + e_X) cos ϑ_i + (Y_d - Y_c + e_Y) sin ϑ_i + u_tip,i - g_i,
 
-with g_i = R_c - (R_d + L_i) the concentric gap of blade i and g0 that of the longest blade.
+with g_i = R_c - (R_d + L_i) the concentric gap of blade i and g0 that of its stage's longest blade that may
+rub (e_c = 0, a concentric casing, on a stage none of whose blades may: docs/input-files.md, "The rub geometry").
 The tip receives F = -F_n e_r - F_t e_t (friction against the rotation), the casing the reaction.
 
 Why one module: the penetration, the force law and friction are compiled kernels that the step
@@ -102,7 +103,8 @@ class RubGeometry:
     ``blade_dofs``: for each blade, its disk's X, Y, θZ (-1 where restrained) and its casing's X, Y
     (each stage's blades rub their own casing); ``blade_start``: each blade's first longitudinal
     coordinate (its bending ones follow); ``rubbing``: 1 where the blade may touch its casing;
-    ``eccentricity``: e_c = (g0 + δ0, 0) of each blade's casing, g0 the gap of its stage's longest blade.
+    ``eccentricity``: e_c = (g0 + δ0, 0) of each blade's casing, g0 the gap of its stage's longest blade that may
+    rub, δ0 the stage's ((0, 0) where none of the stage's blades may rub).
     """
 
     blade_dofs: np.ndarray     # int64 (n_blades, 5)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.assembly import RotorModel, build_model, node_dofs
-from ..model.case import Case, output_nodes
+from ..model.case import Case, output_nodes, stage_delta0_um
 from ..model.casing import casing_matrices
 from ..model.kinematics import CONST, TZ, X, Y, harmonic_basis
 from ..model.system import System
@@ -73,14 +73,17 @@ class RubbingRotor:
         for bm in m.blade_models:
             self.blade_slices.append((int(position[offset]), bm))
             offset += bm.n_dof
+        self.stage_delta0_um = stage_delta0_um(case, system)
         self.geometry = self._rub_geometry(case)
         self.last_contact = np.zeros((3, len(self.blade_slices)))  # penetration, F_n, F_t
         for b in case.rubbing_blades:
             limit = self.law_limit(b - 1, self.speed)
-            if case.delta0 >= 0.5 * limit:
-                raise ConfigError("delta0_um", case.delta0_um,
-                                  f"a penetration well below δ* = {limit * 1e6:.4g} µm, where the rub law (Eq. 20) "
-                                  f"of blade {b} against this casing ends")
+            k = self.blade_stage[b - 1]
+            delta0_um = self.stage_delta0_um[k - 1]
+            if delta0_um * 1e-6 >= 0.5 * limit:
+                raise ConfigError("delta0_um" if not isinstance(case.delta0_um, tuple) else f"delta0_um.{k}",
+                                  delta0_um, f"a penetration well below δ* = {limit * 1e6:.4g} µm, where the rub law "
+                                             f"(Eq. 20) of blade {b} against this casing ends")
 
     def dof_name(self, dof: int) -> str:
         """What DOF ``dof`` is, in words: a node's X … θz, a blade's assumed-mode coordinate, a casing's X or Y."""
@@ -143,6 +146,12 @@ class RubbingRotor:
                                                                                               self.model.rayleigh)
         return mass_h, damping_h, stiffness_h, force_h
 
+    def eccentricity_at(self, delta0_um) -> np.ndarray:
+        """RubGeometry.eccentricity at another δ0 (one number, or a table as Case keeps it): each blade's (e_c, 0)."""
+        offsets = casing_offsets(self.system, self.geometry.blade_real[:, GAP], self.geometry.rubbing,
+                                 stage_delta0_um(self.case, self.system, delta0_um))
+        return _blade_eccentricity(self.system, offsets)
+
     def _rub_geometry(self, case: Case) -> RubGeometry:
         system = self.system
         n_b = len(self.blade_slices)
@@ -151,13 +160,11 @@ class RubbingRotor:
         tip = np.zeros((n_b, n_max))
         k_axial_force = np.zeros((n_b, n_max, n_max))
         blade_dofs = np.zeros((n_b, 5), dtype=np.int64)
-        eccentricity = np.zeros((n_b, 2))
         b = 0
         for stage, node, casing, casing_dofs in zip(system.stages, self.stage_disk_nodes, self.stage_casings,
                                                     self.stage_casing_dofs):
             disk_radius = system.disks[stage.disk].radius
             dd = self._position[node_dofs(node)]
-            first = b
             if casing is None:   # these blades have nothing to touch: the kernel passes them by
                 blade_dofs[b:b + stage.blades.count] = (dd[X], dd[Y], dd[TZ], -1, -1)
                 b += stage.blades.count
@@ -176,10 +183,11 @@ class RubbingRotor:
                 k_axial_force[b, :bm.n_modes, :bm.n_modes] = bm.k_axial_force
                 blade_dofs[b] = (dd[X], dd[Y], dd[TZ], *casing_dofs)
                 b += 1
-            # each casing sits off its rotor so that the stage's longest blade penetrates it by δ0 at rest
-            eccentricity[first:b, 0] = real[first:b, GAP].min() + case.delta0
         rubbing = np.zeros(n_b, dtype=np.int64)
         rubbing[[b - 1 for b in case.rubbing_blades]] = 1
+        # each stage's casing offset e_c (m), 0 where it sits concentric
+        self.stage_casing_offset = casing_offsets(system, real[:, GAP], rubbing, self.stage_delta0_um)
+        eccentricity = _blade_eccentricity(system, self.stage_casing_offset)
         return RubGeometry(
             blade_dofs=blade_dofs,
             blade_start=np.array([s for s, _ in self.blade_slices], dtype=np.int64),
@@ -248,3 +256,24 @@ class RubbingRotor:
     def static_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Start from the centrifugal static deflection: the θ-mean stiffness against the mean force."""
         return np.linalg.solve(self.stiffness_h[CONST], self.force_h[CONST]), np.zeros(self.n_dof)
+
+
+def casing_offsets(system: System, gaps: np.ndarray, rubbing: np.ndarray,
+                   stage_delta0_um: tuple[float | None, ...]) -> np.ndarray:
+    """Each stage's casing offset e_c = g0 + δ0 (m) along +X of the rotor (the casing's centre at −e_c): g0 the
+    concentric gap of the longest of the stage's blades that may rub, δ0 the stage's; 0 (a concentric casing)
+    for a stage none of whose blades may rub (δ0 None). ``gaps``, ``rubbing``: each blade's, stage by stage."""
+    offsets, first = np.zeros(len(system.stages)), 0
+    for k, (stage, delta0_um) in enumerate(zip(system.stages, stage_delta0_um)):
+        count = stage.blades.count
+        if delta0_um is not None:
+            offsets[k] = gaps[first:first + count][rubbing[first:first + count] != 0].min() + delta0_um * 1e-6
+        first += count
+    return offsets
+
+
+def _blade_eccentricity(system: System, offsets: np.ndarray) -> np.ndarray:
+    """RubGeometry.eccentricity: each blade's (e_c, 0), e_c its stage's casing offset."""
+    eccentricity = np.zeros((system.n_blades, 2))
+    eccentricity[:, 0] = np.repeat(offsets, [stage.blades.count for stage in system.stages])
+    return eccentricity

@@ -6,6 +6,7 @@ project's notes on it. Case files are TOML with the keys of :data:`CASE_KEYS`.
 
 from __future__ import annotations
 
+import json
 import numbers
 import os
 from dataclasses import dataclass, field, replace
@@ -81,12 +82,15 @@ class Case:
     its Case from the file's values), so that the same values give the same Case or the same
     ``ConfigError``. ``rubbing_blades`` takes what a case file does: blade numbers, ``"all"``, or a
     table by stage (``{2: "all"}``, ``{1: [3]}``), kept as the tuple of blade numbers it names.
+    ``delta0_um`` is one δ0 for every stage whose blades may rub, or a table by stage (``{2: 40}``),
+    kept as ((stage, µm), ...) in stage order; :func:`stage_delta0_um` gives each stage's
+    (docs/input-files.md, "The rub geometry").
     """
 
     name: str
     system: str | System                 # preset name, TOML path, or the System itself
     speed_rpm: float
-    delta0_um: float
+    delta0_um: float | tuple[tuple[int, float], ...]
     rubbing_blades: tuple[int, ...]      # 1-based, stage by stage; () for no rubbing
     output_node: int | None = None       # the main output node; None: the system's (see output_nodes)
     output_nodes: tuple[int, ...] = ()   # further shaft nodes to record
@@ -97,9 +101,29 @@ class Case:
         for name, value in _checked_case(self).items():
             object.__setattr__(self, name, value)
 
-    @property
-    def delta0(self) -> float:
-        return self.delta0_um * 1e-6
+
+
+def stage_delta0_um(case: Case, system: System, delta0_um=None) -> tuple[float | None, ...]:
+    """Each stage's δ0 (µm): the case's (its one number, or its table's entry; ``delta0_um`` instead, where given)
+    for a stage whose blades may rub, None for a stage none of whose blades may (its casing sits concentric)."""
+    delta0_um = case.delta0_um if delta0_um is None else delta0_um
+    stages = system.blade_stages
+    rubbing = {stages[b - 1] for b in case.rubbing_blades if b <= len(stages)}
+    table = dict(delta0_um) if isinstance(delta0_um, tuple) else None
+    return tuple(None if k not in rubbing else table[k] if table is not None else float(delta0_um)
+                 for k in range(1, len(system.stages) + 1))
+
+
+def delta0_text(delta0_um) -> str:
+    """δ0 in words: "50 µm", or by stage "40 µm at stage 2"."""
+    if isinstance(delta0_um, tuple):
+        return ", ".join(f"{v:g} µm at stage {k}" for k, v in delta0_um) or "none"
+    return f"{delta0_um:g} µm"
+
+
+def delta0_attribute(delta0_um) -> float | str:
+    """δ0 as a result's attribute: the number, or the table by stage as JSON ({"2": 40.0})."""
+    return json.dumps({str(k): v for k, v in delta0_um}) if isinstance(delta0_um, tuple) else delta0_um
 
 
 def casing_stage(case: Case, system: System) -> int:
@@ -183,7 +207,6 @@ def _checked_case(case: Case) -> dict:
     speed = positive_number("speed_rpm", case.speed_rpm, "rev/min")
     if speed > MAX_SPEED_RPM:
         raise ConfigError("speed_rpm", speed, f"a speed up to {MAX_SPEED_RPM:g} rev/min")
-    delta = checked_delta0_um("delta0_um", case.delta0_um)
     system = case.system
     if isinstance(system, os.PathLike):
         system = os.fspath(system)
@@ -195,6 +218,7 @@ def _checked_case(case: Case) -> dict:
     if not isinstance(blades, list) or not all(_is_whole_number_from_1(b) for b in blades):
         raise ConfigError("rubbing_blades", blades if isinstance(blades, (list, str)) else None,
                           'a list of blade numbers (from 1), "all", or a table by stage such as {1 = "all", 2 = [3]}')
+    delta = _checked_delta0(case.delta0_um, blades, system)
     node = case.output_node
     if node is not None and not _is_whole_number_from_1(node):
         raise ConfigError("output_node", None if isinstance(node, numbers.Integral) and not isinstance(node, bool)
@@ -217,6 +241,41 @@ def _checked_case(case: Case) -> dict:
             "friction_coefficient": mu}
 
 
+def _checked_delta0(value, blades: list[int], system) -> float | tuple[tuple[int, float], ...]:
+    """One δ0 (µm), or a table by stage {stage: µm}, naming each stage whose blades may rub and no other."""
+    if isinstance(value, tuple):        # the form a Case keeps a table in, ((stage, µm), ...)
+        if all(isinstance(pair, tuple) and len(pair) == 2 for pair in value):
+            value = dict(value)
+    if not isinstance(value, dict):
+        return checked_delta0_um("delta0_um", value)
+    system = load_system(system)
+    stages = system.blade_stages
+    rubbing = sorted({stages[b - 1] for b in blades if b <= len(stages)})
+    out = {}
+    for key, given in value.items():
+        field = f"delta0_um.{key}"
+        stage = _stage_number(key)
+        if stage is None or not 1 <= stage <= len(system.stages):
+            raise ConfigError(field, None, f"a stage number from 1 to {len(system.stages)} as the key")
+        delta = checked_delta0_um(field, given)
+        if stage not in rubbing:
+            raise ConfigError(field, delta, f"a stage whose blades may rub (rubbing_blades names none of stage "
+                                            f"{stage}'s; its casing sits concentric)")
+        out[stage] = delta
+    missing = [k for k in rubbing if k not in out]
+    if missing:
+        raise ConfigError("delta0_um", {str(k): v for k, v in sorted(out.items())},
+                          f"a δ0 for each stage whose blades may rub (stage {missing[0]}'s is missing)")
+    return tuple(sorted(out.items()))
+
+
+def _stage_number(key) -> int | None:
+    """A stage number given as a table's key: its text in TOML ("2"), the number itself in Python."""
+    if _is_whole_number_from_1(key):
+        return int(key)
+    return int(key) if isinstance(key, str) and key.isdigit() else None
+
+
 def _rubbing_blades(value, system: System) -> list[int]:
     """Blade numbers (stage by stage, from 1) of "all" or of a table {stage = "all" or [blades of that stage]}."""
     counts = [stage.blades.count for stage in system.stages]
@@ -228,8 +287,7 @@ def _rubbing_blades(value, system: System) -> list[int]:
     out = []
     for key, chosen in value.items():
         field = f"rubbing_blades.{key}"
-        # a TOML table's keys are text ("2"); a Python dict's may be the stage numbers themselves
-        stage = key if _is_whole_number_from_1(key) else int(key) if isinstance(key, str) and key.isdigit() else None
+        stage = _stage_number(key)
         if stage is None or not 1 <= stage <= len(counts):
             raise ConfigError(field, None, f"a stage number from 1 to {len(counts)} as the key")
         first, count = sum(counts[:stage - 1]), counts[stage - 1]

@@ -14,7 +14,7 @@ class Key:
     """One key: its kind (how the schema describes it) and what it means, with its unit."""
 
     kind: str   # number, positive, non_negative, integer, string, node, nodes, material, numbers, coefficient,
-    #             rubbing_blades, or "table:NAME" / "tables:NAME" / "named:NAME" for nested tables
+    #             rubbing_blades, delta0, or "table:NAME" / "tables:NAME" / "named:NAME" for nested tables
     doc: str
     minimum: float | None = None
     maximum: float | None = None
@@ -116,7 +116,8 @@ CASE = {
     "name": Key("string", "the case's name (default: the file's name)"),
     "system": Key("string", "a preset name or a system TOML path (relative: to the case file's folder)"),
     "speed_rpm": Key("positive", "running speed (rev/min)"),
-    "delta0_um": Key("number", "initial penetration δ0 of the eccentric casing (µm)", -5000.0, 5000.0),
+    "delta0_um": Key("delta0", "initial penetration δ0 (µm) of each stage's casing whose blades may rub: one number, "
+                               "or a table by stage, {2 = 40}", -5000.0, 5000.0),
     "rubbing_blades": Key("rubbing_blades", 'the blades that may rub (numbers from 1, stage by stage), "all", '
                                             'or a table by stage: {1 = "all", 2 = [3]}'),
     "output_node": Key("node", "the main shaft node recorded, read by the features and figures "

@@ -27,6 +27,10 @@ def _value(key: Key) -> dict[str, Any]:
         out = {"anyOf": [{"type": "number"}, _NUMBERS]}
     elif kind == "material":
         out = dict(_MATERIAL_REF)
+    elif kind == "delta0":
+        number = {"type": "number", "minimum": key.minimum, "maximum": key.maximum}
+        out = {"anyOf": [number, {"type": "object", "propertyNames": {"pattern": "^[1-9][0-9]*$"},
+                                  "additionalProperties": number}]}
     elif kind == "rubbing_blades":
         chosen = [{"type": "array", "items": {"type": "integer", "minimum": 1}}, {"const": "all"}]
         by_stage = {"type": "object", "propertyNames": {"pattern": "^[1-9][0-9]*$"},

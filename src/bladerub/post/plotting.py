@@ -9,6 +9,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from .features import rubbing_blade_numbers, shown_blade  # noqa: E402
+
 WHIRL_MARKERS = {"forward": "^", "backward": "v"}
 FAMILY_SHORT = {"axial": "axial", "lateral": "lateral", "torsional": "torsion", "disk-swing": "disk swing",
                 "blade-blade": "blades", "lateral+blade": "lateral+blades", "torsional+blade": "torsion+blades",
@@ -192,6 +194,17 @@ def _blade_colours(fig, ax, blades):
     return colours
 
 
+def _delta0_text(ds: xr.Dataset) -> str:
+    """δ0 in the title: each stage's whose blades may rub ("30 µm at stage 2"), or the one number a result holds."""
+    if "stage_delta0_um" in ds:
+        given = [(int(k), float(v)) for k, v in zip(ds.stage.values, ds.stage_delta0_um.values) if np.isfinite(v)]
+        if ds.sizes["stage"] == 1:
+            return f"{given[0][1]:g} µm" if given else "none (nothing may rub)"
+        return ", ".join(f"{v:g} µm at stage {k}" for k, v in given) or "none (nothing may rub)"
+    value = ds.attrs.get("delta0_um", 0)
+    return f"{value:g} µm" if isinstance(value, (int, float, np.number)) else f"{value} µm"
+
+
 def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float = 40.0):
     """The layout of the paper's Figs. 11-19, then the tangential rub force, the Poincaré section of
     the rotor's X, Y and the full spectrum of its orbit (forward whirl at positive orders, backward
@@ -210,9 +223,12 @@ def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float
     grid = fig.add_gridspec(7, 2)
     axes = np.array([[fig.add_subplot(grid[r, c]) for c in range(2)] for r in range(6)])
     title = (f"{ds.attrs.get('case', '')}: {ds.attrs['speed_rpm']:g} rev/min (f_r = {f_r:.2f} Hz), "
-             f"δ0 = {ds.attrs.get('delta0_um', 0):g} µm, rubbing blades {ds.attrs.get('rubbing_blades')}")
+             f"δ0 = {_delta0_text(ds)}, rubbing blades {ds.attrs.get('rubbing_blades')}")
     fig.suptitle(title)
-    blades = [int(b) for b in ds.blade.values]
+    # the blades that may rub (every blade where none may): the others carry no force
+    blades = rubbing_blade_numbers(ds) or [int(b) for b in ds.blade.values]
+    several_stages = ds.sizes.get("stage", 1) > 1
+    casing = f", stage {ds.attrs.get('casing_stage', 1)}" if several_stages else ""
 
     def waveform(ax, y, label, scale=1.0, unit=""):
         ax.plot(t[shown], y[shown] * scale, lw=0.8)
@@ -257,8 +273,8 @@ def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float
     ax.set_title("(c) rotor orbit, last 20 revolutions", fontsize=9)
     ax.grid(alpha=0.3)
     if "casing_x_acc" in ds:
-        waveform(axes[1, 1], ds.casing_x_acc.values, "(d) casing X acceleration", 1.0, "m/s²")
-        spectrum(axes[2, 0], "casing_x_acc", "(e) casing X acc.", 1.0, "m/s²")
+        waveform(axes[1, 1], ds.casing_x_acc.values, f"(d) casing X acceleration{casing}", 1.0, "m/s²")
+        spectrum(axes[2, 0], "casing_x_acc", f"(e) casing X acc.{casing}", 1.0, "m/s²")
     else:
         for ax in (axes[1, 1], axes[2, 0], axes[2, 1]):
             ax.text(0.5, 0.5, "no casing", ha="center", va="center", transform=ax.transAxes)
@@ -267,7 +283,10 @@ def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float
     spectrum(axes[3, 1], "rotor_theta_z", "(h) rotor θZ", 1e6, "µrad")
     per_blade(axes[4, 0], "blade_bending", "(i) blade tip bending (µm)", 1e6)
     if blades:
-        spectrum(axes[4, 1], "blade1_bending", "(j) blade 1 bending", 1e6, "µm")
+        one = shown_blade(ds)
+        where = f" (stage {int(ds.blade_stage.sel(blade=one))}'s {int(ds.stage_blade.sel(blade=one))})" \
+            if several_stages and "stage_blade" in ds.coords else ""
+        spectrum(axes[4, 1], f"blade{one}_bending", f"(j) blade {one}{where} bending", 1e6, "µm")
     else:
         axes[4, 1].set_axis_off()
     per_blade(axes[5, 0], "tangential_force", "(k) tangential rub force (N)")

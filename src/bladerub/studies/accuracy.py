@@ -31,11 +31,9 @@ from ..contact.rubbing_rotor import RubbingRotor
 from ..model.case import Case, RunOptions, recording_steps
 from ..model.system import load_system
 from ..solvers.timestep.newmark import IntegrationError, initial_state
-from .modes import natural_modes
-from .result import recorded_channels
+from .result import TOP_ORDER, natural_modes_reaching, recorded_channels
 from .simulate import integrate_recorded
 
-TOP_ORDER = 40
 STEPS_PER_PERIOD = 20
 STEPS_PER_CONTACT = 20
 NATURAL_REACH = 1.5
@@ -97,7 +95,7 @@ def check_accuracy(case: Case, run: RunOptions | None = None, top_order: int = T
     rotor = RubbingRotor(system, case)
     f_r = case.speed_rpm / 60.0
     f_top = top_order * f_r
-    modes = natural_modes(system, case.speed_rpm, count=24).frequency_hz.values
+    modes = natural_modes_reaching(rotor.model, case.speed_rpm, NATURAL_REACH * f_top).frequency_hz.values
     c = system.casing
     casing = [] if c is None else np.sqrt([c.kx / c.mass, c.ky / c.mass]) / (2 * np.pi)
     natural = np.concatenate([modes, casing])

@@ -19,7 +19,7 @@ import xarray as xr
 from .. import __version__
 from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
-from ..model.case import Case, RunOptions
+from ..model.case import Case, RunOptions, delta0_attribute
 from ..solvers.periodic.continuation import Branch, continue_branch
 from ..solvers.timestep.fast_newmark import OK, Recording
 from ..solvers.periodic.harmonic_balance import harmonic_amplitudes
@@ -178,7 +178,7 @@ def branch_dataset(problem: SteadyProblem, case: Case, parameter: str, branch, r
                               {"long_name": "dλ/ds of the branch's unit tangent (scaled); changes sign at folds"}),
     }
     attrs = {"case": case.name, "parameter": key, "harmonics": problem.n_harmonics,
-             "time_samples": problem.n_samples, "speed_rpm": case.speed_rpm, "delta0_um": case.delta0_um,
+             "time_samples": problem.n_samples, "speed_rpm": case.speed_rpm, "delta0_um": delta0_attribute(case.delta0_um),
              "rubbing_blades": json.dumps(list(case.rubbing_blades)), "bladerub_version": __version__,
              "folds": json.dumps([float(f) for f, _ in branch.folds])}
     if stability:

@@ -8,7 +8,7 @@ import xarray as xr
 
 from ..contact.law import BENDING_STIFFNESS, LENGTH
 from ..contact.rubbing_rotor import RubbingRotor
-from ..model.case import RunOptions
+from ..model.case import RunOptions, delta0_text
 from ..model.kinematics import CONST
 from ..solvers.modal.eigen import state_matrix
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError
@@ -56,8 +56,8 @@ def divergence_cause(rotor: RubbingRotor, run: RunOptions, error: IntegrationErr
                 f"try a smaller dt, e.g. {run.dt / 4:g} s")
     if isinstance(error, Diverged) and error.finite:
         return (f"a time step too large for the rub contact (dt = {run.dt:g} s: try {run.dt / 4:g} s), or a response "
-                f"beyond the model's small deformations (δ0 = {rotor.case.delta0_um:g} µm), where no time step "
+                f"beyond the model's small deformations (δ0 = {delta0_text(rotor.case.delta0_um)}), where no time step "
                 f"helps: `bladerub steady` gives the periodic state's `largest_coordinate`, and a smaller δ0 or a "
                 f"lower speed keeps the rub inside the model")
     return (f"a time step too large for the rub contact (dt = {run.dt:g} s), or a penetration far beyond the "
-            f"blade's (δ0 = {rotor.case.delta0_um:g} µm); try a smaller dt, e.g. {run.dt / 4:g} s")
+            f"blade's (δ0 = {delta0_text(rotor.case.delta0_um)}); try a smaller dt, e.g. {run.dt / 4:g} s")

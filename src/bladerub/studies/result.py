@@ -9,11 +9,11 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
-from ..contact.law import NORMAL, PENETRATION, TANGENTIAL
+from ..contact.law import GAP, NORMAL, PENETRATION, TANGENTIAL
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.assembly import node_dofs
 from ..model.bearing import bearing_matrices
-from ..model.case import casing_stage
+from ..model.case import casing_stage, delta0_attribute
 from ..model.kinematics import TX, TY, TZ, X, Y, Z
 from ..model.system import system_text
 from ..solvers.timestep.fast_newmark import Recording
@@ -24,6 +24,9 @@ NODE_SIGNALS = (("node_x", X, "m", "X"), ("node_y", Y, "m", "Y"), ("node_z", Z, 
                 ("node_theta_x", TX, "rad", "tilt θX"), ("node_theta_y", TY, "rad", "tilt θY"),
                 ("node_theta_z", TZ, "rad", "twist θZ"))
 BEARING_DIRECTIONS = (("x", X), ("y", Y), ("z", Z))
+# the highest order of f_r that the fault features (fault_features' n_max) and the response figure analyse:
+# a result's natural frequencies reach above it
+TOP_ORDER = 40
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,23 @@ def recorded_channels(rotor: RubbingRotor) -> Channels:
     return Channels(tuple(names), on_q, on_v, on_acc, len(rotor.blade_slices))
 
 
+def natural_modes_reaching(system_or_model, speed_rpm: float, top_hz: float) -> xr.Dataset:
+    """The natural modes at a speed that a harmonic up to ``top_hz`` can lie nearest to, lowest first: every mode
+    seen at or below ``top_hz`` in a frame a feature compares with (the frequency of the DOFs holding most of the
+    mode, the rotating frame's, the fixed frame's), and in each frame the mode seen lowest above it. All the modes
+    where the model has none that high."""
+    modes = natural_modes(system_or_model, speed_rpm, count=None)
+    seen = [modes.frequency_hz.values[:, None], modes.rotating_hz.values[:, None],
+            np.atleast_2d(modes.stationary_hz.values)]           # NaN where the shaft sees nothing of a mode
+    keep = np.zeros(modes.sizes["mode"], dtype=bool)
+    for values in seen:
+        keep |= np.any(values <= top_hz, axis=1)
+        above = np.where(values > top_hz, values, np.inf)
+        if np.isfinite(above).any():
+            keep[np.unravel_index(np.argmin(above), above.shape)[0]] = True
+    return modes.isel(mode=np.flatnonzero(keep))
+
+
 def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Dataset:
     n_b = len(rotor.blade_slices)
     n_lin = len(names)
@@ -110,7 +130,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         return signal[name] if name in signal else np.zeros((count, n_t))
 
     text = system_text(case.system)
-    modes = natural_modes(rotor.model, rotor.speed_rpm, count=24)
+    modes = natural_modes_reaching(rotor.model, rotor.speed_rpm, TOP_ORDER * rotor.speed_rpm / 60.0)
     main = rotor.output_nodes.index(rotor.main_node)
     n_stages = len(rotor.stage_disk_nodes)
     n_bearings = len(system.bearings)
@@ -160,6 +180,14 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
                                 {"units": "Hz", "long_name": "natural frequencies in the frame spinning with the disk"}),
         "natural_stationary_hz": (("mode", "stationary_component"), modes.stationary_hz.values,
                                   {"units": "Hz", "long_name": "natural frequencies the shaft shows in the fixed frame"}),
+        "stage_delta0_um": ("stage", np.array([np.nan if d is None else d for d in rotor.stage_delta0_um], float),
+                            {"units": "µm", "long_name": "initial penetration δ0 of each stage whose blades may rub "
+                                                        "(NaN: none may, its casing concentric)"}),
+        "casing_offset": ("stage", np.array(rotor.stage_casing_offset, float),
+                          {"units": "m", "long_name": "offset e_c = g0 + δ0 of each stage's casing from the rotor "
+                                                      "(0: concentric)"}),
+        "blade_gap": ("blade", np.where(rotor.geometry.blade_dofs[:, 3] >= 0, rotor.geometry.blade_real[:, GAP], np.nan),
+                      {"units": "m", "long_name": "each blade's concentric gap g = R_c - (R_d + L) to its casing"}),
         "casing_frequency_hz": (("stage", "casing_direction"),
                                 np.array([np.sqrt([c.kx / c.mass, c.ky / c.mass]) / (2 * np.pi) if c is not None
                                           else [np.nan, np.nan] for c in rotor.stage_casings]).reshape(n_stages, 2),
@@ -177,6 +205,7 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
         "bearing_node": ("bearing", np.array([b.node for b in system.bearings], dtype=int)),
         "blade": ("blade", np.arange(1, n_b + 1), {"long_name": "blade number, stage by stage"}),
         "blade_stage": ("blade", stage_of_blade),
+        "blade_may_rub": ("blade", rotor.geometry.rubbing != 0, {"long_name": "whether the blade may touch its casing"}),
         "stage_blade": ("blade", stage_blade, {"long_name": "blade number within its stage"}),
         "mode": modes.mode.values, "stationary_component": modes.stationary_component.values,
         "casing_direction": ["X", "Y"],
@@ -184,11 +213,12 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
     mu = [np.nan if c is None else c.friction_coefficient if case.friction_coefficient is None
           else case.friction_coefficient for c in rotor.stage_casings]
     if all(c is None for c in rotor.stage_casings):   # a plain rotor: no casing, and nothing rubs
-        for name in ("casing_x", "casing_y", "casing_x_acc", "penetration", "normal_force", "tangential_force"):
+        for name in ("casing_x", "casing_y", "casing_x_acc", "penetration", "normal_force", "tangential_force",
+                     "stage_delta0_um", "casing_offset", "blade_gap"):
             del data[name]
     ds = xr.Dataset(data, coords=coords, attrs={
         "case": case.name, "speed_rpm": rotor.speed_rpm, "f_r_hz": rotor.speed_rpm / 60.0,
-        "delta0_um": case.delta0_um, "rubbing_blades": json.dumps(list(case.rubbing_blades)),
+        "delta0_um": delta0_attribute(case.delta0_um), "rubbing_blades": json.dumps(list(case.rubbing_blades)),
         "friction_coefficient": mu[shown - 1] if mu else 0.0,
         "output_node": rotor.main_node, "casing_stage": shown, "n_blades": n_b, "revolutions": n_rev,
         "run_options": json.dumps(asdict(run)), "system_toml": text, "bladerub_version": __version__,

@@ -87,7 +87,7 @@ class SteadyProblem:
     def at(self, speed_rpm: float | None = None, delta0_um: float | None = None) -> HarmonicBalance:
         """The condensed problem at this speed and δ0 (the last one is kept)."""
         speed_rpm = self.case.speed_rpm if speed_rpm is None else float(speed_rpm)
-        delta0_um = self.case.delta0_um if delta0_um is None else float(delta0_um)
+        delta0_um = self.case.delta0_um if delta0_um is None else delta0_um   # one number, or the case's table
         key = (speed_rpm, delta0_um)
         if key not in self._cache:
             self._cache.clear()
@@ -101,8 +101,7 @@ class SteadyProblem:
         h = self.n_harmonics
         a = linear_operator(m, d, k, speed, h)
         forcing = forcing_vector(f, h)
-        geometry = replace(rotor.geometry, eccentricity=rotor.geometry.eccentricity
-                           + np.array([(delta0_um - self.case.delta0_um) * 1e-6, 0.0]))
+        geometry = replace(rotor.geometry, eccentricity=rotor.eccentricity_at(delta0_um))
         hb = HarmonicBalance(condense(a, forcing, self.coupling, self.hub), self._force(geometry.arrays(), speed),
                              h, self.n_samples)
         hb.speed, hb.geometry = speed, geometry
