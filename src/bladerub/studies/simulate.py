@@ -33,12 +33,10 @@ from ..solvers.timestep.newmark import ContactIterationError, Diverged, Integrat
 from ..store.lock import folder_lock
 from ..store.runstore import RunStore, inputs_hash
 from .diagnosis import divergence_cause
-from .modes import modes_at
-from .result import MODE_COUNT, recorded_channels, result_dataset
+from .result import recorded_channels, result_dataset, result_modes
 from .settling import resolved_run
 
 
-INTEGRATORS = ("compiled", "reference")
 # with a varying speed the compiled solver is factorised anew at each chunk's middle speed
 REFREEZE_STEPS = 500
 CHUNK_STEPS = 20_000      # steps between returns to Python: progress, rows to disk, checkpoints, signals
@@ -133,8 +131,8 @@ def simulate(case: Case, run: RunOptions | None = None, progress: bool = False, 
     deflection at rest.
     """
     run = run or case.run
-    if run.integrator not in INTEGRATORS:
-        raise ConfigError("integrator", run.integrator, f"one of {', '.join(INTEGRATORS)}")
+    if not isinstance(run, RunOptions):
+        raise ConfigError("run", run, "RunOptions")
     if folder is None:
         return _simulate(case, run, progress, None, resume, from_verified, overwrite, initial)
     with folder_lock(folder):
@@ -167,7 +165,7 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     inputs = run_inputs(replace(case, system=system), run, initial)
     digest = inputs_hash(inputs)
     # the modes at this speed: the result's natural frequencies, and the default transient's length
-    modes = modes_at(rotor.model, case.speed_rpm, count=MODE_COUNT)
+    modes = result_modes(rotor.model, case.speed_rpm)
     run, settle = resolved_run(run, rotor.model, case.speed_rpm, rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # the steps taken, as the result records them

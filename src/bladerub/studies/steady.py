@@ -26,8 +26,7 @@ from ..model.system import load_system
 from ..solvers.periodic.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
                                         harmonic_amplitudes, linear_operator, periodic_hub, top_energy_fraction)
 from ..units import RPM
-from .modes import modes_at
-from .result import MODE_COUNT, recorded_channels, result_dataset
+from .result import recorded_channels, result_dataset, result_modes
 from .settling import resolved_run
 
 DEFAULT_HARMONICS = 40
@@ -89,7 +88,7 @@ class SteadyProblem:
     def at(self, speed_rpm: float | None = None, delta0_um: float | None = None) -> HarmonicBalance:
         """The condensed problem at this speed and δ0 (the last one is kept)."""
         speed_rpm = self.case.speed_rpm if speed_rpm is None else float(speed_rpm)
-        delta0_um = self.case.delta0_um if delta0_um is None else float(delta0_um)
+        delta0_um = self.case.delta0_um if delta0_um is None else delta0_um   # one number, or the case's table
         key = (speed_rpm, delta0_um)
         if key not in self._cache:
             self._cache.clear()
@@ -103,8 +102,7 @@ class SteadyProblem:
         h = self.n_harmonics
         a = linear_operator(m, d, k, speed, h)
         forcing = forcing_vector(f, h)
-        geometry = replace(rotor.geometry, eccentricity=rotor.geometry.eccentricity
-                           + np.array([(delta0_um - self.case.delta0_um) * 1e-6, 0.0]))
+        geometry = replace(rotor.geometry, eccentricity=rotor.eccentricity_at(delta0_um))
         hb = HarmonicBalance(condense(a, forcing, self.coupling, self.hub), self._force(geometry.arrays(), speed),
                              h, self.n_samples)
         hb.speed, hb.geometry = speed, geometry
@@ -224,7 +222,7 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     z, iterations, hb = problem.solve()
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
-    modes = modes_at(problem.rotor.model, case.speed_rpm, count=MODE_COUNT)
+    modes = result_modes(problem.rotor.model, case.speed_rpm)
     # the record at the times simulate's would hold, after the transient simulate would take
     run, _ = resolved_run(run, problem.rotor.model, case.speed_rpm, problem.rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ... import __version__
-from ...model.assembly import RotorModel
+from ...model.assembly import RotorModel, undamped_frequencies
 from ...model.blade import shape_functions
 from ...model.system import System
 from ...solvers.modal.periodic_modes import PeriodicModes, growth_rate, onset_speed
@@ -44,6 +44,29 @@ def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float
     model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis)
     frozen_mass = model.mass(theta) if chosen == "frozen" else None
     return describe_modes(model, modes, mass_harmonics, chosen, frozen_mass)
+
+
+def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm: float, top_hz: float,
+                   method: str = "auto") -> ModeSet:
+    """The modes at a speed that a harmonic up to ``top_hz`` can lie nearest to, lowest first: every mode seen at or
+    below ``top_hz`` in a frame a feature compares with (its own, the rotating frame's, the fixed frame's), and in
+    each frame the mode seen lowest above it; all the modes where the model has none that high.
+
+    Only as many modes are solved as the frozen undamped frequencies say reach 1.25 (top_hz + 2 f_r): a mode's
+    frequency differs between the frames by the running speed at most, as the shaft sees it."""
+    model = model_at_speed(system_or_model, speed_rpm)
+    frozen = undamped_frequencies(model.mass(0.0), model.stiffness(speed_rpm * RPM))
+    count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * speed_rpm / 60.0))) + 4
+    modes = modes_at(model, speed_rpm, count=None if count >= len(frozen) else count, method=method)
+    seen = [modes.frequency_hz[:, None], modes.rotating_hz[:, None],
+            np.atleast_2d(modes.stationary_hz)]           # NaN where the shaft sees nothing of a mode
+    keep = np.zeros(len(modes), dtype=bool)
+    for values in seen:
+        keep |= np.any(values <= top_hz, axis=1)
+        above = np.where(values > top_hz, values, np.inf)
+        if np.isfinite(above).any():
+            keep[np.unravel_index(np.argmin(above), above.shape)[0]] = True
+    return modes.take(np.flatnonzero(keep))
 
 
 def _solved(system_or_model, speed_rpm: float, theta: float, count: int | None, method: str, solver: str, basis=None):
