@@ -15,7 +15,7 @@ from bladerub import Case, ConfigError, load_case
 from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.model.case import stage_delta0_um
 from bladerub.model.system import load_system
-from bladerub.studies.result import natural_modes_reaching
+from bladerub.studies.modes import modes_reaching
 from bladerub.studies.modes import natural_modes
 
 STAGE_1, STAGE_2 = range(1, 13), range(13, 29)
@@ -117,9 +117,10 @@ def test_case4_geometry_is_unchanged():
 def test_the_natural_frequencies_reach_above_the_top_harmonic(name, speed_rpm):
     """Every mode of the full list below 40 f_r is in the result's list, in each frame, and one lies above."""
     top = 40 * speed_rpm / 60
-    reaching = natural_modes_reaching(load_system(name), speed_rpm, top)
+    reaching = modes_reaching(load_system(name), speed_rpm, top)     # as many modes solved as reach past top
     every = natural_modes(load_system(name), speed_rpm, count=None)
     for frame in ("frequency_hz", "rotating_hz", "stationary_hz"):
-        values = every[frame].values.ravel()
-        assert np.isin(values[values <= top], reaching[frame].values.ravel()).all(), frame
-        assert np.nanmax(reaching[frame].values) > top, frame
+        values, got = every[frame].values.ravel(), getattr(reaching, frame).ravel()
+        wanted = values[values <= top]
+        assert all(np.any(np.abs(got - f) <= 1e-9 * f) for f in wanted), frame
+        assert np.nanmax(got) > top, frame
