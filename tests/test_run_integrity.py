@@ -270,3 +270,52 @@ def test_a_full_disk_while_the_figure_is_written_keeps_the_result(tmp_path, monk
     assert "response.png" in one_error_line(capsys)
     assert xr.load_dataset(out / "result.nc", engine="h5netcdf").attrs["status"] == "complete"
     assert not list(out.glob("*.part"))
+
+
+def _forge(path: Path, change) -> None:
+    """Rewrite a checkpoint file with ``change(arrays)`` applied and its checksum made right again (it has no key)."""
+    with np.load(path) as f:
+        arrays = {k: f[k] for k in f.files}
+    arrays.pop("sha256")
+    change(arrays)
+    arrays["sha256"] = np.array(runstore._content_hash(arrays))
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
+
+
+def _set(key, make):
+    return lambda arrays: arrays.__setitem__(key, make(arrays[key]))
+
+
+FORGERIES = {   # each with a right checksum; the first crashed the compiled integrator (SIGSEGV, free(): invalid pointer)
+    "10 DOFs": (lambda arrays: [arrays.__setitem__(k, arrays[k][:, :10].copy()) for k in "qva"],
+                "checkpoint.npz holds states of 10 DOFs; the model has "),
+    "v of other DOFs": (_set("v", lambda v: v[:, :10].copy()), "checkpoint.npz holds v as <f8 of shape ("),
+    "float32 state": (_set("q", lambda q: q.astype(np.float32)), "checkpoint.npz holds q as <f4 of shape ("),
+    "big-endian state": (_set("a", lambda a: a.astype(">f8")), "checkpoint.npz holds a as >f8 of shape ("),
+    "step past the end": (_set("step", lambda s: s + 10**9), "outside this run's steps"),
+    "rows of another step": (_set("rows", lambda r: r + 7), "rows at step"),
+    "not finite": (_set("q", lambda q: np.where(np.arange(q.shape[1]) == 3, np.nan, q)), "not finite at step"),
+    "an array short": (lambda arrays: arrays.pop("a"), "not a checkpoint's"),
+}
+
+
+@pytest.mark.parametrize("forgery", sorted(FORGERIES))
+def test_a_checkpoint_of_the_wrong_layout_with_a_right_checksum_is_refused_before_the_integrator_sees_it(
+        tmp_path, monkeypatch, capsys, uninterrupted, forgery):
+    change, words = FORGERIES[forgery]
+    out = tmp_path / "run"
+    unfinished_run(out, monkeypatch)
+    _forge(out / "checkpoint.npz", change)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # in a process of its own: before the check, the compiled code took the state and crashed the process
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    refused = subprocess.run([sys.executable, "-m", "bladerub.cli"] + ARGS + ["--out", str(out), "--resume"],
+                             env=env, capture_output=True, text=True, timeout=600)
+    lines = [line for line in refused.stderr.splitlines() if line.strip()]
+    assert refused.returncode == 2 and len(lines) == 1, (refused.returncode, refused.stderr[-3000:])
+    assert lines[0].startswith("bladerub: error: --resume") and words in lines[0] and "--from-verified" in lines[0]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before      # nothing cut, nothing removed
+    assert main(ARGS + ["--out", str(out), "--resume", "--from-verified"]) == 0
+    assert "going on from checkpoint-previous.npz" in capsys.readouterr().err
+    assert_same(out / "result.nc", uninterrupted)

@@ -10,7 +10,11 @@ In the run's folder:
 - ``result.nc``: written from ``rows.f64`` block by block once the run ends, so that a long run
   never holds its rows in memory; the work files are then removed.
 
-A resume verifies the checkpoint and every block of rows it vouches for. Anything damaged or
+A resume verifies the checkpoint and every block of rows it vouches for, and the checkpoint's
+layout against the run's (:class:`RunLayout`: each state of the model's size, each step within the
+run and its rows the ones recorded by then), before the integrator, compiled code that trusts its
+arrays, sees a state: the checksum has no key, so a file of the wrong shape can carry a right one
+(so can one written before a change of the model's DOFs). Anything damaged, of another layout or
 missing is refused with one line, or, if asked (``from_verified``), the run goes on from the
 last checkpoint whose rows all verify (the start, if none). A killed run leaves at worst rows past
 its last checkpoint, which a resume cuts off; what it recomputes from the checkpoint is
@@ -83,7 +87,58 @@ class Checkpoint:
 
 
 class Damaged(Exception):
-    """A work file that does not hold what its checksum says."""
+    """A work file that does not hold what its checksum says, or not what the run's layout needs."""
+
+
+@dataclass(frozen=True)
+class RunLayout:
+    """What a checkpoint of one run must hold: states of ``n_dof`` entries, steps up to ``n_steps``, and at
+    each step the rows recorded by then (one each ``every`` steps after the first ``first_step``, ``n_rows`` in all)."""
+
+    n_dof: int
+    n_steps: int
+    first_step: int
+    every: int
+    n_rows: int
+
+    def rows_at(self, step: int) -> int:
+        return min(self.n_rows, max(0, (step - self.first_step) // self.every))
+
+    def check(self, name: str, history: list[Checkpoint]) -> None:
+        """Damaged unless every checkpoint is a state this run passes through, in order."""
+        n_dof = history[0].q.shape[0]
+        if n_dof != self.n_dof:
+            raise Damaged(f"{name} holds states of {n_dof} DOFs; the model has {self.n_dof}")
+        before = -1
+        for c in history:
+            if not before < c.step <= self.n_steps:
+                raise Damaged(f"{name} holds step {c.step}, outside this run's steps {before + 1} to {self.n_steps}")
+            if c.rows != self.rows_at(c.step):
+                raise Damaged(f"{name} vouches for {c.rows} rows at step {c.step}; the run has recorded "
+                              f"{self.rows_at(c.step)} by then")
+            if not (np.isfinite(c.t) and np.all(np.isfinite(c.q)) and np.all(np.isfinite(c.v))
+                    and np.all(np.isfinite(c.a))):
+                raise Damaged(f"{name} holds a state that is not finite at step {c.step}")
+            before = c.step
+
+
+# each array of a checkpoint file: its dtype's kind and its shape, N checkpoints of n DOFs
+_CHECKPOINT_LAYOUT = {"step": ("i", ("N",)), "t": ("f", ("N",)), "rows": ("i", ("N",)), "q": ("f", ("N", "n")),
+                      "v": ("f", ("N", "n")), "a": ("f", ("N", "n")), "block_sha256": ("U", ("N",)),
+                      "inputs_sha256": ("U", ())}
+
+
+def _check_arrays(name: str, arrays: dict) -> None:
+    """Damaged unless ``arrays`` are exactly the checkpoint's, each of its dtype and of one N and one n."""
+    if set(arrays) != set(_CHECKPOINT_LAYOUT):
+        raise Damaged(f"{name} holds the arrays {sorted(arrays)}, not a checkpoint's {sorted(_CHECKPOINT_LAYOUT)}")
+    sizes: dict[str, int] = {}
+    for key, (kind, dims) in _CHECKPOINT_LAYOUT.items():
+        value = arrays[key]
+        dtype_ok = value.dtype.kind == kind and value.dtype.isnative and (kind == "U" or value.dtype.itemsize == 8)
+        if not dtype_ok or value.ndim != len(dims) or any(sizes.setdefault(d, n) != n
+                                                          for d, n in zip(dims, value.shape)):
+            raise Damaged(f"{name} holds {key} as {value.dtype.str} of shape {value.shape}, not as a checkpoint's")
 
 
 def _content_hash(arrays: dict) -> str:
@@ -112,6 +167,7 @@ def read_checkpoint(path: Path) -> tuple[str, list[Checkpoint]]:
         stored = str(arrays.pop("sha256"))
         if stored != _content_hash(arrays):
             raise Damaged(f"{path.name} does not match its checksum")
+        _check_arrays(path.name, arrays)
         history = [Checkpoint(int(s), float(t), q, v, a, int(r), str(b)) for s, t, q, v, a, r, b in
                    zip(arrays["step"], arrays["t"], arrays["q"], arrays["v"], arrays["a"], arrays["rows"],
                        arrays["block_sha256"])]
@@ -146,9 +202,9 @@ def rows_hashes(path: Path, ends: list[int], n_columns: int) -> list[str]:
 
 
 class RunStore:
-    def __init__(self, folder: Path | str, digest: str, n_columns: int):
+    def __init__(self, folder: Path | str, digest: str, n_columns: int, layout: RunLayout):
         self.folder = Path(folder)
-        self.digest, self.n_columns = digest, n_columns
+        self.digest, self.n_columns, self.layout = digest, n_columns, layout
         self.rows_saved = 0         # rows appended to rows.f64 (some maybe not yet fsynced)
         self.history: list[Checkpoint] = []
         self._block = hashlib.sha256()
@@ -172,15 +228,16 @@ class RunStore:
                 continue
             try:
                 digest, history = read_checkpoint(path)
+                if digest != self.digest:
+                    raise ConfigError("--resume", str(self.folder),
+                                      "a checkpoint made by the same inputs (case, system, run options, version); "
+                                      "this one was made by other inputs")
+                self.layout.check(name, history)
             except Damaged as exc:
                 problems.append(str(exc))
                 if not from_verified:
                     break
                 continue
-            if digest != self.digest:
-                raise ConfigError("--resume", str(self.folder),
-                                  "a checkpoint made by the same inputs (case, system, run options, version); "
-                                  "this one was made by other inputs")
             if problems:
                 self.notice = f"{problems[0]}: going on from {PREVIOUS}"
             return history

@@ -30,7 +30,7 @@ from ..post.dynamics import poincare_variables
 from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from ..store.lock import folder_lock
-from ..store.runstore import RunStore, inputs_hash
+from ..store.runstore import RunLayout, RunStore, inputs_hash
 from .diagnosis import divergence_cause
 from .result import recorded_channels, result_dataset
 
@@ -152,7 +152,8 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     def rows_done(step: int) -> int:
         return int(np.clip((step - n_transient) // run.output_every, 0, n_out))
 
-    store = RunStore(folder, digest, n_columns) if folder is not None else None
+    layout = RunLayout(rotor.n_dof, n_steps, n_transient, run.output_every, n_out)
+    store = RunStore(folder, digest, n_columns, layout) if folder is not None else None
     state = None
     if resume:
         if store is None:
