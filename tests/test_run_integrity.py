@@ -217,6 +217,19 @@ def test_a_failed_run_leaves_no_stale_features_and_features_says_it_failed(tmp_p
     assert "rows recorded" in err.splitlines()[0]
 
 
+def test_a_refused_resume_of_a_finished_run_leaves_its_folder_as_it_was(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["simulate", "case1", "--out", str(out), "--duration", "0.1", "--transient", "0", "--quiet"]
+    assert main(args) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert {"result.nc", "features.json", "response.png"} <= set(before)
+    capsys.readouterr()
+    for extra in (["--resume"], ["--resume", "--from-verified"]):
+        assert main(args + extra) == 2
+        assert "expected a folder holding the checkpoint of an unfinished run" in one_error_line(capsys)
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before, extra
+
+
 def _full_disk_after(monkeypatch, n_appends: int):
     """Writes to rows.f64 fail with ENOSPC after ``n_appends`` appends, as on a disk that fills up."""
     real_open = open

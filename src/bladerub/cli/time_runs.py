@@ -23,9 +23,6 @@ def _report_failure(exc: IntegrationError, saved: Path) -> int:
     return 3
 
 
-STALE_OUTPUTS = ("features.json", "response.png")   # derived from an earlier result.nc; gone before a new run
-
-
 def cmd_simulate(args) -> int:
     from ..store.lock import folder_lock
     from ..studies.simulate import RunInterrupted, simulate
@@ -40,9 +37,7 @@ def cmd_simulate(args) -> int:
         _accuracy_gate(case, args)
     out = _output_folder(args.out)
     with folder_lock(out):
-        for name in STALE_OUTPUTS:
-            (out / name).unlink(missing_ok=True)
-        try:
+        try:     # an earlier run's features.json and response.png go when this one starts (RunStore), not before
             ds = simulate(case, progress=not args.quiet, folder=out, resume=args.resume,
                           from_verified=args.from_verified, overwrite=args.overwrite)
         except RunInterrupted as exc:

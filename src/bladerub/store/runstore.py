@@ -8,7 +8,9 @@ In the run's folder:
   block), plus the hash of the inputs that made them and a SHA-256 of all of it; replaced
   atomically, the one before kept as ``checkpoint-previous.npz``;
 - ``result.nc``: written from ``rows.f64`` block by block once the run ends, so that a long run
-  never holds its rows in memory; the work files are then removed.
+  never holds its rows in memory; the work files are then removed;
+- what the command line derives from ``result.nc`` (``features.json``, ``response.png``): removed
+  with it when a run starts or resumes, never before (a refused command leaves the folder as it was).
 
 A resume verifies the checkpoint and every block of rows it vouches for, and the checkpoint's
 layout against the run's (:class:`RunLayout`: each state of the model's size, each step within the
@@ -38,6 +40,7 @@ import numpy as np
 from ..errors import ConfigError, StorageError
 
 ROWS, CHECKPOINT, PREVIOUS, RESULT = "rows.f64", "checkpoint.npz", "checkpoint-previous.npz", "result.nc"
+DERIVED = ("features.json", "response.png")     # made from result.nc: stale once a run starts again
 READ_ROWS = 20_000          # rows read at a time when verifying or building the result
 
 
@@ -267,6 +270,7 @@ class RunStore:
         if not history:
             self.start()
             return None
+        self._remove(DERIVED)
         self.history = history
         self.rows_saved = history[-1].rows
         rows_path.touch()
@@ -274,9 +278,12 @@ class RunStore:
             f.truncate(self.rows_saved * self.n_columns * 8)
         return history[-1]
 
-    def start(self) -> None:
-        for name in (ROWS, CHECKPOINT, PREVIOUS, RESULT):
+    def _remove(self, names) -> None:
+        for name in names:
             (self.folder / name).unlink(missing_ok=True)
+
+    def start(self) -> None:
+        self._remove((ROWS, CHECKPOINT, PREVIOUS, RESULT) + DERIVED)
         try:
             (self.folder / ROWS).touch()
         except OSError as exc:
@@ -353,6 +360,5 @@ class RunStore:
                 replace_atomically(result, lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
             except StorageError as exc:
                 raise StorageError(f"{exc}{self._kept()}") from None
-        for name in (ROWS, CHECKPOINT, PREVIOUS):
-            (self.folder / name).unlink(missing_ok=True)
+        self._remove((ROWS, CHECKPOINT, PREVIOUS))
         return result
