@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import shutil
 import socket
+import subprocess
+import sys
 from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
@@ -138,3 +141,77 @@ def test_every_command_under_fuzzed_arguments_exits_0_2_or_3_without_a_traceback
 
 def _options_commands() -> list[str]:
     return list(next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)).choices)
+
+
+# --out of the commands that write a folder: checked before any work, read-only places included
+FOLDER_COMMANDS = ("simulate", "sweep", "runup", "unbalance-response", "steady", "continue", "bifurcation")
+WORK = ["bladerub.studies.accuracy.check_accuracy", "bladerub.studies.simulate.simulate",
+        "bladerub.studies.sweep.run_sweep", "bladerub.studies.runup.run_up",
+        "bladerub.studies.unbalance.unbalance_response", "bladerub.studies.steady.steady_state",
+        "bladerub.studies.branch.continue_case", "bladerub.studies.bifurcation.run_bifurcation"]
+BAD_FOLDERS = {"a file": ("{tmp}/afile", "expected a folder, not a file"),
+               "under a file": ("{tmp}/afile/below", "expected a folder that can be made (Not a directory)"),
+               "a name too long": ("{tmp}/" + "n" * 300, "expected a folder that can be made (File name too long)")}
+
+
+def _with_out(command: str, out: str) -> list[str]:
+    argv = list(BASE[command])
+    argv[argv.index("--out") + 1] = out
+    return argv
+
+
+@pytest.mark.parametrize("place", sorted(BAD_FOLDERS))
+@pytest.mark.parametrize("command", FOLDER_COMMANDS)
+def test_an_out_folder_that_cannot_be_written_is_refused_before_any_work(command, place, tmp_path, monkeypatch,
+                                                                         capsys):
+    def work(*args, **kwargs):
+        raise AssertionError("work started before --out was checked")
+
+    for name in WORK:
+        monkeypatch.setattr(name, work)
+    (tmp_path / "afile").write_text("a file")
+    path, words = BAD_FOLDERS[place]
+    assert main(_with_out(command, path.format(tmp=tmp_path))) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and err[0].startswith("bladerub: error: --out = ") and words in err[0], err
+
+
+def _unprivileged(folder) -> list[str]:
+    """The prefix that runs a command as one to whom a mode-555 folder is read-only.
+
+    Tests run as root here, and root writes in any folder (CAP_DAC_OVERRIDE): as root, the command runs
+    under setpriv without that capability (and CAP_DAC_READ_SEARCH); skipped where that cannot be done."""
+    if os.geteuid() != 0:
+        return []
+    prefix = [shutil.which("setpriv") or "setpriv", "--bounding-set=-dac_override,-dac_read_search",
+              "--inh-caps=-dac_override,-dac_read_search"]
+    try:
+        probe = subprocess.run(prefix + [sys.executable, "-c", f"import os, sys; sys.exit(os.access({str(folder)!r}, "
+                                                               "os.W_OK))"], capture_output=True, timeout=60)
+    except OSError:
+        probe = None
+    if probe is None or probe.returncode != 0:
+        pytest.skip("running as root, and setpriv cannot drop CAP_DAC_OVERRIDE here: a read-only folder is "
+                    "writable to root")
+    return prefix
+
+
+@pytest.mark.parametrize("below", [False, True], ids=["the folder", "a folder in it"])
+@pytest.mark.parametrize("command", FOLDER_COMMANDS)
+def test_a_read_only_out_is_refused_in_one_line(command, below, tmp_path, result):
+    read_only = tmp_path / "ro"
+    read_only.mkdir()
+    read_only.chmod(0o555)
+    out = read_only / "out" if below else read_only
+    argv = [a.format(tmp=tmp_path, result=result) for a in _with_out(command, str(out))]
+    try:
+        done = subprocess.run(_unprivileged(read_only) + [sys.executable, "-m", "bladerub.cli"] + argv,
+                              env=dict(os.environ, OPENBLAS_NUM_THREADS="1"), capture_output=True, text=True,
+                              timeout=600)
+    finally:
+        read_only.chmod(0o755)
+    err = [line for line in done.stderr.splitlines() if line.strip()]
+    want = "(Permission denied)" if below else "expected a folder this user can write in"
+    assert done.returncode == 2 and len(err) == 1, (done.returncode, done.stderr[-3000:])
+    assert err[0].startswith("bladerub: error: --out = ") and want in err[0], err
+    assert sorted(p.name for p in read_only.iterdir()) == []

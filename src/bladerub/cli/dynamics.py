@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from .options import _with_cli_run_options, parse_range
+from .options import _output_folder, _with_cli_run_options, parse_range
 
 
 def cmd_bifurcation(args) -> int:
@@ -32,7 +32,7 @@ def cmd_bifurcation(args) -> int:
     study = BifurcationStudy(parameter, tuple(float(v) for v in values), revolutions=args.revolutions,
                              transient_revolutions=args.transient_revolutions,
                              continuation=None if args.continuation == "none" else args.continuation)
-    out = Path(args.out)
+    out = _output_folder(args.out)
     start = time.perf_counter()
     ds = run_bifurcation(base, study, base.run, out, workers=args.workers, scheduler=args.scheduler,
                          progress=not args.quiet, tolerance=args.tolerance)
@@ -78,8 +78,7 @@ def cmd_unbalance_response(args) -> int:
         if not Path(args.runup).is_file():
             raise ConfigError("--runup", args.runup, "the runup.nc written by bladerub runup")
         runup = xr.load_dataset(args.runup, engine="h5netcdf")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_folder(args.out)
     ds = unbalance_response(args.system, speeds, nodes=nodes, operating_rpm=operating)
     replace_atomically(out / "unbalance.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
     plot_bode(ds, runup=runup).savefig(out / "bode.png", dpi=110)

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
-from .options import _case_from_args, _with_cli_run_options, _write_features
+from .options import _case_from_args, _output_folder, _with_cli_run_options, _write_features
 
 
 def _harmonics_option(value: int) -> int:
@@ -44,12 +43,12 @@ def cmd_steady(args) -> int:
     case = _case_from_args(args)
     if args.speed_rpm is not None:
         case = replace(case, speed_rpm=_positive_speed("--speed-rpm", args.speed_rpm))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    n_harmonics = _harmonics_option(args.harmonics)
+    out = _output_folder(args.out)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            ds = steady_state(case, n_harmonics=_harmonics_option(args.harmonics), run=case.run)
+            ds = steady_state(case, n_harmonics=n_harmonics, run=case.run)
         except NewtonFailed as exc:
             print(f"bladerub: error: {exc}; try more harmonics or another speed", file=sys.stderr)
             return 3
@@ -98,9 +97,9 @@ def cmd_continue(args) -> int:
         raise ConfigError("--stability-every", args.stability_every, "a positive number of points")
     if args.timed < 0:
         raise ConfigError("--timed", args.timed, "a number of time integrations >= 0")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    branch = continue_case(case, parameter, start, end, n_harmonics=_harmonics_option(args.harmonics),
+    n_harmonics = _harmonics_option(args.harmonics)
+    out = _output_folder(args.out)
+    branch = continue_case(case, parameter, start, end, n_harmonics=n_harmonics,
                            step=args.step, max_points=args.max_points, stability=not args.no_stability,
                            run=case.run, progress=not args.quiet, stability_every=args.stability_every)
     replace_atomically(out / "branch.nc", lambda tmp: branch.to_netcdf(tmp, engine="h5netcdf"))

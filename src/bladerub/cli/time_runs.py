@@ -33,9 +33,9 @@ def cmd_simulate(args) -> int:
         raise ConfigError("--from-verified", True, "--resume with it (it says where a resume may restart from)")
     if args.overwrite and args.resume:
         raise ConfigError("--overwrite", True, "either --overwrite (start again) or --resume (continue), not both")
+    out = _output_folder(args.out)      # before the accuracy gate's pilot run
     if not args.resume:           # a resumed run was checked when it started
         _accuracy_gate(case, args)
-    out = _output_folder(args.out)
     with folder_lock(out):
         try:     # an earlier run's features.json and response.png go when this one starts (RunStore), not before
             ds = simulate(case, progress=not args.quiet, folder=out, resume=args.resume,
@@ -90,8 +90,8 @@ def cmd_sweep(args) -> int:
     _ask_for_yes(args, f"{n_points:,} points of up to {steps:,} steps", n_points * steps / STEPS_PER_S / lanes,
                  "--speeds-rpm", args.speeds_rpm)
     _check_order_range(args, base.run)
-    _accuracy_gate(top, args)      # the highest speed asks most of the step
     out = _output_folder(args.out)
+    _accuracy_gate(top, args)      # the highest speed asks most of the step
     ds = run_sweep(base, grid, base.run, out, workers=args.workers, scheduler=args.scheduler,
                    progress=not args.quiet, max_hz=args.max_hz, n_orders=args.max_order,
                    connect_timeout=args.connect_timeout)
