@@ -5,6 +5,9 @@ options (or its positional argument) with values drawn from a pool of the inputs
 before: huge, tiny, negative, non-finite and malformed numbers, degenerate ranges, paths that are
 files, under files or too long, and scheduler addresses that cannot answer. Options whose honest
 use starts long work (``--yes``, ``--workers``) are not drawn, nor small positive numbers (see NUMBERS).
+
+The commands that write a folder are also given, one by one, an --out that is a file, under a file,
+too long, read-only or held by another process: each is refused in one line before any work.
 """
 
 from __future__ import annotations
@@ -215,3 +218,35 @@ def test_a_read_only_out_is_refused_in_one_line(command, below, tmp_path, result
     assert done.returncode == 2 and len(err) == 1, (done.returncode, done.stderr[-3000:])
     assert err[0].startswith("bladerub: error: --out = ") and want in err[0], err
     assert sorted(p.name for p in read_only.iterdir()) == []
+
+
+@pytest.fixture(scope="module")
+def held_folder(tmp_path_factory):
+    """A folder another process holds (``folder_lock``), and that process's pid."""
+    folder = tmp_path_factory.mktemp("held")
+    holder = subprocess.Popen([sys.executable, "-c",
+                               "import time\nfrom bladerub.store.lock import folder_lock\n"
+                               f"with folder_lock({str(folder)!r}):\n    print('held', flush=True)\n    time.sleep(600)\n"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        yield folder, holder.pid
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+@pytest.mark.parametrize("command", FOLDER_COMMANDS)
+def test_a_folder_another_run_holds_is_refused_before_any_work_and_left_as_it_was(command, held_folder, monkeypatch,
+                                                                                  capsys, result):
+    def work(*args, **kwargs):
+        raise AssertionError("work started in a folder another process holds")
+
+    for name in WORK:
+        monkeypatch.setattr(name, work)
+    folder, pid = held_folder
+    before = sorted(folder.iterdir())
+    assert main([a.format(result=result) for a in _with_out(command, str(folder))]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and err[0].startswith("bladerub: error: --out = ") and f"locked by pid {pid} on " in err[0], err
+    assert sorted(folder.iterdir()) == before

@@ -332,3 +332,59 @@ def test_a_checkpoint_of_the_wrong_layout_with_a_right_checksum_is_refused_befor
     assert main(ARGS + ["--out", str(out), "--resume", "--from-verified"]) == 0
     assert "going on from checkpoint-previous.npz" in capsys.readouterr().err
     assert_same(out / "result.nc", uninterrupted)
+
+
+@pytest.fixture
+def held_by_another_thread(tmp_path):
+    """A folder that another thread of this process holds while the test runs."""
+    import threading
+
+    from bladerub.store.lock import folder_lock
+
+    folder, holding, done = tmp_path / "run", threading.Event(), threading.Event()
+
+    def hold():
+        with folder_lock(folder):
+            holding.set()
+            done.wait(60)
+
+    thread = threading.Thread(target=hold)
+    thread.start()
+    assert holding.wait(60)
+    yield folder
+    done.set()
+    thread.join()
+
+
+def test_a_folder_another_thread_holds_is_refused_as_another_process_would_be(held_by_another_thread):
+    from bladerub.errors import ConfigError
+    from bladerub.store.lock import folder_lock
+
+    with pytest.raises(ConfigError, match=rf"locked by pid {os.getpid()} on .* \(another thread of this process\)"):
+        with folder_lock(held_by_another_thread):
+            pass
+    # before: the hold was the process's, re-entered by any thread, and both runs wrote one rows.f64
+    with pytest.raises(ConfigError, match="another thread of this process"):
+        simulate(BUILTIN_CASES["case4"], RunOptions(**OPTIONS), folder=held_by_another_thread)
+    assert sorted(p.name for p in held_by_another_thread.iterdir()) == [".lock"]
+
+
+@pytest.mark.parametrize("study", ["sweep", "bifurcation"])
+def test_the_studies_hold_their_folder_from_python_too(held_by_another_thread, monkeypatch, study):
+    from bladerub.errors import ConfigError
+    from bladerub.studies import bifurcation, sweep
+
+    def work(*args, **kwargs):
+        raise AssertionError("points computed in a folder another thread holds")
+
+    monkeypatch.setattr(sweep, "run_points", work)
+    monkeypatch.setattr(bifurcation, "run_points", work)
+    run = RunOptions(duration=0.1, transient=0.02)
+    with pytest.raises(ConfigError, match="another thread of this process"):
+        if study == "sweep":
+            sweep.run_sweep(BUILTIN_CASES["case4"], sweep.SweepGrid((900.0,), (50.0,)), run, held_by_another_thread,
+                            workers=0, progress=False)
+        else:
+            bifurcation.run_bifurcation(BUILTIN_CASES["case4"], bifurcation.BifurcationStudy("speed_rpm", (900.0,)),
+                                        run, held_by_another_thread, workers=0, progress=False)
+    assert not (held_by_another_thread / "points").exists()

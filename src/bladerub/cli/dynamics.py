@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from .options import _output_folder, _with_cli_run_options, parse_range
+from .options import _held_output_folder, _with_cli_run_options, parse_range
 
 
 def cmd_bifurcation(args) -> int:
@@ -32,26 +32,26 @@ def cmd_bifurcation(args) -> int:
     study = BifurcationStudy(parameter, tuple(float(v) for v in values), revolutions=args.revolutions,
                              transient_revolutions=args.transient_revolutions,
                              continuation=None if args.continuation == "none" else args.continuation)
-    out = _output_folder(args.out)
-    start = time.perf_counter()
-    ds = run_bifurcation(base, study, base.run, out, workers=args.workers, scheduler=args.scheduler,
-                         progress=not args.quiet, tolerance=args.tolerance)
-    elapsed = time.perf_counter() - start
-    plot_bifurcation(ds, signal=args.signal).savefig(out / "bifurcation.png", dpi=110)
-    unit = {"speed_rpm": "rev/min", "delta0_um": "µm", "mu": ""}[parameter]
-    print(f"{base.name}: {len(values)} values of {parameter}, {args.revolutions} revolutions each after "
-          f"{args.transient_revolutions}, {ds.attrs['continuation']}; {elapsed:.1f} s")
-    for branch in ds.branch.values:
-        print(f"  {branch}:")
-        for low, high, kind in class_ranges(ds, str(branch)):
-            span = f"{low:g}" if low == high else f"{low:g} – {high:g}"
-            line = f"    {span} {unit}: {kind}"
-            if kind == "quasi-periodic":
-                sel = ds.sel(branch=branch).where((ds[parameter] >= low) & (ds[parameter] <= high), drop=True)
-                line += " (asynchronous line at " + ", ".join(
-                    f"{f:.2f}" for f in sel.asynchronous_frequency_hz.values if np.isfinite(f)) + " Hz)"
-            print(line)
-    print(f"written: {out / 'bifurcation.nc'}, {out / 'points'}/, {out / 'bifurcation.png'}")
+    with _held_output_folder(args.out) as out:
+        start = time.perf_counter()
+        ds = run_bifurcation(base, study, base.run, out, workers=args.workers, scheduler=args.scheduler,
+                             progress=not args.quiet, tolerance=args.tolerance)
+        elapsed = time.perf_counter() - start
+        plot_bifurcation(ds, signal=args.signal).savefig(out / "bifurcation.png", dpi=110)
+        unit = {"speed_rpm": "rev/min", "delta0_um": "µm", "mu": ""}[parameter]
+        print(f"{base.name}: {len(values)} values of {parameter}, {args.revolutions} revolutions each after "
+              f"{args.transient_revolutions}, {ds.attrs['continuation']}; {elapsed:.1f} s")
+        for branch in ds.branch.values:
+            print(f"  {branch}:")
+            for low, high, kind in class_ranges(ds, str(branch)):
+                span = f"{low:g}" if low == high else f"{low:g} – {high:g}"
+                line = f"    {span} {unit}: {kind}"
+                if kind == "quasi-periodic":
+                    sel = ds.sel(branch=branch).where((ds[parameter] >= low) & (ds[parameter] <= high), drop=True)
+                    line += " (asynchronous line at " + ", ".join(
+                        f"{f:.2f}" for f in sel.asynchronous_frequency_hz.values if np.isfinite(f)) + " Hz)"
+                print(line)
+        print(f"written: {out / 'bifurcation.nc'}, {out / 'points'}/, {out / 'bifurcation.png'}")
     return 0
 
 
@@ -78,23 +78,23 @@ def cmd_unbalance_response(args) -> int:
         if not Path(args.runup).is_file():
             raise ConfigError("--runup", args.runup, "the runup.nc written by bladerub runup")
         runup = xr.load_dataset(args.runup, engine="h5netcdf")
-    out = _output_folder(args.out)
-    ds = unbalance_response(args.system, speeds, nodes=nodes, operating_rpm=operating)
-    replace_atomically(out / "unbalance.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
-    plot_bode(ds, runup=runup).savefig(out / "bode.png", dpi=110)
-    plot_polar(ds).savefig(out / "polar.png", dpi=110)
-    print(f"{ds.attrs['system']}: 1× unbalance response at nodes {', '.join(map(str, nodes))}, "
-          f"{speeds[0]:g} – {speeds[-1]:g} rev/min (linear, frequency domain)")
-    print(f"{'node':>4} {'dir':>3}  {'critical (rev/min)':>18}  {'peak (µm)':>10}  {'half-power band (rev/min)':>25}  "
-          f"{'AF':>6}  {'SM (%)':>7}  {'required (%)':>12}")
-    for i in ds.critical.values:
-        c = ds.sel(critical=i)
-        band = f"{float(c.critical_half_power_low_rpm):.0f} – {float(c.critical_half_power_high_rpm):.0f}"
-        print(f"{int(c.critical_node):>4} {str(c.critical_direction.values):>3}  {float(c.critical_speed_rpm):18.1f}  "
-              f"{float(c.critical_peak_amplitude) * 1e6:10.4g}  {band:>25}  "
-              f"{float(c.critical_amplification_factor):6.2f}  {float(c.critical_separation_margin_pct):7.1f}  "
-              f"{float(c.critical_required_margin_pct):12.1f}")
-    if not ds.sizes["critical"]:
-        print("  no peak inside the speed range")
-    print(f"written: {out / 'unbalance.nc'}, {out / 'bode.png'}, {out / 'polar.png'}")
+    with _held_output_folder(args.out) as out:
+        ds = unbalance_response(args.system, speeds, nodes=nodes, operating_rpm=operating)
+        replace_atomically(out / "unbalance.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        plot_bode(ds, runup=runup).savefig(out / "bode.png", dpi=110)
+        plot_polar(ds).savefig(out / "polar.png", dpi=110)
+        print(f"{ds.attrs['system']}: 1× unbalance response at nodes {', '.join(map(str, nodes))}, "
+              f"{speeds[0]:g} – {speeds[-1]:g} rev/min (linear, frequency domain)")
+        print(f"{'node':>4} {'dir':>3}  {'critical (rev/min)':>18}  {'peak (µm)':>10}  {'half-power band (rev/min)':>25}  "
+              f"{'AF':>6}  {'SM (%)':>7}  {'required (%)':>12}")
+        for i in ds.critical.values:
+            c = ds.sel(critical=i)
+            band = f"{float(c.critical_half_power_low_rpm):.0f} – {float(c.critical_half_power_high_rpm):.0f}"
+            print(f"{int(c.critical_node):>4} {str(c.critical_direction.values):>3}  {float(c.critical_speed_rpm):18.1f}  "
+                  f"{float(c.critical_peak_amplitude) * 1e6:10.4g}  {band:>25}  "
+                  f"{float(c.critical_amplification_factor):6.2f}  {float(c.critical_separation_margin_pct):7.1f}  "
+                  f"{float(c.critical_required_margin_pct):12.1f}")
+        if not ds.sizes["critical"]:
+            print("  no peak inside the speed range")
+        print(f"written: {out / 'unbalance.nc'}, {out / 'bode.png'}, {out / 'polar.png'}")
     return 0

@@ -8,6 +8,7 @@ import errno
 import json
 import os
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +88,17 @@ def _output_folder(text: str) -> Path:
     if not os.access(out, os.W_OK | os.X_OK):
         raise ConfigError("--out", text, "a folder this user can write in")
     return out
+
+
+@contextmanager
+def _held_output_folder(text: str):
+    """The --out folder, checked as :func:`_output_folder` does and held (``folder_lock``) while the command
+    works in it: a second command, or thread, with the same --out is refused before it does any work."""
+    from ..store.lock import folder_lock
+
+    out = _output_folder(text)
+    with folder_lock(out):
+        yield out
 
 
 def _save(fig, out: Path, **kwargs) -> None:

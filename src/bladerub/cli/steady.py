@@ -7,7 +7,7 @@ import sys
 import numpy as np
 
 from ..errors import ConfigError
-from .options import _case_from_args, _output_folder, _with_cli_run_options, _write_features
+from .options import _case_from_args, _held_output_folder, _with_cli_run_options, _write_features
 
 
 def _harmonics_option(value: int) -> int:
@@ -44,22 +44,22 @@ def cmd_steady(args) -> int:
     if args.speed_rpm is not None:
         case = replace(case, speed_rpm=_positive_speed("--speed-rpm", args.speed_rpm))
     n_harmonics = _harmonics_option(args.harmonics)
-    out = _output_folder(args.out)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            ds = steady_state(case, n_harmonics=n_harmonics, run=case.run)
-        except NewtonFailed as exc:
-            print(f"bladerub: error: {exc}; try more harmonics or another speed", file=sys.stderr)
-            return 3
-    for w in caught:
-        print(f"bladerub: warning: {w.message}", file=sys.stderr)
-    replace_atomically(out / "result.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
-    _write_features(ds, out)
-    print(f"\nharmonic balance: H = {ds.attrs['harmonics']}, {ds.attrs['time_samples']} time samples, "
-          f"{ds.attrs['newton_iterations']} Newton steps; top three harmonics hold "
-          f"{ds.attrs['top_energy_fraction']:.2g} of the energy")
-    print(f"written: {out / 'result.nc'}, {out / 'features.json'}, {out / 'response.png'}")
+    with _held_output_folder(args.out) as out:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                ds = steady_state(case, n_harmonics=n_harmonics, run=case.run)
+            except NewtonFailed as exc:
+                print(f"bladerub: error: {exc}; try more harmonics or another speed", file=sys.stderr)
+                return 3
+        for w in caught:
+            print(f"bladerub: warning: {w.message}", file=sys.stderr)
+        replace_atomically(out / "result.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        _write_features(ds, out)
+        print(f"\nharmonic balance: H = {ds.attrs['harmonics']}, {ds.attrs['time_samples']} time samples, "
+              f"{ds.attrs['newton_iterations']} Newton steps; top three harmonics hold "
+              f"{ds.attrs['top_energy_fraction']:.2g} of the energy")
+        print(f"written: {out / 'result.nc'}, {out / 'features.json'}, {out / 'response.png'}")
     return 0
 
 
@@ -98,31 +98,31 @@ def cmd_continue(args) -> int:
     if args.timed < 0:
         raise ConfigError("--timed", args.timed, "a number of time integrations >= 0")
     n_harmonics = _harmonics_option(args.harmonics)
-    out = _output_folder(args.out)
-    branch = continue_case(case, parameter, start, end, n_harmonics=n_harmonics,
-                           step=args.step, max_points=args.max_points, stability=not args.no_stability,
-                           run=case.run, progress=not args.quiet, stability_every=args.stability_every)
-    replace_atomically(out / "branch.nc", lambda tmp: branch.to_netcdf(tmp, engine="h5netcdf"))
-    timed = None
-    if args.timed:
-        values = np.linspace(start, end, args.timed)
-        # the harmonic balance at the time integrations' own values, each judged, to compare with them
-        at = branch_at(case, branch, values, case.run, stability=not args.no_stability, progress=not args.quiet)
-        replace_atomically(out / "branch_at_timed.nc", lambda tmp: at.to_netcdf(tmp, engine="h5netcdf"))
-        timed = compare_with_branch(at, timed_points(case, parameter, values, case.run, progress=not args.quiet))
-        replace_atomically(out / "timed.nc", lambda tmp: timed.to_netcdf(tmp, engine="h5netcdf"))
-    plot_branch(branch, timed).savefig(out / "branch.png", dpi=110)
-    key = branch.attrs["parameter"]
-    print(f"{branch.sizes['point']} points from {branch[key].values[0]:g} to {branch[key].values[-1]:g} "
-          f"{branch[key].attrs['units']} (H = {branch.attrs['harmonics']})")
-    print(f"folds at: {branch.attrs['folds']}")
-    if "stable" in branch:
-        print(f"unstable points: {int((~branch.stable.values).sum())}; bifurcations: {branch.attrs['bifurcations']}")
-    if timed is not None:
-        for v, d, s in zip(timed[key].values, timed.branch_difference.values, timed.nearest_segment_stable.values):
-            print(f"  time integration at {v:g}: " + (f"{100 * d:.3g} % from the branch there "
-                                                      f"({'stable' if s else 'unstable'})" if np.isfinite(d)
-                                                      else "beyond the branch's reach"))
-    print(f"written: {out / 'branch.nc'}, {out / 'branch.png'}"
-          + (f", {out / 'branch_at_timed.nc'}, {out / 'timed.nc'}" if timed is not None else ""))
+    with _held_output_folder(args.out) as out:
+        branch = continue_case(case, parameter, start, end, n_harmonics=n_harmonics,
+                               step=args.step, max_points=args.max_points, stability=not args.no_stability,
+                               run=case.run, progress=not args.quiet, stability_every=args.stability_every)
+        replace_atomically(out / "branch.nc", lambda tmp: branch.to_netcdf(tmp, engine="h5netcdf"))
+        timed = None
+        if args.timed:
+            values = np.linspace(start, end, args.timed)
+            # the harmonic balance at the time integrations' own values, each judged, to compare with them
+            at = branch_at(case, branch, values, case.run, stability=not args.no_stability, progress=not args.quiet)
+            replace_atomically(out / "branch_at_timed.nc", lambda tmp: at.to_netcdf(tmp, engine="h5netcdf"))
+            timed = compare_with_branch(at, timed_points(case, parameter, values, case.run, progress=not args.quiet))
+            replace_atomically(out / "timed.nc", lambda tmp: timed.to_netcdf(tmp, engine="h5netcdf"))
+        plot_branch(branch, timed).savefig(out / "branch.png", dpi=110)
+        key = branch.attrs["parameter"]
+        print(f"{branch.sizes['point']} points from {branch[key].values[0]:g} to {branch[key].values[-1]:g} "
+              f"{branch[key].attrs['units']} (H = {branch.attrs['harmonics']})")
+        print(f"folds at: {branch.attrs['folds']}")
+        if "stable" in branch:
+            print(f"unstable points: {int((~branch.stable.values).sum())}; bifurcations: {branch.attrs['bifurcations']}")
+        if timed is not None:
+            for v, d, s in zip(timed[key].values, timed.branch_difference.values, timed.nearest_segment_stable.values):
+                print(f"  time integration at {v:g}: " + (f"{100 * d:.3g} % from the branch there "
+                                                          f"({'stable' if s else 'unstable'})" if np.isfinite(d)
+                                                          else "beyond the branch's reach"))
+        print(f"written: {out / 'branch.nc'}, {out / 'branch.png'}"
+              + (f", {out / 'branch_at_timed.nc'}, {out / 'timed.nc'}" if timed is not None else ""))
     return 0

@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import ConfigError, IntegrationError
 from ..model.case import MAX_SPEED_RPM
 from .options import (MAX_STEPS, MAX_WORKERS, MIN_ROWS, STEPS_PER_S, _accuracy_gate, _ask_for_yes,
-                      _case_from_args, _output_folder, _run_size, _save, _with_cli_run_options,
+                      _case_from_args, _held_output_folder, _run_size, _save, _with_cli_run_options,
                       _write_features, parse_range)
 
 
@@ -24,7 +24,6 @@ def _report_failure(exc: IntegrationError, saved: Path) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from ..store.lock import folder_lock
     from ..studies.simulate import RunInterrupted, simulate
 
     case = _case_from_args(args)
@@ -33,10 +32,9 @@ def cmd_simulate(args) -> int:
         raise ConfigError("--from-verified", True, "--resume with it (it says where a resume may restart from)")
     if args.overwrite and args.resume:
         raise ConfigError("--overwrite", True, "either --overwrite (start again) or --resume (continue), not both")
-    out = _output_folder(args.out)      # before the accuracy gate's pilot run
-    if not args.resume:           # a resumed run was checked when it started
-        _accuracy_gate(case, args)
-    with folder_lock(out):
+    with _held_output_folder(args.out) as out:     # checked before the accuracy gate's pilot run
+        if not args.resume:           # a resumed run was checked when it started
+            _accuracy_gate(case, args)
         try:     # an earlier run's features.json and response.png go when this one starts (RunStore), not before
             ds = simulate(case, progress=not args.quiet, folder=out, resume=args.resume,
                           from_verified=args.from_verified, overwrite=args.overwrite)
@@ -90,36 +88,36 @@ def cmd_sweep(args) -> int:
     _ask_for_yes(args, f"{n_points:,} points of up to {steps:,} steps", n_points * steps / STEPS_PER_S / lanes,
                  "--speeds-rpm", args.speeds_rpm)
     _check_order_range(args, base.run)
-    out = _output_folder(args.out)
-    _accuracy_gate(top, args)      # the highest speed asks most of the step
-    ds = run_sweep(base, grid, base.run, out, workers=args.workers, scheduler=args.scheduler,
-                   progress=not args.quiet, max_hz=args.max_hz, n_orders=args.max_order,
-                   connect_timeout=args.connect_timeout)
-    if args.signal not in ds.signal.values:
-        raise ConfigError("--signal", args.signal, f"one of {', '.join(map(str, ds.signal.values))}")
-    n_blades = ds.sizes["blade"]
-    orders = sorted({1, 2} | {k * n_blades for k in range(1, args.max_order // max(n_blades, 1) + 1)
-                              if n_blades and k * n_blades <= args.max_order})
-    waterfalls = []
-    for delta in ds.delta0_um.values:
+    with _held_output_folder(args.out) as out:
+        _accuracy_gate(top, args)      # the highest speed asks most of the step
+        ds = run_sweep(base, grid, base.run, out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.quiet, max_hz=args.max_hz, n_orders=args.max_order,
+                       connect_timeout=args.connect_timeout)
+        if args.signal not in ds.signal.values:
+            raise ConfigError("--signal", args.signal, f"one of {', '.join(map(str, ds.signal.values))}")
+        n_blades = ds.sizes["blade"]
+        orders = sorted({1, 2} | {k * n_blades for k in range(1, args.max_order // max(n_blades, 1) + 1)
+                                  if n_blades and k * n_blades <= args.max_order})
+        waterfalls = []
+        for delta in ds.delta0_um.values:
+            for mu in ds.mu.values:
+                name = ("waterfall.png" if ds.attrs["points"] == ds.sizes["speed_rpm"]
+                        else f"waterfall-d{delta:g}um-mu{mu:g}.png")
+                _save(plot_waterfall(ds, signal=args.signal, delta0_um=delta, mu=mu, orders=orders,
+                                     max_hz=args.max_hz), out / name, dpi=110)
+                waterfalls.append(name)
+        rub_maps = []
         for mu in ds.mu.values:
-            name = ("waterfall.png" if ds.attrs["points"] == ds.sizes["speed_rpm"]
-                    else f"waterfall-d{delta:g}um-mu{mu:g}.png")
-            _save(plot_waterfall(ds, signal=args.signal, delta0_um=delta, mu=mu, orders=orders,
-                                 max_hz=args.max_hz), out / name, dpi=110)
-            waterfalls.append(name)
-    rub_maps = []
-    for mu in ds.mu.values:
-        name = "rub-map.png" if ds.sizes["mu"] == 1 else f"rub-map-mu{mu:g}.png"
-        _save(plot_rub_map(ds, mu=mu), out / name, dpi=110)
-        rub_maps.append(name)
-    worst = ds.peak_normal_force.max("blade")
-    at = worst.argmax(...)
-    print(f"{ds.attrs['points']} points; the worst rub: {float(worst.max()):.2f} N peak normal force at "
-          f"{float(ds.speed_rpm[at['speed_rpm']]):g} rev/min, δ0 = {float(ds.delta0_um[at['delta0_um']]):g} µm, "
-          f"μ = {float(ds.mu[at['mu']]):g}")
-    print(f"written: {out / 'sweep.nc'}, {out / 'points'}/, "
-          f"{', '.join(str(out / name) for name in waterfalls + rub_maps)}")
+            name = "rub-map.png" if ds.sizes["mu"] == 1 else f"rub-map-mu{mu:g}.png"
+            _save(plot_rub_map(ds, mu=mu), out / name, dpi=110)
+            rub_maps.append(name)
+        worst = ds.peak_normal_force.max("blade")
+        at = worst.argmax(...)
+        print(f"{ds.attrs['points']} points; the worst rub: {float(worst.max()):.2f} N peak normal force at "
+              f"{float(ds.speed_rpm[at['speed_rpm']]):g} rev/min, δ0 = {float(ds.delta0_um[at['delta0_um']]):g} µm, "
+              f"μ = {float(ds.mu[at['mu']]):g}")
+        print(f"written: {out / 'sweep.nc'}, {out / 'points'}/, "
+              f"{', '.join(str(out / name) for name in waterfalls + rub_maps)}")
     return 0
 
 
@@ -147,28 +145,28 @@ def cmd_runup(args) -> int:
         raise ConfigError("--dt", case.run.dt, f"a step that records a ramp of {ramp.settle_s + ramp.ramp_s:g} s in at "
                                                f"least {64 * MIN_ROWS} rows (order tracking needs whole revolutions)")
     _ask_for_yes(args, f"{int(steps):,} steps", steps / STEPS_PER_S, field, getattr(args, field[2:].replace("-", "_")))
-    out = _output_folder(args.out)
-    try:
-        ds = run_up(case, ramp, case.run, progress=not args.quiet)
-    except IntegrationError as exc:
-        saved, partial = out / "runup.nc", exc.dataset
-        replace_atomically(saved, lambda tmp: partial.to_netcdf(tmp, engine="h5netcdf"))
-        return _report_failure(exc, saved)
-    replace_atomically(out / "runup.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
-    crossings = json.loads(ds.attrs["critical_speeds"])
-    tracked = [int(k) for k in ds.order.values]
-    orders = tracked if args.orders == "all" else [int(k) for k in parse_range(args.orders, "--orders")]
-    if not orders or any(k not in tracked for k in orders):
-        raise ConfigError("--orders", args.orders, f"orders among the tracked {tracked[0]}..{tracked[-1]}, or all")
-    _save(plot_spectrogram(ds, signal=args.signal, orders=orders[:6]), out / "spectrogram.png", dpi=110)
-    _save(plot_order_tracks(ds, orders=orders, signal=args.signal, log=args.log), out / "order-tracks.png", dpi=110)
-    track = ds.order_amplitude.sel(signal=args.signal, order=1)
-    peak = int(np.argmax(track.values))
-    print(f"{case.name}: {args.from_rpm:g} → {args.to_rpm:g} rev/min in {args.ramp_s:g} s")
-    for c in crossings:
-        print(f"  engine order {c['order']} meets mode {c['mode']} ({c['family']}, {c['frequency_hz']:.1f} Hz) "
-              f"at {c['speed_rpm']:.0f} rev/min")
-    print(f"  {args.signal} 1×: largest {float(track[peak]):.4g} {ds[args.signal].attrs.get('units', '')} "
-          f"at {float(track.speed_bin_rpm[peak]):.0f} rev/min")
-    print(f"written: {out / 'runup.nc'}, {out / 'spectrogram.png'}, {out / 'order-tracks.png'}")
+    with _held_output_folder(args.out) as out:
+        try:
+            ds = run_up(case, ramp, case.run, progress=not args.quiet)
+        except IntegrationError as exc:
+            saved, partial = out / "runup.nc", exc.dataset
+            replace_atomically(saved, lambda tmp: partial.to_netcdf(tmp, engine="h5netcdf"))
+            return _report_failure(exc, saved)
+        replace_atomically(out / "runup.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        crossings = json.loads(ds.attrs["critical_speeds"])
+        tracked = [int(k) for k in ds.order.values]
+        orders = tracked if args.orders == "all" else [int(k) for k in parse_range(args.orders, "--orders")]
+        if not orders or any(k not in tracked for k in orders):
+            raise ConfigError("--orders", args.orders, f"orders among the tracked {tracked[0]}..{tracked[-1]}, or all")
+        _save(plot_spectrogram(ds, signal=args.signal, orders=orders[:6]), out / "spectrogram.png", dpi=110)
+        _save(plot_order_tracks(ds, orders=orders, signal=args.signal, log=args.log), out / "order-tracks.png", dpi=110)
+        track = ds.order_amplitude.sel(signal=args.signal, order=1)
+        peak = int(np.argmax(track.values))
+        print(f"{case.name}: {args.from_rpm:g} → {args.to_rpm:g} rev/min in {args.ramp_s:g} s")
+        for c in crossings:
+            print(f"  engine order {c['order']} meets mode {c['mode']} ({c['family']}, {c['frequency_hz']:.1f} Hz) "
+                  f"at {c['speed_rpm']:.0f} rev/min")
+        print(f"  {args.signal} 1×: largest {float(track[peak]):.4g} {ds[args.signal].attrs.get('units', '')} "
+              f"at {float(track.speed_bin_rpm[peak]):.0f} rev/min")
+        print(f"written: {out / 'runup.nc'}, {out / 'spectrogram.png'}, {out / 'order-tracks.png'}")
     return 0

@@ -4,15 +4,22 @@ The lock is ``flock`` on ``FOLDER/.lock``: the kernel drops it when its holder d
 dies, so a lock file left by a killed run is stale by construction and is simply taken over.
 Where the file system has no ``flock`` (some network mounts), the file's contents decide: a
 holder on this host whose process is gone is stale; any other holder is respected.
+
+A hold belongs to a thread: the thread that holds a folder may take it again (a command holds
+its folder and calls a study that takes it too), another thread of the same process is refused
+as another process is (each opens the file anew, and ``flock`` locks an open file, not a process).
 """
 
 from __future__ import annotations
 
 import errno
 import fcntl
+import functools
+import inspect
 import json
 import os
 import socket
+import threading
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -20,13 +27,14 @@ from pathlib import Path
 from ..errors import ConfigError
 
 LOCK = ".lock"
-_held: dict[Path, list] = {}   # folder -> [fd, depth]: the same process may nest its holds
+_held: dict[tuple[Path, int], list] = {}   # (folder, thread) -> [fd, depth]: a thread may nest its holds
 
 
 def _holder_text(path: Path) -> str:
     try:
         h = json.loads(path.read_text(encoding="utf-8"))
-        return f"pid {h['pid']} on {h['host']} since {h['started']}"
+        mine = " (another thread of this process)" if (h["pid"], h["host"]) == (os.getpid(), socket.gethostname()) else ""
+        return f"pid {h['pid']} on {h['host']}{mine} since {h['started']}"
     except (OSError, ValueError, KeyError, TypeError):
         return "another process"
 
@@ -80,7 +88,7 @@ def _acquire(folder: Path) -> int:
 
 @contextmanager
 def folder_lock(folder: Path | str):
-    """Hold ``folder`` for this process (made if needed); a second process gets a one-line ConfigError."""
+    """Hold ``folder`` for this thread (made if needed); another process or thread gets a one-line ConfigError."""
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -88,7 +96,7 @@ def folder_lock(folder: Path | str):
         raise ConfigError("--out", str(folder), f"a folder that can be made ({exc.strerror})") from None
     if not folder.is_dir():
         raise ConfigError("--out", str(folder), "a folder, not a file")
-    key = folder.resolve()
+    key = (folder.resolve(), threading.get_ident())
     if key in _held:
         _held[key][1] += 1
     else:
@@ -110,3 +118,15 @@ def folder_lock(folder: Path | str):
             except OSError:
                 pass
             os.close(entry[0])            # closing the descriptor releases the flock
+
+
+def holding_folder(study):
+    """``study(..., folder, ...)`` called holding its ``folder`` argument (``folder_lock``) until it returns."""
+    signature = inspect.signature(study)
+
+    @functools.wraps(study)
+    def held(*args, **kwargs):
+        with folder_lock(signature.bind(*args, **kwargs).arguments["folder"]):
+            return study(*args, **kwargs)
+
+    return held

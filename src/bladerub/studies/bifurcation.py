@@ -27,6 +27,7 @@ from ..errors import ConfigError, IntegrationError
 from ..model.case import Case, RunOptions, checked_delta0_um
 from ..post.dynamics import MAX_PERIOD, REPEAT_TOLERANCE, classify_result, poincare_samples
 from ..post.signals import signal as named_signal
+from ..store.lock import holding_folder
 from ..store.runstore import inputs_hash, replace_atomically
 from .simulate import run_inputs, simulate
 from .sweep import point_path, run_points
@@ -113,10 +114,14 @@ def _chain(cases: list[Case], folder: Path, branch: str, bar) -> list[Path]:
     return paths
 
 
+@holding_folder     # one study per folder: two would share, and delete, each other's .part files
 def run_bifurcation(base: Case, study: BifurcationStudy, run: RunOptions, folder: str | Path, workers: int = 2,
                     scheduler: str | None = None, progress: bool = True, tolerance: float = REPEAT_TOLERANCE,
                     max_period: int = MAX_PERIOD) -> xr.Dataset:
-    """Run the study (skipping saved points) and return its Dataset, also saved as bifurcation.nc."""
+    """Run the study (skipping saved points) and return its Dataset, also saved as bifurcation.nc.
+
+    The folder is held throughout (``folder_lock``): another study into it, from another process or thread, is refused.
+    """
     folder = Path(folder)
     cases = study_cases(base, study, run)
     branches = CONTINUATIONS[study.continuation]

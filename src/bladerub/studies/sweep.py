@@ -23,6 +23,7 @@ from ..errors import ConfigError
 from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_steps
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
+from ..store.lock import holding_folder
 from ..store.runstore import inputs_hash, replace_atomically
 from .campbell import campbell
 from .simulate import run_inputs, simulate
@@ -109,13 +110,15 @@ def damaged_points(folder: Path, points) -> list[tuple[Case, Path]]:
     return [(case, path) for case, path in saved if path.is_file() and verified_point(path, case) is None]
 
 
+@holding_folder     # one study per folder: two would share, and delete, each other's .part files
 def run_sweep(base: Case, grid: SweepGrid, run: RunOptions, folder: str | Path, workers: int = 2,
               scheduler: str | None = None, progress: bool = True, max_hz: float | None = None,
               n_orders: int = 30, connect_timeout: float = 30.0) -> xr.Dataset:
     """Run the grid (skipping saved points) and return the combined Dataset, also saved as sweep.nc.
 
     ``workers=0`` runs the points one after another in this process; otherwise a local Dask
-    cluster of ``workers`` single-threaded processes, or the cluster at ``scheduler``.
+    cluster of ``workers`` single-threaded processes, or the cluster at ``scheduler``. The folder is
+    held throughout (``folder_lock``): another study into it, from another process or thread, is refused.
     """
     if load_system(base.system).casing is None:
         raise ConfigError("casing", None, "a [casing] table: a sweep maps the rub and the casing's response "
