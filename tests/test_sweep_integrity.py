@@ -1,11 +1,14 @@
-"""A sweep combines only point files that verify; a bad one is named and computed again. Schedulers that
-never answer, and studies too large to finish, are refused in one line before any work starts."""
+"""A sweep, or a bifurcation study, combines only point files that verify; a bad one is named and computed
+again. Schedulers that never answer, and studies too large to finish, are refused in one line before any
+work starts."""
 
 from __future__ import annotations
 
 import socket
 import threading
 import time
+import warnings
+from dataclasses import replace
 
 import h5py
 import numpy as np
@@ -14,6 +17,7 @@ import pytest
 from bladerub.cli import main
 from bladerub.errors import ConfigError
 from bladerub.model.case import BUILTIN_CASES, RunOptions
+from bladerub.studies.bifurcation import BifurcationStudy, run_bifurcation
 from bladerub.studies.sweep import SweepGrid, combine, point_cases, point_path, run_sweep
 
 RUN = RunOptions(duration=0.1, transient=0.02)
@@ -58,6 +62,49 @@ def test_a_point_of_other_inputs_under_the_name_is_recomputed(tmp_path, clean):
     second.write_bytes(first.read_bytes())       # whole and self-consistent, but another point's
     with pytest.warns(UserWarning, match="case4-986.4rpm-50um"):
         _same(run_sweep(BASE, GRID, RUN, tmp_path, workers=0, progress=False), clean)
+
+
+STUDY = BifurcationStudy("speed_rpm", (900.0, 1000.0), revolutions=12, transient_revolutions=10)
+
+
+@pytest.fixture(scope="module")
+def clean_studies(tmp_path_factory):
+    return {c: run_bifurcation(BUILTIN_CASES["case1"], replace(STUDY, continuation=c), RunOptions(),
+                               tmp_path_factory.mktemp("bif"), workers=0, progress=False) for c in (None, "up")}
+
+
+@pytest.mark.parametrize("damage", ["changed", "truncated"])
+@pytest.mark.parametrize("continuation", [None, "up"])
+def test_a_bifurcation_point_changed_or_truncated_is_named_and_recomputed(tmp_path, clean_studies, continuation,
+                                                                           damage):
+    study = replace(STUDY, continuation=continuation)
+    run_bifurcation(BUILTIN_CASES["case1"], study, RunOptions(), tmp_path, workers=0, progress=False)
+    # with continuation, the second point started from the first's final state
+    first, second = sorted((tmp_path / "points").glob("*.nc"), key=lambda p: "1000rpm" in p.name)
+    if damage == "changed":                # a valid file whose numbers are not what was computed
+        with h5py.File(first, "r+") as f:
+            f["rotor_x"][10] = f["rotor_x"][10] * 1e9
+    else:
+        second.write_bytes(second.read_bytes()[:4000])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        again = run_bifurcation(BUILTIN_CASES["case1"], study, RunOptions(), tmp_path, workers=0, progress=False)
+    said = " ".join(str(w.message) for w in caught)
+    name = "case1-900rpm" if damage == "changed" else "case1-1000rpm"
+    assert f"1 saved point(s) did not verify and are computed again: {name}" in said, said
+    assert again.identical(clean_studies[continuation])
+
+
+def test_a_diverged_bifurcation_point_verifies_and_is_kept(tmp_path):
+    run = RunOptions(beta=0.1)            # conditionally stable at case 1's step: diverges at once
+    study = replace(STUDY, values=(900.0,))
+    ds = run_bifurcation(BUILTIN_CASES["case1"], study, run, tmp_path, workers=0, progress=False)
+    assert ds.response_class.values.tolist() == [["diverged"]]
+    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "points").glob("*.nc")}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert run_bifurcation(BUILTIN_CASES["case1"], study, run, tmp_path, workers=0, progress=False).identical(ds)
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "points").glob("*.nc")} == stamps
 
 
 @pytest.fixture

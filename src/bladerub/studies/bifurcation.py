@@ -23,14 +23,14 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..errors import ConfigError, IntegrationError
+from ..errors import ConfigError, IntegrationError, StorageError
 from ..model.case import Case, RunOptions, checked_delta0_um
 from ..post.dynamics import MAX_PERIOD, REPEAT_TOLERANCE, classify_result, poincare_samples
 from ..post.signals import signal as named_signal
 from ..store.lock import holding_folder
 from ..store.runstore import inputs_hash, replace_atomically
-from .simulate import run_inputs, simulate
-from .sweep import point_path, run_points
+from .simulate import inputs_digest, run_inputs, simulate
+from .sweep import discard_unverified, point_path, run_points, save_point, verified_point
 
 PARAMETERS = {"speed_rpm": "rev/min", "delta0_um": "µm", "mu": "1"}
 CONTINUATIONS = {None: ("from rest",), "up": ("up",), "down": ("down",), "up-down": ("up", "down")}
@@ -83,7 +83,8 @@ def study_cases(base: Case, study: BifurcationStudy, run: RunOptions) -> list[Ca
 
 
 def run_study_point(case: Case, path: str, initial=None) -> str:
-    """Simulate one point and save it; a run that fails is saved too (its rows, status "failed: ...")."""
+    """Simulate one point and save it with its values' hash; a run that fails is saved too (its rows, status
+    "failed: ...")."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     path = Path(path)
     if not path.is_file():
@@ -91,27 +92,34 @@ def run_study_point(case: Case, path: str, initial=None) -> str:
             ds = simulate(case, initial=initial)
         except IntegrationError as exc:
             ds = exc.dataset
-        path.parent.mkdir(parents=True, exist_ok=True)
-        replace_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        save_point(ds, path)
     return str(path)
 
 
-def _chain(cases: list[Case], folder: Path, branch: str, bar) -> list[Path]:
-    """Run the cases in order, each from the state the one before ended in; returns their files."""
-    paths, previous_key, previous = [], "rest", None
+def _chain(cases: list[Case], folder: Path, branch: str, bar) -> list[tuple[Path, str]]:
+    """Run the cases in order, each from the state the one before ended in; returns their files and inputs' hashes.
+
+    A saved point is used only if it verifies against the state it must have started from (the one
+    before, verified in turn); one that does not is named and computed again.
+    """
+    points, previous_key, previous = [], "rest", None
     for case in cases:
         key = inputs_hash({"point": run_inputs(case, case.run), "after": previous_key})
         path = folder / "points" / f"{case.name}-{branch}-{key[:12]}.nc"
         if previous is not None and "final_q" not in previous:
             raise ConfigError("continuation", case.name, f"a previous point that completed ({previous.attrs['status']})")
         initial = None if previous is None else (previous.final_q.values, previous.final_v.values)
+        digest = inputs_digest(case, case.run, initial)
+        discard_unverified([(f"{case.name} ({branch})", path, digest)], failed_too=True)
         run_study_point(case, str(path), initial)
         if bar is not None:
             bar.update(1)
-        previous = xr.load_dataset(path, engine="h5netcdf")
+        previous = verified_point(path, digest, failed_too=True)
+        if previous is None:
+            raise StorageError(f"{path} does not verify once written (changed by another program?)")
         previous_key = key
-        paths.append(path)
-    return paths
+        points.append((path, digest))
+    return points
 
 
 @holding_folder     # one study per folder: two would share, and delete, each other's .part files
@@ -132,12 +140,14 @@ def run_bifurcation(base: Case, study: BifurcationStudy, run: RunOptions, folder
     try:
         files = {}
         if study.continuation is None:
-            paths = [point_path(folder, case) for case in cases]
-            todo = [(case, str(path)) for case, path in zip(cases, paths) if not path.is_file()]
+            points = [(point_path(folder, case), inputs_digest(case, case.run)) for case in cases]
+            discard_unverified([(case.name, path, digest) for case, (path, digest) in zip(cases, points)],
+                               failed_too=True)
+            todo = [(case, str(path)) for case, (path, _) in zip(cases, points) if not path.is_file()]
             if bar is not None:
                 bar.update(len(cases) - len(todo))
             run_points(todo, workers, scheduler, bar, task=run_study_point)
-            files["from rest"] = paths
+            files["from rest"] = points
         else:
             order = np.argsort(study.values)
             for branch in branches:
@@ -152,9 +162,10 @@ def run_bifurcation(base: Case, study: BifurcationStudy, run: RunOptions, folder
     return ds
 
 
-def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, run: RunOptions,
+def combine(files: dict[str, list[tuple[Path, str]]], base: Case, study: BifurcationStudy, run: RunOptions,
             tolerance: float = REPEAT_TOLERANCE, max_period: int = MAX_PERIOD) -> xr.Dataset:
-    """The points' Poincaré samples and classes over (branch, parameter)."""
+    """The points' Poincaré samples and classes over (branch, parameter), from each branch's (file, inputs' hash):
+    only files that verify (:func:`~bladerub.studies.sweep.verified_point`); any other is named in a ConfigError."""
     branches = list(files)
     n_par, n_rev = len(study.values), study.revolutions
     samples = np.full((len(branches), n_par, len(SECTION_SIGNALS), n_rev), np.nan)
@@ -163,10 +174,15 @@ def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, r
     frequency = np.full((len(branches), n_par), np.nan)
     k_test = np.full((len(branches), n_par), np.nan)
     peak_force = np.full((len(branches), n_par), np.nan)
+    bad, units = [], None
     for b, branch in enumerate(branches):
-        for i, path in enumerate(files[branch]):
-            ds = xr.load_dataset(path, engine="h5netcdf")
-            if ds.attrs.get("status", "complete") != "complete":
+        for i, (path, digest) in enumerate(files[branch]):
+            ds = verified_point(path, digest, failed_too=True)     # one point in memory at a time
+            if ds is None:
+                bad.append(path.name)
+                continue
+            units = ds.rotor_x.attrs.get("units", "") if units is None else units
+            if ds.attrs["status"] != "complete":
                 kind[b, i] = "diverged"
                 continue
             t, f_r = ds.time.values, float(ds.attrs["f_r_hz"])
@@ -177,10 +193,11 @@ def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, r
             kind[b, i], period[b, i] = got["kind"], got["period"]
             frequency[b, i], k_test[b, i] = got["frequency_hz"], got["zero_one_k"]
             peak_force[b, i] = float(ds.normal_force.values.max()) if ds.sizes["blade"] else 0.0
+    if bad:
+        raise ConfigError("bifurcation", str(files[branches[0]][0][0].parent),
+                          f"point files that verify; these do not (run the study again to recompute them): "
+                          f"{', '.join(bad[:5])}{' ...' if len(bad) > 5 else ''}")
     dims = ("branch", study.parameter)
-    first = xr.open_dataset(files[branches[0]][0], engine="h5netcdf")
-    units = first.rotor_x.attrs.get("units", "")
-    first.close()
     return xr.Dataset(
         {
             "poincare": (dims + ("signal", "revolution"), samples,

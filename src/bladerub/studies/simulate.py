@@ -45,14 +45,25 @@ class ResumeWarning(UserWarning):
     """A resume that had to go back before the newest checkpoint (its files did not verify)."""
 
 
-def run_inputs(case: Case, run: RunOptions) -> dict:
-    """Everything that determines a run's numbers (not how often it checkpoints)."""
+def run_inputs(case: Case, run: RunOptions, initial: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+    """Everything that determines a run's numbers (not how often it checkpoints); where a run starts from a
+    given state, that state's SHA-256. :func:`inputs_digest` is their hash."""
     options = asdict(run)
     options.pop("checkpoint_every")
     case_fields = {k: v for k, v in asdict(case).items() if k != "run"}
     case_fields["system"] = case.system.name if isinstance(case.system, System) else case.system
-    return {"case": case_fields, "run": options, "system_toml": system_text(case.system),
-            "bladerub_version": __version__}
+    inputs = {"case": case_fields, "run": options, "system_toml": system_text(case.system),
+              "bladerub_version": __version__}
+    if initial is not None:
+        inputs["initial_state_sha256"] = inputs_hash({"q": list(map(float, initial[0])),
+                                                      "v": list(map(float, initial[1]))})
+    return inputs
+
+
+def inputs_digest(case: Case, run: RunOptions, initial: tuple[np.ndarray, np.ndarray] | None = None) -> str:
+    """The SHA-256 of a run's inputs (:func:`run_inputs`): what a checkpoint, a study's point and a result record
+    as ``inputs_sha256``, and what a saved point is verified against."""
+    return inputs_hash(run_inputs(case, run, initial))
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -131,11 +142,9 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     rotor = RubbingRotor(system, case, rotor_model(system, case.speed_rpm))
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
-    inputs = run_inputs(case, run)
-    if initial is not None:
-        if any(np.shape(x) != (rotor.n_dof,) for x in initial):
-            raise ConfigError("initial", [np.shape(x) for x in initial], f"(q, v) of {rotor.n_dof} DOFs each")
-        inputs["initial_state_sha256"] = inputs_hash({"q": list(map(float, initial[0])), "v": list(map(float, initial[1]))})
+    if initial is not None and any(np.shape(x) != (rotor.n_dof,) for x in initial):
+        raise ConfigError("initial", [np.shape(x) for x in initial], f"(q, v) of {rotor.n_dof} DOFs each")
+    inputs = run_inputs(case, run, initial)
     digest = inputs_hash(inputs)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # the steps taken, as the result records them

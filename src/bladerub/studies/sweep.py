@@ -24,9 +24,9 @@ from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, reco
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
 from ..store.lock import holding_folder
-from ..store.runstore import inputs_hash, replace_atomically
+from ..store.runstore import replace_atomically
 from .campbell import campbell
-from .simulate import run_inputs, simulate
+from .simulate import inputs_digest, simulate
 
 SWEEP_SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x_acc")
 
@@ -69,7 +69,7 @@ def point_cases(base: Case, grid: SweepGrid, run: RunOptions) -> list[tuple[tupl
 
 def point_path(folder: Path, case: Case) -> Path:
     """A point's file, named by its inputs' hash so that a changed input is never mistaken for done."""
-    return Path(folder) / "points" / f"{case.name}-{inputs_hash(run_inputs(case, case.run))[:12]}.nc"
+    return Path(folder) / "points" / f"{case.name}-{inputs_digest(case, case.run)[:12]}.nc"
 
 
 def data_hash(ds: xr.Dataset) -> str:
@@ -81,15 +81,24 @@ def data_hash(ds: xr.Dataset) -> str:
     return h.hexdigest()
 
 
-def verified_point(path: Path, case: Case) -> xr.Dataset | None:
-    """The point saved at ``path`` if it is whole, complete, of these inputs and its values match their hash."""
+def verified_point(path: Path, digest: str, failed_too: bool = False) -> xr.Dataset | None:
+    """The point saved at ``path`` if it is whole, of the inputs whose hash is ``digest``, complete (or, with
+    ``failed_too``, a run that failed and kept its rows) and its values match their hash; else None."""
     try:
         ds = xr.load_dataset(path, engine="h5netcdf")
     except Exception:  # noqa: BLE001 - a truncated or overwritten HDF5 file fails in many ways
         return None
-    ok = (ds.attrs.get("status") == "complete" and ds.attrs.get("data_sha256") == data_hash(ds)
-          and ds.attrs.get("inputs_sha256") == inputs_hash(run_inputs(case, case.run)))
+    status = str(ds.attrs.get("status", ""))
+    ok = ((status == "complete" or failed_too and status.startswith("failed"))
+          and ds.attrs.get("data_sha256") == data_hash(ds) and ds.attrs.get("inputs_sha256") == digest)
     return ds if ok else None
+
+
+def save_point(ds: xr.Dataset, path: Path) -> None:
+    """Save a point with its values' hash (what :func:`verified_point` checks), written beside and renamed."""
+    ds.attrs["data_sha256"] = data_hash(ds)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    replace_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
 
 
 def run_point(case: Case, path: str) -> str:
@@ -97,17 +106,20 @@ def run_point(case: Case, path: str) -> str:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     path = Path(path)
     if not path.is_file():
-        ds = simulate(case)
-        ds.attrs["data_sha256"] = data_hash(ds)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        replace_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        save_point(simulate(case), path)
     return str(path)
 
 
-def damaged_points(folder: Path, points) -> list[tuple[Case, Path]]:
-    """The saved points that do not verify (truncated, corrupt, of other inputs)."""
-    saved = [(case, point_path(folder, case)) for _, case in points]
-    return [(case, path) for case, path in saved if path.is_file() and verified_point(path, case) is None]
+def discard_unverified(saved, failed_too: bool = False) -> None:
+    """Remove the saved point files, of (name, path, inputs digest), that do not verify (truncated, corrupt, of
+    other inputs, changed), naming them in one warning: they are computed again."""
+    bad = [(name, path) for name, path, digest in saved
+           if path.is_file() and verified_point(path, digest, failed_too) is None]
+    if bad:
+        warnings.warn(f"{len(bad)} saved point(s) did not verify and are computed again: "
+                      f"{', '.join(name for name, _ in bad[:5])}{' ...' if len(bad) > 5 else ''}", stacklevel=3)
+        for _, path in bad:
+            path.unlink()
 
 
 @holding_folder     # one study per folder: two would share, and delete, each other's .part files
@@ -125,12 +137,7 @@ def run_sweep(base: Case, grid: SweepGrid, run: RunOptions, folder: str | Path, 
                                           "(simulate a plain rotor one speed at a time)")
     folder = Path(folder)
     points = point_cases(base, grid, run)
-    bad = damaged_points(folder, points)
-    if bad:
-        warnings.warn(f"{len(bad)} saved point(s) did not verify and are computed again: "
-                      f"{', '.join(case.name for case, _ in bad[:5])}{' ...' if len(bad) > 5 else ''}", stacklevel=2)
-        for _, path in bad:
-            path.unlink()
+    discard_unverified([(case.name, point_path(folder, case), inputs_digest(case, case.run)) for _, case in points])
     todo = [(case, str(point_path(folder, case))) for _, case in points if not point_path(folder, case).is_file()]
     if todo and scheduler is not None:
         _connect(scheduler, connect_timeout).close()     # a bad address is said before any progress is shown
@@ -268,7 +275,8 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
     missing = [case.name for _, case in points if not point_path(folder, case).is_file()]
     if missing:
         raise ConfigError("sweep", str(folder), f"all points saved; missing: {', '.join(missing[:5])}")
-    first = next((ds for ds in (verified_point(point_path(folder, c), c) for _, c in points) if ds is not None), None)
+    first = next((ds for ds in (verified_point(point_path(folder, c), inputs_digest(c, c.run)) for _, c in points)
+                  if ds is not None), None)
     bad = [] if first is not None else [case.name for _, case in points]
     if first is None:
         raise ConfigError("sweep", str(folder), f"point files that verify; these do not (run the sweep again to "
@@ -285,7 +293,7 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
     contact = np.zeros(shape + (n_blades,))
     peak_penetration = np.zeros(shape + (n_blades,))
     for index, case in points:
-        ds = verified_point(point_path(folder, case), case)     # one point in memory at a time
+        ds = verified_point(point_path(folder, case), inputs_digest(case, case.run))    # one point in memory at a time
         if ds is None:
             bad.append(case.name)
             continue
