@@ -167,6 +167,9 @@ def test_bad_scheduler_addresses_are_one_line(tmp_path, capsys, address, words):
     assert words in _one_line(capsys, "--scheduler")
 
 
+BIFURCATION = ["bifurcation", "case1", "--speeds-rpm", "900", "--workers", "0", "--quiet", "--out", "{tmp}/s"]
+
+
 @pytest.mark.parametrize("argv, field, words", [
     (["sweep", "case4", "--speeds-rpm", "1:100000:1", "--out", "{tmp}/s"], "--speeds-rpm", "add --yes"),
     (["sweep", "case4", "--speeds-rpm", "900", "--workers", "1000000", "--out", "{tmp}/s"], "--workers", "to 1024"),
@@ -174,6 +177,10 @@ def test_bad_scheduler_addresses_are_one_line(tmp_path, capsys, address, words):
     (["campbell", "test-rig", "--speeds-rpm", "0:1e7:1", "--out", "{tmp}/c.png"], "--speeds-rpm", "at most 1e+07"),
     (["campbell", "test-rig", "--speeds-rpm", "0:1e300:1", "--out", "{tmp}/c.png"], "--speeds-rpm", "at most 1e+07"),
     (["simulate", "case4", "--duration", "50000", "--out", "{tmp}/s"], "--duration", "add --yes"),
+    (BIFURCATION + ["--revolutions", "1000000000"], "--revolutions", "a run of at most 1e+12 steps"),
+    (BIFURCATION + ["--transient-revolutions", "1000000000"], "--transient-revolutions", "a run of at most 1e+12"),
+    (BIFURCATION + ["--revolutions", "100000000"], "--revolutions", "add --yes"),
+    (BIFURCATION[:2] + ["--speeds-rpm", "900:3000:1"] + BIFURCATION[4:], "--speeds-rpm", "add --yes"),
 ])
 def test_huge_studies_say_how_big_and_are_refused_without_yes(tmp_path, capsys, argv, field, words):
     argv = [a.format(tmp=tmp_path) for a in argv]
@@ -182,3 +189,23 @@ def test_huge_studies_say_how_big_and_are_refused_without_yes(tmp_path, capsys, 
     assert err[-1].startswith(f"bladerub: error: {field}") and words in err[-1], err
     assert all(line.startswith("bladerub: ") for line in err) and len(err) <= 2, err
     assert not (tmp_path / "s" / "points").exists() and not (tmp_path / "c.png").exists()
+
+
+def test_a_record_that_cannot_fit_in_memory_is_refused_in_one_line_before_any_step(tmp_path, capsys, monkeypatch):
+    import pickle
+
+    from bladerub.studies import simulate as simulate_module
+
+    def no_steps(*args, **kwargs):
+        raise AssertionError("integration started")
+
+    monkeypatch.setattr(simulate_module, "integrate_recorded", no_steps)
+    # 1e8 revolutions of 256 samples, with --yes (19 days of work): "Unable to allocate 6.89 TiB" before
+    assert main(BIFURCATION[:-1] + [str(tmp_path / "s"), "--revolutions", "100000000", "--yes"]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert err[-1].startswith("bladerub: error: duration = ") and "a record that fits in memory" in err[-1], err
+    assert all(line.startswith("bladerub: ") for line in err), err
+    with pytest.raises(ConfigError, match="rows of 37 values") as refused:
+        simulate_module.simulate(BASE, RunOptions(duration=1e7))
+    # as a Dask worker sends it back to the client
+    assert str(pickle.loads(pickle.dumps(refused.value))) == str(refused.value)

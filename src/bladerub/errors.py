@@ -17,6 +17,9 @@ class ConfigError(BladerubError, ValueError):
         shown = "" if value is None else f" = {value!r}"
         super().__init__(f"{field}{shown}: expected {expected}")
 
+    def __reduce__(self):      # pickled as its three parts: a refusal on a Dask worker reaches the client whole
+        return type(self), (self.field, self.value, self.expected)
+
 
 class IntegrationError(RuntimeError):
     """A run that cannot go on, at time ``t`` and step ``step`` (the CLI exits with 3)."""

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
-from .options import _held_output_folder, _with_cli_run_options, parse_range
+from .options import _held_output_folder, _study_size, _with_cli_run_options, parse_range
 
 
 def cmd_bifurcation(args) -> int:
@@ -15,16 +16,17 @@ def cmd_bifurcation(args) -> int:
 
     from ..model.case import load_case
     from ..post.dynamics_plots import plot_bifurcation
-    from ..studies.bifurcation import BifurcationStudy, class_ranges, run_bifurcation
+    from ..studies.bifurcation import CONTINUATIONS, BifurcationStudy, class_ranges, run_bifurcation, study_cases
 
     base = _with_cli_run_options(load_case(args.case), args)
     given = [(name, text) for name, text in (("speed_rpm", args.speeds_rpm), ("delta0_um", args.delta0_um),
                                              ("mu", args.mu)) if text is not None]
+    option = {"speed_rpm": "--speeds-rpm", "delta0_um": "--delta0-um", "mu": "--mu"}
     if len(given) != 1:
         raise ConfigError("--speeds-rpm/--delta0-um/--mu", [g[0] for g in given] or None,
                           "exactly one swept parameter (the case gives the others)")
     parameter, text = given[0]
-    values = parse_range(text, "--" + parameter.replace("_", "-"))
+    values = parse_range(text, option[parameter])
     if args.workers < 0:
         raise ConfigError("--workers", args.workers, "a number of worker processes >= 0 (0: no Dask)")
     if not 0 < args.tolerance < 1:
@@ -32,6 +34,12 @@ def cmd_bifurcation(args) -> int:
     study = BifurcationStudy(parameter, tuple(float(v) for v in values), revolutions=args.revolutions,
                              transient_revolutions=args.transient_revolutions,
                              continuation=None if args.continuation == "none" else args.continuation)
+    cases = study_cases(base, study, base.run)
+    in_sequence = study.continuation is not None or args.scheduler is not None
+    _study_size(args, min(cases, key=lambda c: c.speed_rpm), len(cases) * len(CONTINUATIONS[study.continuation]),
+                1 if in_sequence else max(1, min(args.workers, os.cpu_count() or 1)),    # the slowest point: longest
+                option[parameter], text,
+                {"duration": "revolutions", "transient": "transient_revolutions"})
     with _held_output_folder(args.out) as out:
         start = time.perf_counter()
         ds = run_bifurcation(base, study, base.run, out, workers=args.workers, scheduler=args.scheduler,

@@ -166,18 +166,23 @@ def _ask_for_yes(args, what: str, seconds: float, field: str, value) -> None:
         print(f"bladerub: {what}: about {_duration_text(seconds)} on one core", file=sys.stderr)
 
 
-def _run_size(case, args) -> int:
-    """The steps of a constant-speed run, refused where they are not a run one can make."""
+def _run_size(case, args, options: dict | None = None) -> int:
+    """The steps of a constant-speed run, refused where they are not a run one can make.
+
+    ``options`` names the command's own options for the run's ``duration`` and ``transient`` where they
+    are not --duration and --transient (bifurcation's --revolutions and --transient-revolutions).
+    """
     run = case.run
     f_r = case.speed_rpm / 60.0
     revolutions = max(1.0, round(run.duration * f_r))
     steps = (run.transient + revolutions / f_r) / run.dt
     rows = revolutions / f_r / run.dt / run.output_every
+    names = {"duration": "duration", "transient": "transient", "dt": "dt"} | (options or {})
 
-    def given(*names):       # the option the user gave that makes the run what it is, else the case's speed
-        for name in names:
+    def given(*keys):       # the option the user gave that makes the run what it is, else the case's speed
+        for name in (names[key] for key in keys):
             if getattr(args, name, None) is not None:
-                return f"--{name}", getattr(args, name)
+                return "--" + name.replace("_", "-"), getattr(args, name)
         return "speed_rpm", case.speed_rpm
 
     long_part = "transient" if run.transient > revolutions / f_r else "duration"
@@ -192,6 +197,15 @@ def _run_size(case, args) -> int:
                                         f"{revolutions / f_r:.3g} s recorded)")
     _ask_for_yes(args, f"{int(steps):,} steps", steps / STEPS_PER_S, *given(long_part, "dt"))
     return int(steps)
+
+
+def _study_size(args, longest, n_points: int, lanes: int, field: str, value, options: dict | None = None) -> int:
+    """A study of ``n_points`` runs on ``lanes`` cores: its longest run sized (:func:`_run_size`), the whole asked
+    about (:func:`_ask_for_yes`, naming ``field``); the longest run's steps."""
+    steps = _run_size(longest, args, options)
+    _ask_for_yes(args, f"{n_points:,} points of up to {steps:,} steps", n_points * steps / STEPS_PER_S / lanes,
+                 field, value)
+    return steps
 
 
 def _accuracy_gate(case, args) -> None:

@@ -162,6 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     bf.add_argument("--dt", type=float, default=None, help="largest time step (s)")
     bf.add_argument("--samples-per-rev", type=int, default=None, help="samples recorded per revolution (default 256)")
+    bf.add_argument("--yes", action="store_true", help="run even when the study would take more than an hour")
     bf.add_argument("--quiet", action="store_true", help="no progress bar")
     bf.set_defaults(func=cmd_bifurcation, duration=None, transient=None)
 

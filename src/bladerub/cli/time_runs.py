@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import ConfigError, IntegrationError
 from ..model.case import MAX_SPEED_RPM
 from .options import (MAX_STEPS, MAX_WORKERS, MIN_ROWS, STEPS_PER_S, _accuracy_gate, _ask_for_yes,
-                      _case_from_args, _held_output_folder, _run_size, _save, _with_cli_run_options,
+                      _case_from_args, _held_output_folder, _run_size, _save, _study_size, _with_cli_run_options,
                       _write_features, parse_range)
 
 
@@ -83,10 +83,9 @@ def cmd_sweep(args) -> int:
         raise ConfigError("--speeds-rpm", args.speeds_rpm, f"speeds up to {MAX_SPEED_RPM:g} rev/min")
     n_points = int(np.prod(grid.shape))
     top = replace(base, speed_rpm=max(grid.speeds_rpm), delta0_um=min(grid.delta0_um))
-    steps = _run_size(replace(top, speed_rpm=min(grid.speeds_rpm)), args)    # the slowest point is the longest
     lanes = 1 if args.scheduler is not None else max(1, min(args.workers, os.cpu_count() or 1))
-    _ask_for_yes(args, f"{n_points:,} points of up to {steps:,} steps", n_points * steps / STEPS_PER_S / lanes,
-                 "--speeds-rpm", args.speeds_rpm)
+    _study_size(args, replace(top, speed_rpm=min(grid.speeds_rpm)), n_points, lanes,    # the slowest point: longest
+                "--speeds-rpm", args.speeds_rpm)
     _check_order_range(args, base.run)
     with _held_output_folder(args.out) as out:
         _accuracy_gate(top, args)      # the highest speed asks most of the step

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import signal
 import threading
 import warnings
@@ -121,6 +122,25 @@ def simulate(case: Case, run: RunOptions | None = None, progress: bool = False, 
         return _simulate(case, run, progress, Path(folder), resume, from_verified, overwrite, initial)
 
 
+def _rows_in_memory(n_rows: int, n_columns: int, duration: float) -> np.ndarray:
+    """The buffer of a run without a folder, which holds all its rows: refused (ConfigError) where it would not fit
+    in the machine's memory, before any step, rather than failing in numpy (or being killed) part way."""
+    need = n_rows * (n_columns + 1) * 8          # the rows and their times
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):   # no sysconf: numpy's own refusal decides
+        have = None
+    if have is None or need <= have:
+        try:
+            return np.zeros((n_rows, n_columns))
+        except MemoryError:
+            pass
+    held = "" if have is None else f", more than this machine's {have / 1e9:.3g} GB"
+    raise ConfigError("duration", duration, f"a record that fits in memory (this one: {n_rows:,} rows of {n_columns} "
+                                            f"values, {need / 1e9:.3g} GB{held}); a run with a folder keeps its rows "
+                                            "on disk")
+
+
 def rotor_model(system: System, speed_rpm: float) -> RotorModel:
     """The system's model with its bearings at this speed, built once per system (and bearing speed)
     in a process: the points of a sweep on a worker share it (a model is immutable data)."""
@@ -154,7 +174,8 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     n_columns = channels.row_width
     chunk = min(CHUNK_STEPS, run.checkpoint_every)
     # with a folder the rows go to disk chunk by chunk; only one chunk's rows are held
-    rows = np.zeros((n_out if folder is None else chunk // run.output_every + 1, n_columns))
+    rows = (np.zeros((chunk // run.output_every + 1, n_columns)) if folder is not None
+            else _rows_in_memory(n_out, n_columns, run.duration))
     times = run.dt * (n_transient + run.output_every * np.arange(1, n_out + 1))
     recording = channels.recording(n_transient, run.output_every)
 
