@@ -77,22 +77,37 @@ def _figure_path(text: str) -> Path:
 
 
 def _output_folder(text: str) -> Path:
-    """The --out folder, made now and checked writable before any work is done."""
+    """The --out folder, checked before any work is done, and nothing made (it is made when the work starts, so a
+    refused command leaves no folder behind): an existing folder this user can write in and no other run holds,
+    or a path under one whose missing names the file system takes."""
+    from ..store.lock import refuse_if_held
+
     out = Path(text)
     try:
         if out.exists() and not out.is_dir():
             raise ConfigError("--out", text, "a folder, not a file")
-        out.mkdir(parents=True, exist_ok=True)
+        existing, missing = out.absolute(), []
+        while not existing.exists():
+            missing.append(existing.name)
+            existing = existing.parent
+        if not existing.is_dir():
+            raise OSError(errno.ENOTDIR, os.strerror(errno.ENOTDIR))
+        if missing and not os.access(existing, os.W_OK | os.X_OK):
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
+        if any(len(name.encode()) > os.pathconf(existing, "PC_NAME_MAX") for name in missing):
+            raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG))
     except OSError as exc:
         raise ConfigError("--out", text, f"a folder that can be made ({exc.strerror})") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ConfigError("--out", text, "a folder this user can write in")
+    if not missing:
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise ConfigError("--out", text, "a folder this user can write in")
+        refuse_if_held(out)
     return out
 
 
 @contextmanager
 def _held_output_folder(text: str):
-    """The --out folder, checked as :func:`_output_folder` does and held (``folder_lock``) while the command
+    """The --out folder, checked (:func:`_output_folder`), then made and held (``folder_lock``) while the command
     works in it: a second command, or thread, with the same --out is refused before it does any work."""
     from ..store.lock import folder_lock
 

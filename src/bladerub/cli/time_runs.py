@@ -13,8 +13,8 @@ import numpy as np
 from ..errors import ConfigError, IntegrationError
 from ..model.case import MAX_SPEED_RPM
 from .options import (MAX_STEPS, MAX_WORKERS, MIN_ROWS, STEPS_PER_S, _accuracy_gate, _ask_for_yes,
-                      _case_from_args, _held_output_folder, _run_size, _save, _study_size, _with_cli_run_options,
-                      _write_features, parse_range)
+                      _case_from_args, _held_output_folder, _output_folder, _run_size, _save, _study_size,
+                      _with_cli_run_options, _write_features, parse_range)
 
 
 def _report_failure(exc: IntegrationError, saved: Path) -> int:
@@ -24,6 +24,7 @@ def _report_failure(exc: IntegrationError, saved: Path) -> int:
 
 
 def cmd_simulate(args) -> int:
+    from ..store.lock import folder_lock
     from ..studies.simulate import RunInterrupted, simulate
 
     case = _case_from_args(args)
@@ -32,9 +33,10 @@ def cmd_simulate(args) -> int:
         raise ConfigError("--from-verified", True, "--resume with it (it says where a resume may restart from)")
     if args.overwrite and args.resume:
         raise ConfigError("--overwrite", True, "either --overwrite (start again) or --resume (continue), not both")
-    with _held_output_folder(args.out) as out:     # checked before the accuracy gate's pilot run
-        if not args.resume:           # a resumed run was checked when it started
-            _accuracy_gate(case, args)
+    out = _output_folder(args.out)          # before the accuracy gate's pilot run
+    if not args.resume:           # a resumed run was checked when it started
+        _accuracy_gate(case, args)
+    with folder_lock(out):
         try:     # an earlier run's features.json and response.png go when this one starts (RunStore), not before
             ds = simulate(case, progress=not args.quiet, folder=out, resume=args.resume,
                           from_verified=args.from_verified, overwrite=args.overwrite)
@@ -67,6 +69,7 @@ def cmd_sweep(args) -> int:
 
     from ..model.case import load_case
     from ..post.study_plots import plot_rub_map, plot_waterfall
+    from ..store.lock import folder_lock
     from ..studies.sweep import SweepGrid, run_sweep
 
     base = _with_cli_run_options(load_case(args.case), args)
@@ -87,8 +90,9 @@ def cmd_sweep(args) -> int:
     _study_size(args, replace(top, speed_rpm=min(grid.speeds_rpm)), n_points, lanes,    # the slowest point: longest
                 "--speeds-rpm", args.speeds_rpm)
     _check_order_range(args, base.run)
-    with _held_output_folder(args.out) as out:
-        _accuracy_gate(top, args)      # the highest speed asks most of the step
+    out = _output_folder(args.out)          # before the accuracy gate's pilot run
+    _accuracy_gate(top, args)      # the highest speed asks most of the step
+    with folder_lock(out):
         ds = run_sweep(base, grid, base.run, out, workers=args.workers, scheduler=args.scheduler,
                        progress=not args.quiet, max_hz=args.max_hz, n_orders=args.max_order,
                        connect_timeout=args.connect_timeout)

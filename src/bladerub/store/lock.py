@@ -86,6 +86,26 @@ def _acquire(folder: Path) -> int:
     return fd
 
 
+def refuse_if_held(folder: Path) -> None:
+    """The refusal :func:`folder_lock` would give if another process or thread holds ``folder``; nothing is made or
+    taken (a check before work that comes before the hold, such as a pilot run)."""
+    if (folder.resolve(), threading.get_ident()) in _held:
+        return
+    path = folder / LOCK
+    try:
+        fd = os.open(path, os.O_RDWR)
+    except OSError:          # no lock file, or none this user can open: folder_lock decides
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise _refuse(folder, path) from None
+    except OSError:          # no flock here: folder_lock decides from the file's contents
+        pass
+    finally:
+        os.close(fd)         # closing releases a lock taken here
+
+
 @contextmanager
 def folder_lock(folder: Path | str):
     """Hold ``folder`` for this thread (made if needed); another process or thread gets a one-line ConfigError."""
