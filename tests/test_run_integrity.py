@@ -217,6 +217,19 @@ def test_a_failed_run_leaves_no_stale_features_and_features_says_it_failed(tmp_p
     assert "rows recorded" in err.splitlines()[0]
 
 
+def test_a_refused_resume_of_a_finished_run_leaves_its_folder_as_it_was(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["simulate", "case1", "--out", str(out), "--duration", "0.1", "--transient", "0", "--quiet"]
+    assert main(args) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert {"result.nc", "features.json", "response.png"} <= set(before)
+    capsys.readouterr()
+    for extra in (["--resume"], ["--resume", "--from-verified"]):
+        assert main(args + extra) == 2
+        assert "expected a folder holding the checkpoint of an unfinished run" in one_error_line(capsys)
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before, extra
+
+
 def _full_disk_after(monkeypatch, n_appends: int):
     """Writes to rows.f64 fail with ENOSPC after ``n_appends`` appends, as on a disk that fills up."""
     real_open = open
@@ -270,3 +283,108 @@ def test_a_full_disk_while_the_figure_is_written_keeps_the_result(tmp_path, monk
     assert "response.png" in one_error_line(capsys)
     assert xr.load_dataset(out / "result.nc", engine="h5netcdf").attrs["status"] == "complete"
     assert not list(out.glob("*.part"))
+
+
+def _forge(path: Path, change) -> None:
+    """Rewrite a checkpoint file with ``change(arrays)`` applied and its checksum made right again (it has no key)."""
+    with np.load(path) as f:
+        arrays = {k: f[k] for k in f.files}
+    arrays.pop("sha256")
+    change(arrays)
+    arrays["sha256"] = np.array(runstore._content_hash(arrays))
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
+
+
+def _set(key, make):
+    return lambda arrays: arrays.__setitem__(key, make(arrays[key]))
+
+
+FORGERIES = {   # each with a right checksum; the first crashed the compiled integrator (SIGSEGV, free(): invalid pointer)
+    "10 DOFs": (lambda arrays: [arrays.__setitem__(k, arrays[k][:, :10].copy()) for k in "qva"],
+                "checkpoint.npz holds states of 10 DOFs; the model has "),
+    "v of other DOFs": (_set("v", lambda v: v[:, :10].copy()), "checkpoint.npz holds v as <f8 of shape ("),
+    "float32 state": (_set("q", lambda q: q.astype(np.float32)), "checkpoint.npz holds q as <f4 of shape ("),
+    "big-endian state": (_set("a", lambda a: a.astype(">f8")), "checkpoint.npz holds a as >f8 of shape ("),
+    "step past the end": (_set("step", lambda s: s + 10**9), "outside this run's steps"),
+    "rows of another step": (_set("rows", lambda r: r + 7), "rows at step"),
+    "not finite": (_set("q", lambda q: np.where(np.arange(q.shape[1]) == 3, np.nan, q)), "not finite at step"),
+    "an array short": (lambda arrays: arrays.pop("a"), "not a checkpoint's"),
+}
+
+
+@pytest.mark.parametrize("forgery", sorted(FORGERIES))
+def test_a_checkpoint_of_the_wrong_layout_with_a_right_checksum_is_refused_before_the_integrator_sees_it(
+        tmp_path, monkeypatch, capsys, uninterrupted, forgery):
+    change, words = FORGERIES[forgery]
+    out = tmp_path / "run"
+    unfinished_run(out, monkeypatch)
+    _forge(out / "checkpoint.npz", change)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # in a process of its own: before the check, the compiled code took the state and crashed the process
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    refused = subprocess.run([sys.executable, "-m", "bladerub.cli"] + ARGS + ["--out", str(out), "--resume"],
+                             env=env, capture_output=True, text=True, timeout=600)
+    lines = [line for line in refused.stderr.splitlines() if line.strip()]
+    assert refused.returncode == 2 and len(lines) == 1, (refused.returncode, refused.stderr[-3000:])
+    assert lines[0].startswith("bladerub: error: --resume") and words in lines[0] and "--from-verified" in lines[0]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before      # nothing cut, nothing removed
+    assert main(ARGS + ["--out", str(out), "--resume", "--from-verified"]) == 0
+    assert "going on from checkpoint-previous.npz" in capsys.readouterr().err
+    assert_same(out / "result.nc", uninterrupted)
+
+
+@pytest.fixture
+def held_by_another_thread(tmp_path):
+    """A folder that another thread of this process holds while the test runs."""
+    import threading
+
+    from bladerub.store.lock import folder_lock
+
+    folder, holding, done = tmp_path / "run", threading.Event(), threading.Event()
+
+    def hold():
+        with folder_lock(folder):
+            holding.set()
+            done.wait(60)
+
+    thread = threading.Thread(target=hold)
+    thread.start()
+    assert holding.wait(60)
+    yield folder
+    done.set()
+    thread.join()
+
+
+def test_a_folder_another_thread_holds_is_refused_as_another_process_would_be(held_by_another_thread):
+    from bladerub.errors import ConfigError
+    from bladerub.store.lock import folder_lock
+
+    with pytest.raises(ConfigError, match=rf"locked by pid {os.getpid()} on .* \(another thread of this process\)"):
+        with folder_lock(held_by_another_thread):
+            pass
+    # before: the hold was the process's, re-entered by any thread, and both runs wrote one rows.f64
+    with pytest.raises(ConfigError, match="another thread of this process"):
+        simulate(BUILTIN_CASES["case4"], RunOptions(**OPTIONS), folder=held_by_another_thread)
+    assert sorted(p.name for p in held_by_another_thread.iterdir()) == [".lock"]
+
+
+@pytest.mark.parametrize("study", ["sweep", "bifurcation"])
+def test_the_studies_hold_their_folder_from_python_too(held_by_another_thread, monkeypatch, study):
+    from bladerub.errors import ConfigError
+    from bladerub.studies import bifurcation, sweep
+
+    def work(*args, **kwargs):
+        raise AssertionError("points computed in a folder another thread holds")
+
+    monkeypatch.setattr(sweep, "run_points", work)
+    monkeypatch.setattr(bifurcation, "run_points", work)
+    run = RunOptions(duration=0.1, transient=0.02)
+    with pytest.raises(ConfigError, match="another thread of this process"):
+        if study == "sweep":
+            sweep.run_sweep(BUILTIN_CASES["case4"], sweep.SweepGrid((900.0,), (50.0,)), run, held_by_another_thread,
+                            workers=0, progress=False)
+        else:
+            bifurcation.run_bifurcation(BUILTIN_CASES["case4"], bifurcation.BifurcationStudy("speed_rpm", (900.0,)),
+                                        run, held_by_another_thread, workers=0, progress=False)
+    assert not (held_by_another_thread / "points").exists()

@@ -1,5 +1,6 @@
-"""A sweep combines only point files that verify; a bad one is named and computed again. Schedulers that
-never answer, and studies too large to finish, are refused in one line before any work starts."""
+"""A sweep, or a bifurcation study, combines only point files that verify; a bad one is named and computed
+again. Schedulers that never answer, and studies too large to finish, are refused in one line before any
+work starts."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import subprocess
 import sys
 import threading
 import time
+import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import h5py
@@ -20,6 +23,7 @@ from bladerub.cli import main
 from bladerub.errors import ClusterLost, ConfigError
 from bladerub.model.case import BUILTIN_CASES, RunOptions
 from bladerub.studies import sweep
+from bladerub.studies.bifurcation import BifurcationStudy, run_bifurcation
 from bladerub.studies.sweep import SweepGrid, combine, point_cases, point_path, run_points, run_sweep
 
 RUN = RunOptions(duration=0.1, transient=0.02)
@@ -64,6 +68,49 @@ def test_a_point_of_other_inputs_under_the_name_is_recomputed(tmp_path, clean):
     second.write_bytes(first.read_bytes())       # whole and self-consistent, but another point's
     with pytest.warns(UserWarning, match="case4-986.4rpm-50um"):
         _same(run_sweep(BASE, GRID, RUN, tmp_path, workers=0, progress=False), clean)
+
+
+STUDY = BifurcationStudy("speed_rpm", (900.0, 1000.0), revolutions=12, transient_revolutions=10)
+
+
+@pytest.fixture(scope="module")
+def clean_studies(tmp_path_factory):
+    return {c: run_bifurcation(BUILTIN_CASES["case1"], replace(STUDY, continuation=c), RunOptions(),
+                               tmp_path_factory.mktemp("bif"), workers=0, progress=False) for c in (None, "up")}
+
+
+@pytest.mark.parametrize("damage", ["changed", "truncated"])
+@pytest.mark.parametrize("continuation", [None, "up"])
+def test_a_bifurcation_point_changed_or_truncated_is_named_and_recomputed(tmp_path, clean_studies, continuation,
+                                                                           damage):
+    study = replace(STUDY, continuation=continuation)
+    run_bifurcation(BUILTIN_CASES["case1"], study, RunOptions(), tmp_path, workers=0, progress=False)
+    # with continuation, the second point started from the first's final state
+    first, second = sorted((tmp_path / "points").glob("*.nc"), key=lambda p: "1000rpm" in p.name)
+    if damage == "changed":                # a valid file whose numbers are not what was computed
+        with h5py.File(first, "r+") as f:
+            f["rotor_x"][10] = f["rotor_x"][10] * 1e9
+    else:
+        second.write_bytes(second.read_bytes()[:4000])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        again = run_bifurcation(BUILTIN_CASES["case1"], study, RunOptions(), tmp_path, workers=0, progress=False)
+    said = " ".join(str(w.message) for w in caught)
+    name = "case1-900rpm" if damage == "changed" else "case1-1000rpm"
+    assert f"1 saved point(s) did not verify and are computed again: {name}" in said, said
+    assert again.identical(clean_studies[continuation])
+
+
+def test_a_diverged_bifurcation_point_verifies_and_is_kept(tmp_path):
+    run = RunOptions(beta=0.1)            # conditionally stable at case 1's step: diverges at once
+    study = replace(STUDY, values=(900.0,))
+    ds = run_bifurcation(BUILTIN_CASES["case1"], study, run, tmp_path, workers=0, progress=False)
+    assert ds.response_class.values.tolist() == [["diverged"]]
+    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "points").glob("*.nc")}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert run_bifurcation(BUILTIN_CASES["case1"], study, run, tmp_path, workers=0, progress=False).identical(ds)
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "points").glob("*.nc")} == stamps
 
 
 @pytest.fixture
@@ -126,6 +173,9 @@ def test_bad_scheduler_addresses_are_one_line(tmp_path, capsys, address, words):
     assert words in _one_line(capsys, "--scheduler")
 
 
+BIFURCATION = ["bifurcation", "case1", "--speeds-rpm", "900", "--workers", "0", "--quiet", "--out", "{tmp}/s"]
+
+
 @pytest.mark.parametrize("argv, field, words", [
     (["sweep", "case4", "--speeds-rpm", "1:100000:1", "--out", "{tmp}/s"], "--speeds-rpm", "add --yes"),
     (["sweep", "case4", "--speeds-rpm", "900", "--workers", "1000000", "--out", "{tmp}/s"], "--workers", "to 1024"),
@@ -133,6 +183,10 @@ def test_bad_scheduler_addresses_are_one_line(tmp_path, capsys, address, words):
     (["campbell", "test-rig", "--speeds-rpm", "0:1e7:1", "--out", "{tmp}/c.png"], "--speeds-rpm", "at most 1e+07"),
     (["campbell", "test-rig", "--speeds-rpm", "0:1e300:1", "--out", "{tmp}/c.png"], "--speeds-rpm", "at most 1e+07"),
     (["simulate", "case4", "--duration", "50000", "--out", "{tmp}/s"], "--duration", "add --yes"),
+    (BIFURCATION + ["--revolutions", "1000000000"], "--revolutions", "a run of at most 1e+12 steps"),
+    (BIFURCATION + ["--transient-revolutions", "1000000000"], "--transient-revolutions", "a run of at most 1e+12"),
+    (BIFURCATION + ["--revolutions", "100000000"], "--revolutions", "add --yes"),
+    (BIFURCATION[:2] + ["--speeds-rpm", "900:3000:1"] + BIFURCATION[4:], "--speeds-rpm", "add --yes"),
 ])
 def test_huge_studies_say_how_big_and_are_refused_without_yes(tmp_path, capsys, argv, field, words):
     argv = [a.format(tmp=tmp_path) for a in argv]
@@ -211,3 +265,23 @@ def test_a_scheduler_that_dies_mid_sweep_keeps_the_points_and_says_so_in_one_lin
     assert main(SWEEP + ["--out", str(tmp_path / "s"), "--scheduler", address]) == ClusterLost.exit_code == 5
     err = [line for line in capfd.readouterr().err.splitlines() if line.strip()]
     assert err == [f"bladerub: error: {message}"], err
+
+
+def test_a_record_that_cannot_fit_in_memory_is_refused_in_one_line_before_any_step(tmp_path, capsys, monkeypatch):
+    import pickle
+
+    from bladerub.studies import simulate as simulate_module
+
+    def no_steps(*args, **kwargs):
+        raise AssertionError("integration started")
+
+    monkeypatch.setattr(simulate_module, "integrate_recorded", no_steps)
+    # 1e8 revolutions of 256 samples, with --yes (19 days of work): "Unable to allocate 6.89 TiB" before
+    assert main(BIFURCATION[:-1] + [str(tmp_path / "s"), "--revolutions", "100000000", "--yes"]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert err[-1].startswith("bladerub: error: duration = ") and "a record that fits in memory" in err[-1], err
+    assert all(line.startswith("bladerub: ") for line in err), err
+    with pytest.raises(ConfigError, match="rows of 37 values") as refused:
+        simulate_module.simulate(BASE, RunOptions(duration=1e7))
+    # as a Dask worker sends it back to the client
+    assert str(pickle.loads(pickle.dumps(refused.value))) == str(refused.value)

@@ -8,6 +8,7 @@ import errno
 import json
 import os
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -76,17 +77,43 @@ def _figure_path(text: str) -> Path:
 
 
 def _output_folder(text: str) -> Path:
-    """The --out folder, made now and checked writable before any work is done."""
+    """The --out folder, checked before any work is done, and nothing made (it is made when the work starts, so a
+    refused command leaves no folder behind): an existing folder this user can write in and no other run holds,
+    or a path under one whose missing names the file system takes."""
+    from ..store.lock import refuse_if_held
+
     out = Path(text)
     try:
         if out.exists() and not out.is_dir():
             raise ConfigError("--out", text, "a folder, not a file")
-        out.mkdir(parents=True, exist_ok=True)
+        existing, missing = out.absolute(), []
+        while not existing.exists():
+            missing.append(existing.name)
+            existing = existing.parent
+        if not existing.is_dir():
+            raise OSError(errno.ENOTDIR, os.strerror(errno.ENOTDIR))
+        if missing and not os.access(existing, os.W_OK | os.X_OK):
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
+        if any(len(name.encode()) > os.pathconf(existing, "PC_NAME_MAX") for name in missing):
+            raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG))
     except OSError as exc:
         raise ConfigError("--out", text, f"a folder that can be made ({exc.strerror})") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ConfigError("--out", text, "a folder this user can write in")
+    if not missing:
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise ConfigError("--out", text, "a folder this user can write in")
+        refuse_if_held(out)
     return out
+
+
+@contextmanager
+def _held_output_folder(text: str):
+    """The --out folder, checked (:func:`_output_folder`), then made and held (``folder_lock``) while the command
+    works in it: a second command, or thread, with the same --out is refused before it does any work."""
+    from ..store.lock import folder_lock
+
+    out = _output_folder(text)
+    with folder_lock(out):
+        yield out
 
 
 def _save(fig, out: Path, **kwargs) -> None:
@@ -154,8 +181,12 @@ def _ask_for_yes(args, what: str, seconds: float, field: str, value) -> None:
         print(f"bladerub: {what}: about {_duration_text(seconds)} on one core", file=sys.stderr)
 
 
-def _run_size(case, args) -> int:
-    """The steps of a constant-speed run, refused where they are not a run one can make."""
+def _run_size(case, args, options: dict | None = None) -> int:
+    """The steps of a constant-speed run, refused where they are not a run one can make.
+
+    ``options`` names the command's own options for the run's ``duration`` and ``transient`` where they
+    are not --duration and --transient (bifurcation's --revolutions and --transient-revolutions).
+    """
     run = case.run
     f_r = case.speed_rpm / 60.0
     revolutions = max(1.0, round(run.duration * f_r))
@@ -163,11 +194,12 @@ def _run_size(case, args) -> int:
     transient = run.max_transient if run.transient is None else run.transient
     steps = (transient + revolutions / f_r) / run.dt
     rows = revolutions / f_r / run.dt / run.output_every
+    names = {"duration": "duration", "transient": "transient", "dt": "dt"} | (options or {})
 
-    def given(*names):       # the option the user gave that makes the run what it is, else the case's speed
-        for name in names:
+    def given(*keys):       # the option the user gave that makes the run what it is, else the case's speed
+        for name in (names[key] for key in keys):
             if getattr(args, name, None) is not None:
-                return f"--{name}", getattr(args, name)
+                return "--" + name.replace("_", "-"), getattr(args, name)
         return "speed_rpm", case.speed_rpm
 
     long_part = "transient" if transient > revolutions / f_r else "duration"
@@ -182,6 +214,15 @@ def _run_size(case, args) -> int:
                                         f"{revolutions / f_r:.3g} s recorded)")
     _ask_for_yes(args, f"{int(steps):,} steps", steps / STEPS_PER_S, *given(long_part, "dt"))
     return int(steps)
+
+
+def _study_size(args, longest, n_points: int, lanes: int, field: str, value, options: dict | None = None) -> int:
+    """A study of ``n_points`` runs on ``lanes`` cores: its longest run sized (:func:`_run_size`), the whole asked
+    about (:func:`_ask_for_yes`, naming ``field``); the longest run's steps."""
+    steps = _run_size(longest, args, options)
+    _ask_for_yes(args, f"{n_points:,} points of up to {steps:,} steps", n_points * steps / STEPS_PER_S / lanes,
+                 field, value)
+    return steps
 
 
 def _accuracy_gate(case, args) -> None:

@@ -25,6 +25,7 @@ from ..errors import ClusterLost, ConfigError
 from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_interval
 from ..model.system import load_system
 from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
+from ..store.lock import holding_folder
 from ..store.runstore import replace_atomically
 from .campbell import campbell
 from .simulate import inputs_digest, simulate
@@ -82,15 +83,24 @@ def data_hash(ds: xr.Dataset) -> str:
     return h.hexdigest()
 
 
-def verified_point(path: Path, case: Case) -> xr.Dataset | None:
-    """The point saved at ``path`` if it is whole, complete, of these inputs and its values match their hash."""
+def verified_point(path: Path, digest: str, failed_too: bool = False) -> xr.Dataset | None:
+    """The point saved at ``path`` if it is whole, of the inputs whose hash is ``digest``, complete (or, with
+    ``failed_too``, a run that failed and kept its rows) and its values match their hash; else None."""
     try:
         ds = xr.load_dataset(path, engine="h5netcdf")
     except Exception:  # noqa: BLE001 - a truncated or overwritten HDF5 file fails in many ways
         return None
-    ok = (ds.attrs.get("status") == "complete" and ds.attrs.get("data_sha256") == data_hash(ds)
-          and ds.attrs.get("inputs_sha256") == inputs_digest(case, case.run))
+    status = str(ds.attrs.get("status", ""))
+    ok = ((status == "complete" or failed_too and status.startswith("failed"))
+          and ds.attrs.get("data_sha256") == data_hash(ds) and ds.attrs.get("inputs_sha256") == digest)
     return ds if ok else None
+
+
+def save_point(ds: xr.Dataset, path: Path) -> None:
+    """Save a point with its values' hash (what :func:`verified_point` checks), written beside and renamed."""
+    ds.attrs["data_sha256"] = data_hash(ds)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    replace_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
 
 
 def run_point(case: Case, path: str) -> str:
@@ -98,38 +108,38 @@ def run_point(case: Case, path: str) -> str:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     path = Path(path)
     if not path.is_file():
-        ds = simulate(case)
-        ds.attrs["data_sha256"] = data_hash(ds)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        replace_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        save_point(simulate(case), path)
     return str(path)
 
 
-def damaged_points(folder: Path, points) -> list[tuple[Case, Path]]:
-    """The saved points that do not verify (truncated, corrupt, of other inputs)."""
-    saved = [(case, point_path(folder, case)) for _, case in points]
-    return [(case, path) for case, path in saved if path.is_file() and verified_point(path, case) is None]
+def discard_unverified(saved, failed_too: bool = False) -> None:
+    """Remove the saved point files, of (name, path, inputs digest), that do not verify (truncated, corrupt, of
+    other inputs, changed), naming them in one warning: they are computed again."""
+    bad = [(name, path) for name, path, digest in saved
+           if path.is_file() and verified_point(path, digest, failed_too) is None]
+    if bad:
+        warnings.warn(f"{len(bad)} saved point(s) did not verify and are computed again: "
+                      f"{', '.join(name for name, _ in bad[:5])}{' ...' if len(bad) > 5 else ''}", stacklevel=3)
+        for _, path in bad:
+            path.unlink()
 
 
+@holding_folder     # one study per folder: two would share, and delete, each other's .part files
 def run_sweep(base: Case, grid: SweepGrid, run: RunOptions, folder: str | Path, workers: int = 2,
               scheduler: str | None = None, progress: bool = True, max_hz: float | None = None,
               n_orders: int = 30, connect_timeout: float = 30.0) -> xr.Dataset:
     """Run the grid (skipping saved points) and return the combined Dataset, also saved as sweep.nc.
 
     ``workers=0`` runs the points one after another in this process; otherwise a local Dask
-    cluster of ``workers`` single-threaded processes, or the cluster at ``scheduler``.
+    cluster of ``workers`` single-threaded processes, or the cluster at ``scheduler``. The folder is
+    held throughout (``folder_lock``): another study into it, from another process or thread, is refused.
     """
     if load_system(base.system).casing is None:
         raise ConfigError("casing", None, "a [casing] table: a sweep maps the rub and the casing's response "
                                           "(simulate a plain rotor one speed at a time)")
     folder = Path(folder)
     points = point_cases(base, grid, run)
-    bad = damaged_points(folder, points)
-    if bad:
-        warnings.warn(f"{len(bad)} saved point(s) did not verify and are computed again: "
-                      f"{', '.join(case.name for case, _ in bad[:5])}{' ...' if len(bad) > 5 else ''}", stacklevel=2)
-        for _, path in bad:
-            path.unlink()
+    discard_unverified([(case.name, point_path(folder, case), inputs_digest(case, case.run)) for _, case in points])
     todo = [(case, str(point_path(folder, case))) for _, case in points if not point_path(folder, case).is_file()]
     if todo and scheduler is not None:
         _connect(scheduler, connect_timeout).close()     # a bad address is said before any progress is shown
@@ -292,7 +302,8 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
     missing = [case.name for _, case in points if not point_path(folder, case).is_file()]
     if missing:
         raise ConfigError("sweep", str(folder), f"all points saved; missing: {', '.join(missing[:5])}")
-    first = next((ds for ds in (verified_point(point_path(folder, c), c) for _, c in points) if ds is not None), None)
+    first = next((ds for ds in (verified_point(point_path(folder, c), inputs_digest(c, c.run)) for _, c in points)
+                  if ds is not None), None)
     bad = [] if first is not None else [case.name for _, case in points]
     if first is None:
         raise ConfigError("sweep", str(folder), f"point files that verify; these do not (run the sweep again to "
@@ -309,7 +320,7 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
     contact = np.zeros(shape + (n_blades,))
     peak_penetration = np.zeros(shape + (n_blades,))
     for index, case in points:
-        ds = verified_point(point_path(folder, case), case)     # one point in memory at a time
+        ds = verified_point(point_path(folder, case), inputs_digest(case, case.run))    # one point in memory at a time
         if ds is None:
             bad.append(case.name)
             continue
