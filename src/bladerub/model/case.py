@@ -91,8 +91,12 @@ def _checked_run_options(run: RunOptions) -> dict:
     if not isinstance(run.model_range, ModelRange):
         raise ConfigError("model_range", None, "a ModelRange (or a [model_range] table in a case file)")
     per_rev = run.samples_per_revolution
-    out["samples_per_revolution"] = None if per_rev is None else as_integer(
-        "samples_per_revolution", per_rev, MIN_SAMPLES_PER_REVOLUTION)
+    if per_rev is not None and (isinstance(per_rev, bool) or not isinstance(per_rev, numbers.Integral)
+                                or per_rev < MIN_SAMPLES_PER_REVOLUTION):
+        raise ConfigError("samples_per_revolution", per_rev, f"a whole number of samples per revolution from "
+                                                             f"{MIN_SAMPLES_PER_REVOLUTION} (fewer put the low harmonics "
+                                                             "at or past Nyquist), or None for every output_every-th step")
+    out["samples_per_revolution"] = None if per_rev is None else int(per_rev)
     out["output_every"] = as_integer("output_every", run.output_every, 1)
     gamma, beta = finite_number("gamma", run.gamma), finite_number("beta", run.beta)
     if not 0.5 <= gamma <= 1.0:

@@ -41,22 +41,6 @@ def shown_blade(ds: xr.Dataset) -> int:
     return rubbing[0] if rubbing else 1
 
 
-def signal_blades(ds: xr.Dataset) -> list[int]:
-    """The blades whose bending the feature table analyses: every blade that may rub and, of a stage none of whose
-    blades may, its first (every blade where the result does not say which may rub)."""
-    if not ds.sizes.get("blade", 0):
-        return []
-    blades = [int(b) for b in ds.blade.values]
-    if "blade_stage" not in ds.coords or ("blade_may_rub" not in ds.coords and "rubbing_blades" not in ds.attrs):
-        return blades
-    rubbing = set(rubbing_blade_numbers(ds))
-    out = []
-    for k in np.unique(ds.blade_stage.values):
-        stage = [int(b) for b in ds.blade.values[ds.blade_stage.values == k]]
-        out += [b for b in stage if b in rubbing] or stage[:1]
-    return out
-
-
 def _blade_place(ds: xr.Dataset, blade: int) -> dict:
     """A blade's stage and number within it, and whether it may rub."""
     if "blade_stage" not in ds.coords:
@@ -206,9 +190,9 @@ def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
     natural = np.concatenate([ds.natural_frequency_hz.values, casing])
     fixed, rotating = natural_frequencies_seen(ds)
     signals = {}
-    # the shaft's and the casing's sensors, and one blade's gauge per stage (its first blade that may rub, else its first)
+    # the shaft's and the casing's sensors, and every blade's gauge (blade_signal names the one the summary shows)
     names = [name for name in FEATURE_SIGNALS if not name.startswith("blade")] + \
-        [f"blade{b}_bending" for b in signal_blades(ds)]
+        [f"blade{int(b)}_bending" for b in (ds.blade.values if n_blades else ())]
     for name in names:
         if FEATURE_SIGNALS.get(name, ("blade_bending",))[0] not in ds:
             continue  # no casing (a plain rotor)
