@@ -11,6 +11,8 @@ from .modal import cmd_campbell, cmd_mode_shapes, cmd_modes
 from .steady import cmd_continue, cmd_steady
 from .time_runs import cmd_runup, cmd_simulate, cmd_sweep
 
+# studies.modes.solve.METHODS, written out: the parser loads no SciPy (tests/test_cyclic.py keeps them equal)
+MODAL_METHODS = ("auto", "rotating-frame", "cyclic", "floquet", "frozen")
 DESCRIPTION = """Command line: ``bladerub modes|campbell|mode-shapes|show|check|schema|simulate|features|sweep|bifurcation|runup|
 unbalance-response|steady|continue``."""
 
@@ -60,9 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("system", help="a preset name (e.g. test-rig) or a TOML file")
     m.add_argument("--speed-rpm", type=float, default=0.0)
     m.add_argument("--count", type=int, default=20, help="how many modes (lowest first)")
-    m.add_argument("--method", choices=("auto", "rotating-frame", "floquet", "frozen"), default="auto",
+    m.add_argument("--method", choices=MODAL_METHODS, default="auto",
                    help="auto (default): exact, the rotating frame where it makes the equations constant, "
-                        "Floquet otherwise; frozen: the blade angle frozen at 0, as the paper does")
+                        "else the cyclic split of tuned stages (3 or more identical, evenly spaced blades) into "
+                        "nodal diameters, Floquet otherwise; frozen: the blade angle frozen at 0, as the paper does")
     m.add_argument("--json", action="store_true")
     m.set_defaults(func=cmd_modes)
 
@@ -74,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="follow this many modes (lowest first) at every speed instead of all below --max-hz")
     c.add_argument("--max-hz", type=float, default=None,
                    help="top of the diagram; every mode below it is followed (default: the highest order at the top speed)")
-    c.add_argument("--method", choices=("auto", "rotating-frame", "floquet", "frozen"), default="auto",
+    c.add_argument("--method", choices=MODAL_METHODS, default="auto",
                    help="as for modes (default auto: exact)")
     c.add_argument("--solver", choices=("sparse", "dense", "reduced", "tracked"), default="sparse",
                    help="eigensolver at each speed: sparse (only the modes asked, the default), dense (the whole "

@@ -239,13 +239,19 @@ def build_model(system: System, speed_rpm: float = 0.0) -> RotorModel:
     for disk in system.disks:
         bodies.append((disk_body(disk), node_dofs(disk.node)))
     models: list[BladeModel] = []
+    # identical blades (a tuned stage's, however many) share one model and one body's arrays, made once
+    made: dict = {}
     offset = ns
     for stage in system.stages:
         disk, blade_set = system.disks[stage.disk], stage.blades
         for blade in blade_set.blades:
-            model = blade_model(blade, blade_set.n_modes, disk.radius, blade_set.shear_coefficient)
+            key = (replace(blade, angle_deg=0.0), blade_set.n_modes, disk.radius, blade_set.shear_coefficient)
+            if key not in made:
+                model = blade_model(blade, blade_set.n_modes, disk.radius, blade_set.shear_coefficient)
+                made[key] = model, blade_body(model, 0.0)
+            model, body = made[key]
             idx = np.concatenate([node_dofs(disk.node), offset + np.arange(model.n_dof)])
-            bodies.append((blade_body(model, np.deg2rad(blade.angle_deg)), idx))
+            bodies.append((replace(body, angle=np.deg2rad(blade.angle_deg)), idx))
             models.append(model)
             offset += model.n_dof
 

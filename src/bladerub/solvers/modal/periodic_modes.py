@@ -101,8 +101,9 @@ def basis_at(angle: float) -> np.ndarray:
     return np.array([1.0, np.cos(angle), np.sin(angle), np.cos(2.0 * angle), np.sin(2.0 * angle)])
 
 
-def growth_rate(modes: PeriodicModes) -> float:
-    """The largest Re(λ)/|λ| (minus the smallest damping ratio): positive where some mode grows."""
+def growth_rate(modes) -> float:
+    """The largest Re(λ)/|λ| (minus the smallest damping ratio) of modes' ``exponent`` (PeriodicModes, or
+    cyclic.CyclicModes): positive where some mode grows."""
     lam = modes.exponent
     return float((lam.real / np.abs(lam)).max()) if lam.size else -np.inf
 

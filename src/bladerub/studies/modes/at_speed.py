@@ -16,15 +16,20 @@ from ... import __version__
 from ...model.assembly import RotorModel
 from ...model.blade import shape_functions
 from ...model.system import System
+from ...solvers.modal.cyclic import CyclicModes
 from ...solvers.modal.periodic_modes import PeriodicModes, growth_rate, onset_speed
 from ...units import RPM
-from .mode_set import MARGINAL_GROWTH, ModeSet, describe_modes
-from .solve import choose_method, model_at_speed, periodic_modes
+from .mode_set import MARGINAL_GROWTH, ModeSet, describe_cyclic, describe_modes
+from .solve import Equations, choose_method, model_at_speed, periodic_modes
 
 ANALYSIS_TEXT = {
     "frozen": "frozen blade angle theta=%g rad; parametric terms dropped",
     "rotating-frame": "exact: constant equations in the frame spinning with the disk",
     "floquet": "exact: Floquet multipliers of the equations over a period (tolerance about 1e-6 in frequency)",
+    "cyclic": "exact: tuned stages in nodal-diameter coordinates, ND >= 2 the blade on a held root, "
+              "the rest constant in multi-blade or rotating coordinates",
+    "cyclic-floquet": "tuned stages in nodal-diameter coordinates, ND >= 2 the blade on a held root (exact), "
+                      "the rest by Floquet (tolerance about 1e-6 in frequency)",
 }
 
 
@@ -43,19 +48,24 @@ def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float
     """
     model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis)
     frozen_mass = model.mass(theta) if chosen == "frozen" else None
+    if isinstance(modes, CyclicModes):
+        return describe_cyclic(model, modes, mass_harmonics, chosen)
     return describe_modes(model, modes, mass_harmonics, chosen, frozen_mass)
 
 
 def _solved(system_or_model, speed_rpm: float, theta: float, count: int | None, method: str, solver: str, basis=None):
-    """(the model at the speed, M's θ-harmonics, the method resolved, the ``count`` lowest PeriodicModes)."""
+    """(the model at the speed, M's θ-harmonics, the method resolved, the ``count`` lowest PeriodicModes, or
+    CyclicModes for the cyclic methods)."""
     model = model_at_speed(system_or_model, speed_rpm)
     speed = speed_rpm * RPM
-    harmonics = model.equation_harmonics(speed)[:3]
-    chosen = choose_method(model, speed, method, harmonics)
-    modes = periodic_modes(model, speed, chosen, theta, count, harmonics, solver, basis)
+    equations = Equations(model, speed)
+    choice = choose_method(model, speed, method, equations)
+    modes = periodic_modes(model, speed, choice, theta, count, equations, solver, basis)
+    if choice.split is not None:
+        return model, equations.csr[0], choice.method, modes
     if count is not None:
         modes = PeriodicModes(modes.exponent[:count], modes.periodic[:count], speed)
-    return model, harmonics[0], chosen, modes
+    return model, equations.dense[0], choice.method, modes
 
 
 def natural_modes(system_or_model: System | RotorModel | str | Path, speed_rpm: float = 0.0, theta: float = 0.0,

@@ -123,6 +123,17 @@ def nodal_diameters(modes: PeriodicModes, model: RotorModel) -> np.ndarray:
     return best
 
 
+def blade_only_content(shapes: np.ndarray, exponent: np.ndarray, diameter: np.ndarray, mean_mass) -> dict:
+    """What the samples of P(θ) would say of a cyclic split's blade-only modes (shapes (n, m)), in closed form:
+    P is φ at every angle, on the blades' DOFs alone, whose mass blocks the split found constant and coupled
+    to nothing else, so that the energy of each DOF is Re(φ̄ ⊙ M̄φ) (M̄ the θ-mean mass); the shaft stays at
+    rest (no frequency seen from it, no whirl), and the blades' frame sees |λ|."""
+    energy = np.real(np.conj(shapes) * (scipy.sparse.csr_matrix(mean_mass) @ shapes)).T
+    m = len(exponent)
+    return {"energy": energy, "whirl_ratio": np.zeros(m), "rotating_hz": np.abs(exponent) / (2 * np.pi),
+            "stationary_hz": np.full((m, 1), np.nan), "shaft_share": np.zeros(m), "nodal_diameter": diameter}
+
+
 # ----------------------------------------------------------------------------- rotating frame, closed form
 class HarmonicWeight:
     """Re(c_hᴴ W c_h) for P(θ) = R(θ)φ's three harmonics (c₋₁, c₀, c₁) of rotating-frame vectors φ, W sparse

@@ -23,9 +23,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ...model.assembly import RotorModel
+from ...solvers.modal.cyclic import CyclicModes
 from ...solvers.modal.eigen import damped_frequency_hz, damping_ratio, natural_frequency_hz, normalised
 from ...solvers.modal.periodic_modes import PeriodicModes
-from .content import frame_frequencies, nodal_diameters, per_dof_energy, whirl_ratios
+from .content import blade_only_content, frame_frequencies, nodal_diameters, per_dof_energy, whirl_ratios
 
 FAMILY_TEXT = {
     "axial": "axial vibration",
@@ -188,19 +189,41 @@ def multiplicities(lam: np.ndarray, speed: np.ndarray, families: np.ndarray) -> 
     return out
 
 
+def sampled_content(model: RotorModel, modes: PeriodicModes, mass_harmonics, frozen_mass: np.ndarray | None = None) -> dict:
+    """What the energy, frame and blade content of modes say, from P(θ)'s samples (mode_set's ``content``)."""
+    rotating_hz, stationary_hz, shaft_share = frame_frequencies(
+        modes, model, frozen_mass if frozen_mass is not None else mass_harmonics[0])
+    return {"energy": per_dof_energy(modes, mass_harmonics, frozen_mass), "whirl_ratio": whirl_ratios(modes, model),
+            "rotating_hz": rotating_hz, "stationary_hz": stationary_hz, "shaft_share": shaft_share,
+            "nodal_diameter": nodal_diameters(modes, model)}
+
+
 def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.ndarray, method: str,
                    frozen_mass: np.ndarray | None = None) -> "ModeSet":
     """The ModeSet of modes found by ``method`` at one speed or, with ``modes.speed`` one per mode, at many:
     what their energy, frame and blade content say, from P(θ)'s samples.
     ``mass_harmonics``: M's θ-harmonics (5, n, n), dense or a list of sparse matrices; ``frozen_mass``:
     M at the frozen angle (frozen modes)."""
-    rotating_hz, stationary_hz, shaft_share = frame_frequencies(
-        modes, model, frozen_mass if frozen_mass is not None else mass_harmonics[0])
-    content = {"energy": per_dof_energy(modes, mass_harmonics, frozen_mass), "whirl_ratio": whirl_ratios(modes, model),
-               "rotating_hz": rotating_hz, "stationary_hz": stationary_hz, "shaft_share": shaft_share,
-               "nodal_diameter": nodal_diameters(modes, model)}
-    return mode_set(model, method, modes.exponent, np.broadcast_to(modes.speed, modes.exponent.shape), content,
-                    modes.periodic[:, 0, :].T)
+    return mode_set(model, method, modes.exponent, np.broadcast_to(modes.speed, modes.exponent.shape),
+                    sampled_content(model, modes, mass_harmonics, frozen_mass), modes.periodic[:, 0, :].T)
+
+
+def describe_cyclic(model: RotorModel, modes: CyclicModes, mass_harmonics, method: str) -> "ModeSet":
+    """The ModeSet of a cyclic split's modes at one speed: the hub problem's from their samples, the blade-only
+    ones in closed form with their exact nodal diameters (content.blade_only_content), the ``count`` lowest of
+    both; every blade-only mode counts in the multiplicities (N − 3 of each blade frequency a stage)."""
+    hub, blades = modes.hub, modes.blade_only
+    parts = [sampled_content(model, hub, mass_harmonics),
+             blade_only_content(blades.shapes, blades.exponent, blades.diameter, mass_harmonics[0])]
+    width = max(p["stationary_hz"].shape[1] for p in parts)
+    for p in parts:
+        p["stationary_hz"] = np.pad(p["stationary_hz"], ((0, 0), (0, width - p["stationary_hz"].shape[1])),
+                                    constant_values=np.nan)
+    content = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    lam = np.concatenate([hub.exponent, blades.exponent])
+    every = mode_set(model, method, lam, np.full(len(lam), float(hub.speed)), content,
+                     np.hstack([hub.periodic[:, 0, :].T, blades.shapes]))
+    return every.take(np.argsort(np.abs(lam), kind="stable")[:modes.count])
 
 
 def mode_set(model: RotorModel, method: str, lam: np.ndarray, speed: np.ndarray, content: dict,

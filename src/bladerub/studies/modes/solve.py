@@ -14,6 +14,16 @@ by one of three methods:
   anything else, e.g. anisotropic bearings. The time-varying equations in the model's coordinates,
   reduced to the θ-mean system's complex modes up to FLOQUET_CUTOFF_FACTOR times the highest
   frequency wanted, and their monodromy matrix over one turn.
+- ``cyclic`` (exact): a stage of N ≥ 3 identical, evenly spaced blades written in nodal-diameter
+  coordinates (solvers/modal/cyclic.py): ND 2 … N/2 decouple (checked to 1e-9 on the turned
+  matrices, never assumed) and are the blade on a root held still, N − 3 copies of each of its
+  modes; the hub problem left (the rotor, ND 0 and ND 1, any stage that fails the check) is solved
+  in the fixed-frame multi-blade (Coleman) coordinates where they make it constant (anisotropic
+  bearings, no eccentric disk), else in the rotating frame where that does (isotropic bearings),
+  both checked as above, else at rest frozen (exact there).
+- ``cyclic-floquet``: the same split, the hub problem by Floquet where neither frame makes it
+  constant (an eccentric disk on anisotropic bearings): the blade-only modes exact, the others to
+  Floquet's tolerance, on a far smaller system.
 - ``frozen`` (the paper's approximation): the blade angle frozen at θ and the parametric terms
   dropped; exact at 0 rev/min.
 
@@ -23,6 +33,8 @@ are √(k/m) (they are listed apart, as ``casing_frequency_hz``, in a simulation
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -30,12 +42,14 @@ import numpy as np
 from ...errors import ConfigError
 from ...model.assembly import RotorModel, build_model, undamped_frequencies
 from ...model.system import System, load_system
+from ...solvers.modal.cyclic import BladeStage, CyclicModes, CyclicSplit, cyclic_modes, cyclic_split
 from ...solvers.modal.eigen import quadratic_eigenproblem
 from ...solvers.modal.floquet import floquet_modes, state_basis
-from ...solvers.modal.periodic_modes import PeriodicModes, vibrating_modes
-from ...solvers.modal.rotating_frame import ROTATING_FRAME_TOLERANCE, rotating_frame_modes, rotating_frame_variation
+from ...solvers.modal.periodic_modes import PeriodicModes, matrices_at, vibrating_modes
+from ...solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, csr_entries, rotating_frame_modes,
+                                             rotating_frame_variation, rotating_frame_variation_entries)
 
-METHODS = ("auto", "rotating-frame", "floquet", "frozen")
+METHODS = ("auto", "rotating-frame", "cyclic", "floquet", "frozen")
 # the Floquet basis: the mean system's modes up to this multiple of the highest frequency wanted
 FLOQUET_CUTOFF_FACTOR = 2.5
 FLOQUET_MIN_CUTOFF_HZ = 3000.0
@@ -68,29 +82,102 @@ def lateral_pairs(model: RotorModel) -> np.ndarray:
     return np.stack([np.stack(columns[:2], axis=1), np.stack(columns[2:], axis=1)], axis=1).reshape(-1, 2)
 
 
-def choose_method(model: RotorModel, speed: float, method: str, harmonics) -> str:
+class Equations:
+    """The model's M, D, K θ-harmonics at a speed: on their entries (RotorModel.harmonic_entries), and dense
+    (5, n, n) or as CSR matrices, each made once where a method asks for it."""
+
+    def __init__(self, model: RotorModel, speed: float):
+        self.model, self.speed = model, speed
+
+    @cached_property
+    def entries(self):
+        return self.model.harmonic_entries(self.speed)[:3]
+
+    @cached_property
+    def dense(self):
+        return self.model.equation_harmonics(self.speed)[:3]
+
+    @cached_property
+    def csr(self):
+        rows, cols = self.model.harmonic_pattern
+        return tuple(tuple(csr_entries(family[h], rows, cols, self.model.n_dof) for h in range(len(family)))
+                     for family in self.entries)
+
+    def rotating_frame_variation(self) -> float:
+        rows, cols = self.model.harmonic_pattern
+        return rotating_frame_variation_entries(rows, cols, self.model.n_dof, *([family] for family in self.entries),
+                                                lateral_pairs(self.model))
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The method resolved and, for the cyclic ones, the split and the pairs whose turn makes its hub problem
+    constant (None: none does)."""
+
+    method: str
+    split: CyclicSplit | None = None
+    pairs: np.ndarray | None = None
+
+
+def blade_stages(model: RotorModel) -> list[BladeStage]:
+    """Each stage's blades as the cyclic split sees them: the model index of every blade's coordinates, its angle."""
+    dofs = model.dofs
+    blade_dofs = dofs.part == "blade"
+    stages, first = [], 0
+    for stage in model.system.stages:
+        numbers = range(first + 1, first + stage.blades.count + 1)
+        first += stage.blades.count
+        stages.append(BladeStage(np.array([np.flatnonzero(blade_dofs & (dofs.number == b)) for b in numbers]),
+                                 np.deg2rad([b.angle_deg for b in stage.blades.blades])))
+    return stages
+
+
+def choose_method(model: RotorModel, speed: float, method: str, equations: Equations) -> Choice:
+    """``method`` resolved (``auto``: the rotating frame where it makes the equations constant, else the cyclic
+    split where a stage is tuned, else Floquet; at rest the frozen eigenproblem, exact there, unless the split
+    applies and the rotating frame does not), with what the cyclic methods need."""
+    if method == "cyclic-floquet":   # a resolved method asked again (the onset of instability of 'modes')
+        method = "cyclic"
     if method not in METHODS:
         raise ConfigError("--method", method, f"one of {', '.join(METHODS)}")
-    if method == "frozen" or (method in ("auto", "floquet") and speed == 0.0):
-        return "frozen"  # at rest the equations are constant: the ordinary eigenproblem is exact
-    constant = rotating_frame_variation(*harmonics, speed, lateral_pairs(model)) <= ROTATING_FRAME_TOLERANCE
+    # at rest the equations are constant: the ordinary eigenproblem is exact, and the cyclic split's where the
+    # rotating frame would not be (anisotropic bearings)
+    at_rest = "frozen" if speed == 0.0 else None
+    if method == "frozen" or (method == "floquet" and at_rest):
+        return Choice("frozen")
+    if method == "floquet":
+        return Choice(method)
+    constant = equations.rotating_frame_variation() <= ROTATING_FRAME_TOLERANCE
     if method == "rotating-frame" and not constant:
         raise ConfigError("--method", method, "a system whose equations the rotating frame makes constant "
                           "(isotropic bearings); use floquet")
-    if method == "auto":
-        return "rotating-frame" if constant else "floquet"
-    return method
+    if method == "rotating-frame" or (method == "auto" and constant):
+        return Choice(at_rest or "rotating-frame") if method == "auto" else Choice("rotating-frame")
+    split = cyclic_split(equations.csr, [s for s in blade_stages(model) if s.count >= 3])
+    if split is None:
+        if method == "cyclic":
+            raise ConfigError("--method", method, "a system with a stage of 3 or more identical, evenly spaced "
+                              "blades; use floquet")
+        return Choice(at_rest or "floquet")
+    for pairs in (split.coleman_pairs, split.hub_index(lateral_pairs(model))):
+        if rotating_frame_variation(*split.hub_harmonics, speed, pairs) <= ROTATING_FRAME_TOLERANCE:
+            return Choice("cyclic", split, pairs)
+    return Choice("cyclic" if speed == 0.0 else "cyclic-floquet", split)
 
 
-def periodic_modes(model: RotorModel, speed: float, method: str, theta: float, count: int | None,
-                   harmonics, solver: str = "dense", basis=None) -> PeriodicModes:
+def periodic_modes(model: RotorModel, speed: float, choice: Choice, theta: float, count: int | None,
+                   equations: Equations, solver: str = "dense", basis=None) -> PeriodicModes | CyclicModes:
     """The modes by the chosen (resolved) method, one of each conjugate pair, by ascending |λ|.
 
     ``solver`` (modal.SOLVERS): ``sparse`` computes only the modes asked for (``count``; every
     one where count is None), ``dense`` solves the whole eigenproblem (the reference), ``reduced``
     solves on ``basis`` (modal.ModalBasis, with ``count``) where its check passes, the sparse way
-    otherwise. Floquet's basis is solved densely either way.
+    otherwise. Floquet's basis is solved densely either way, and so are the cyclic method's small
+    problems (whose modes come with their nodal diameters: CyclicModes).
     """
+    method = choice.method
+    if choice.split is not None:
+        return cyclic_modes(choice.split, _hub_modes(choice, speed, theta, count), count)
     pairs = lateral_pairs(model)
     if method == "frozen":
         mass = model.mass(theta)
@@ -98,6 +185,7 @@ def periodic_modes(model: RotorModel, speed: float, method: str, theta: float, c
                                              model.stiffness(speed), count=count, solver=solver, basis=basis)
         periodic = np.repeat(shapes.T[:, None, :], CONSTANT_SAMPLES, axis=1).astype(complex)
         return PeriodicModes(lam, periodic, speed)
+    harmonics = equations.dense
     if method == "rotating-frame" and count and solver in ("sparse", "reduced", "tracked"):
         return vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES, solver=solver,
                                                     count=count, basis=basis))
@@ -107,5 +195,31 @@ def periodic_modes(model: RotorModel, speed: float, method: str, theta: float, c
         # a mode's |λ| changes by at most Ω between frames; the frozen estimate is within 1e-3
         largest = 2 * np.pi * (1.5 * wanted) + 2 * speed
         return vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES, largest=largest))
-    basis = state_basis(*harmonics, max(FLOQUET_CUTOFF_FACTOR * wanted, FLOQUET_MIN_CUTOFF_HZ))
-    return vibrating_modes(floquet_modes(*harmonics, speed, basis, resolve_hz=1.25 * wanted))
+    return vibrating_modes(_floquet(harmonics, speed, wanted))
+
+
+def _floquet(harmonics, speed: float, wanted_hz: float) -> PeriodicModes:
+    """Floquet's modes on the mean system's basis up to FLOQUET_CUTOFF_FACTOR times the highest frequency wanted."""
+    basis = state_basis(*harmonics, max(FLOQUET_CUTOFF_FACTOR * wanted_hz, FLOQUET_MIN_CUTOFF_HZ))
+    return floquet_modes(*harmonics, speed, basis, resolve_hz=1.25 * wanted_hz)
+
+
+def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None) -> PeriodicModes:
+    """The cyclic split's hub problem's vibrating modes, all of them (it is small), by the frame that makes it
+    constant, frozen at rest where none does, or by Floquet up to the ``count``-th frequency of the whole."""
+    harmonics = choice.split.hub_harmonics
+    if choice.pairs is not None:
+        return vibrating_modes(rotating_frame_modes(*harmonics, speed, choice.pairs, CONSTANT_SAMPLES))
+    mass, damping, stiffness = (matrices_at(h, theta) for h in harmonics)
+    if speed == 0.0:
+        lam, shapes = quadratic_eigenproblem(mass, damping, stiffness)
+        return PeriodicModes(lam, np.repeat(shapes.T[:, None, :], CONSTANT_SAMPLES, axis=1).astype(complex), speed)
+    # the frozen estimate of the count-th frequency: the hub's and N − 3 copies of each blade mode's
+    frozen = [undamped_frequencies(mass, 0.5 * (stiffness + stiffness.T))]
+    for stage in choice.split.stages:
+        if len(stage.blade_only):
+            m, _, k = stage.blade
+            frozen.append(np.repeat(undamped_frequencies(m, 0.5 * (k + k.T)), len(stage.blade_only)))
+    frozen = np.sort(np.concatenate(frozen))
+    wanted = frozen[min(count, len(frozen)) - 1] if count else np.inf
+    return vibrating_modes(_floquet(harmonics, speed, wanted))
