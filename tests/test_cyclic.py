@@ -140,7 +140,7 @@ def test_closed_form_blade_only_content_is_the_sampled_one(rig):
     found = periodic_modes(model, 2500.0 * RPM, choice, 0.0, None, equations)
     closed = modes_at(model, 2500.0, method="cyclic")
     blade_only = closed.take(np.flatnonzero(closed.nodal_diameter >= 2))
-    shapes = found.blade_only.shapes
+    shapes = found.blade_only.shapes(np.arange(len(found.blade_only.exponent)))
     sampled_modes = PeriodicModes(found.blade_only.exponent, np.repeat(shapes.T[:, None, :], 6, axis=1), 2500.0 * RPM)
     sampled = describe_modes(model, sampled_modes, equations.dense[0], "cyclic")
     order = np.argsort(np.abs(found.blade_only.exponent), kind="stable")
@@ -179,13 +179,16 @@ def test_mistuned_and_small_stages_stay_whole(rig):
 
 
 def test_a_tuned_stage_beside_a_mistuned_one_is_split_alone():
+    """The preset's stage 2 (one blade 1 mm short) stays whole and periodic. Floquet on the whole model misses
+    the hub problem's modes by up to 1.8e-4 here (against Floquet with every root of the mean system, a
+    10 MHz cutoff and 128 steps a period); the split's Floquet, in Coleman coordinates, by 4.7e-5."""
     system = load_system("two-stage").replace(**{"bearings[0].kyy": 8.0e7, "bearings[1].kxy": 5.0e6})
     model, choice = choice_at(system, 6000.0)
     assert choice.method == "cyclic-floquet"   # the mistuned stage and the eccentric disks stay periodic
     assert [st.stage for st in choice.split.stages] == [0]
     hybrid = modes_at(model, 6000.0, count=24)
     floquet = modes_at(model, 6000.0, count=24, method="floquet")
-    np.testing.assert_allclose(hybrid.frequency_hz, floquet.frequency_hz, rtol=FLOQUET_TOLERANCE)
+    np.testing.assert_allclose(hybrid.frequency_hz, floquet.frequency_hz, rtol=2.5e-4)
     assert list(hybrid.family) == list(floquet.family)
     stage_1 = hybrid.take(np.flatnonzero((hybrid.nodal_diameter >= 2) & (hybrid.mode_stage == 1)))
     assert len(stage_1) and np.all(stage_1.multiplicity == 12 - 3)
@@ -232,7 +235,7 @@ def test_the_modes_solve_the_models_own_time_varying_equations(rig, count, conce
     assert choice.method == "cyclic"
     found = periodic_modes(model, 3000.0 * RPM, choice, 0.0, None, Equations(model, 3000.0 * RPM))
     blades = found.blade_only
-    constant = PeriodicModes(blades.exponent, np.repeat(blades.shapes.T[:, None, :], 6, axis=1), 3000.0 * RPM)
+    constant = PeriodicModes(blades.exponent, np.repeat(blades.shapes(np.arange(len(blades.exponent))).T[:, None, :], 6, axis=1), 3000.0 * RPM)
     for modes in (found.hub, constant):
         vibrating = np.abs(modes.exponent) < 2 * np.pi * 5000.0
         assert vibrating.sum() >= 4
@@ -275,3 +278,21 @@ def test_the_command_line_offers_every_method_and_the_same_refusal(rig, tmp_path
                            tmp_path / "mistuned.toml")
     assert main(["modes", str(mistuned), "--speed-rpm", "3000", "--method", "cyclic"]) == 2
     assert "--method" in capsys.readouterr().err
+
+
+def test_turned_harmonics_give_the_turned_matrices_at_any_angle(rig):
+    from bladerub.solvers.modal.rotating_frame import rotating_frame_matrices, turned_harmonics
+    from bladerub.solvers.modal.periodic_modes import matrices_at
+    model, choice = choice_at(tuned(rig, 6, concentric=False), 3000.0)
+    speed = 3000.0 * RPM
+    hub = choice.split.hub_harmonics
+    turned = turned_harmonics(*hub, speed, choice.split.coleman_pairs)
+    assert turned is not None
+    for angle in (0.3, 2.0, 4.4):
+        for series, direct in zip(turned, rotating_frame_matrices(*hub, speed, choice.split.coleman_pairs, angle)):
+            assert np.abs(matrices_at(series, angle) - direct).max() <= 1e-12 * np.abs(direct).max()
+    # a pair's own anisotropy varying as 2θ in the frame it is turned out of (diag(1, -1) cos 2θ) reaches 4θ
+    # turned, which the basis cannot hold
+    mass = np.zeros((5, 2, 2))
+    mass[0], mass[3] = np.eye(2), np.diag([0.1, -0.1])
+    assert turned_harmonics(mass, np.zeros((5, 2, 2)), mass, speed, np.array([[0, 1]])) is None

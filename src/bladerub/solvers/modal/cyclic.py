@@ -214,13 +214,33 @@ def cyclic_split(harmonics, candidates: list[BladeStage], tolerance: float = CYC
 
 @dataclass(frozen=True)
 class BladeOnlyModes:
-    """The blade-only modes of the split stages, each one's exponent λ (Im λ > 0), ND, stage (its index among
-    the candidates) and shape (n, m) in the model's coordinates (unit length, the same at every angle)."""
+    """The blade-only modes of the split stages: each one's exponent λ (Im λ > 0), ND and stage (its index among
+    the candidates); its shape (``shapes``) is a wave ``patterns[w]`` over the stage's blades times the
+    blade's eigenvector ``vectors[:, v]``, at the stage's ``slots``."""
 
     exponent: np.ndarray
     diameter: np.ndarray
     stage: np.ndarray
-    shapes: np.ndarray
+    split_stage: np.ndarray              # each mode's position in ``slots``, ``patterns``, ``vectors``
+    pattern: np.ndarray
+    vector: np.ndarray
+    slots: tuple[np.ndarray, ...]
+    patterns: tuple[np.ndarray, ...]
+    vectors: tuple[np.ndarray, ...]
+    n_dof: int
+
+    def shapes(self, index: np.ndarray) -> np.ndarray:
+        """The shapes (n, len(index)) of the modes at ``index`` in the model's coordinates (unit length, the same
+        at every angle)."""
+        index = np.asarray(index, dtype=int)
+        out = np.zeros((self.n_dof, len(index)), dtype=complex)
+        for k, slots in enumerate(self.slots):
+            mine = np.flatnonzero(self.split_stage[index] == k)
+            at = index[mine]
+            # blade b's coordinate j of mode i: pattern_b · φ_j
+            out[slots[:, :, None], mine[None, None, :]] = \
+                self.patterns[k][self.pattern[at]].T[:, None, :] * self.vectors[k][:, self.vector[at]][None, :, :]
+        return out
 
 
 @dataclass(frozen=True)
@@ -243,26 +263,37 @@ class CyclicModes:
 def blade_only_modes(split: CyclicSplit) -> BladeOnlyModes:
     """Each split stage's ND ≥ 2 modes: the blade block's vibrating eigenpairs (λ, φ) on a root held still, each
     as the travelling waves e^{±inα_b}φ/√N of every ND n (2 ≤ n < N/2) and the standing (-1)^bφ/√N of ND N/2."""
-    n = split.transform.shape[0]
-    found = []
+    columns = {k: [] for k in ("exponent", "diameter", "stage", "split_stage", "pattern", "vector")}
+    slots, patterns, vectors = [], [], []
     for st in split.stages:
         if not len(st.blade_only):
             continue
         lam, shapes = quadratic_eigenproblem(*st.blade)
         w = st.waves
+        waves, diameters = [], []
         for nd in np.unique(w.diameter[st.blade_only]):
             rows = np.flatnonzero(w.diameter == nd)
             cos = w.matrix[rows[~w.sine[rows]][0]]
-            patterns = [cos] if len(rows) == 1 else [(cos + sign * 1j * w.matrix[rows[w.sine[rows]][0]]) / np.sqrt(2.0)
-                                                     for sign in (1.0, -1.0)]
-            for pattern in patterns:
-                shape = np.zeros((n, len(lam)), dtype=complex)
-                shape[st.slots] = pattern[:, None, None] * shapes[None, :, :]   # blade b, coordinate j, mode
-                found.append((lam, np.full(len(lam), nd), np.full(len(lam), st.stage), shape))
-    if not found:
-        return BladeOnlyModes(np.zeros(0, complex), np.zeros(0, int), np.zeros(0, int), np.zeros((n, 0), complex))
-    lam, nd, stage, shape = zip(*found)
-    return BladeOnlyModes(np.concatenate(lam), np.concatenate(nd), np.concatenate(stage), np.hstack(shape))
+            if len(rows) == 1:
+                waves.append(cos.astype(complex))
+                diameters.append(nd)
+                continue
+            sin = w.matrix[rows[w.sine[rows]][0]]
+            waves += [(cos + 1j * sin) / np.sqrt(2.0), (cos - 1j * sin) / np.sqrt(2.0)]
+            diameters += [nd, nd]
+        k = len(slots)
+        wave, vector = (x.ravel() for x in np.meshgrid(np.arange(len(waves)), np.arange(len(lam)), indexing="ij"))
+        for name, values in (("exponent", lam[vector]), ("diameter", np.array(diameters)[wave]),
+                             ("stage", np.full(len(wave), st.stage)), ("split_stage", np.full(len(wave), k)),
+                             ("pattern", wave), ("vector", vector)):
+            columns[name].append(values)
+        slots.append(st.slots)
+        patterns.append(np.array(waves))
+        vectors.append(shapes)
+    joined = {k: np.concatenate(v) if v else np.zeros(0, dtype=complex if k == "exponent" else int)
+              for k, v in columns.items()}
+    return BladeOnlyModes(**joined, slots=tuple(slots), patterns=tuple(patterns), vectors=tuple(vectors),
+                          n_dof=split.transform.shape[0])
 
 
 def cyclic_modes(split: CyclicSplit, hub: PeriodicModes, count: int | None = None) -> CyclicModes:

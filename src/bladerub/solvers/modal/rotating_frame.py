@@ -16,6 +16,8 @@ from .periodic_modes import SAMPLES_PER_PERIOD, PeriodicModes, basis_at, matrice
 
 # the rotating frame is used where the turned matrices vary by less than this, relative
 ROTATING_FRAME_TOLERANCE = 1e-9
+# turned_harmonics: the turned matrices' harmonics 3 and 4 must stay below this share of their largest entry
+TURNED_HARMONIC_TOLERANCE = 1e-12
 
 
 def rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed: float, pairs: np.ndarray, angle: float):
@@ -31,6 +33,25 @@ def rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed: float, pairs:
     turned_k = (_times_rotation(k, pairs, angle, 0) + speed * _times_rotation(d, pairs, angle, 1)
                 + speed**2 * _times_rotation(m, pairs, angle, 2))
     return tuple(_times_rotation(x.T, pairs, angle, 0).T for x in (turned_m, turned_d, turned_k))
+
+
+def turned_harmonics(mass_h, damping_h, stiffness_h, speed: float, pairs: np.ndarray):
+    """The θ-harmonics (5, n, n) each, on basis_at's basis, of M̃(θ), D̃(θ), K̃(θ) (rotating_frame_matrices at
+    every angle), where turning leaves them within harmonic 2: their series from eight angles, whose
+    harmonics 3 and 4 must vanish (TURNED_HARMONIC_TOLERANCE); None where they do not.
+
+    Where the turn makes equations nearly constant (what still varies is weak), the time-periodic solvers
+    take these: their reduction to the mean system's modes then neglects far less (floquet.py)."""
+    angles = 2.0 * np.pi * np.arange(8) / 8
+    samples = [rotating_frame_matrices(mass_h, damping_h, stiffness_h, speed, pairs, a) for a in angles]
+    out = []
+    for family in zip(*samples):
+        c = np.fft.fft(np.array(family), axis=0) / len(angles)   # X(θ) = Σ_k c_k e^{ikθ}, k in FFT order
+        scale = np.abs(c).max()
+        if scale > 0 and np.abs(c[3:6]).max() > TURNED_HARMONIC_TOLERANCE * scale:
+            return None
+        out.append(np.array([c[0].real, 2 * c[1].real, -2 * c[1].imag, 2 * c[2].real, -2 * c[2].imag]))
+    return tuple(out)
 
 
 def csr_entries(values: np.ndarray, rows: np.ndarray, cols: np.ndarray, n: int) -> scipy.sparse.csr_matrix:

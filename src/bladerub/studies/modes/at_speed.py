@@ -29,7 +29,7 @@ ANALYSIS_TEXT = {
     "cyclic": "exact: tuned stages in nodal-diameter coordinates, ND >= 2 the blade on a held root, "
               "the rest constant in multi-blade or rotating coordinates",
     "cyclic-floquet": "tuned stages in nodal-diameter coordinates, ND >= 2 the blade on a held root (exact), "
-                      "the rest by Floquet (tolerance about 1e-6 in frequency)",
+                      "the rest by Floquet in multi-blade coordinates (tolerance about 1e-6 in frequency)",
 }
 
 

@@ -209,28 +209,46 @@ def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.n
 
 
 def describe_cyclic(model: RotorModel, modes: CyclicModes, mass_harmonics, method: str) -> "ModeSet":
-    """The ModeSet of a cyclic split's modes at one speed: the hub problem's from their samples, the blade-only
-    ones in closed form with their exact nodal diameters (content.blade_only_content), the ``count`` lowest of
-    both; every blade-only mode counts in the multiplicities (N − 3 of each blade frequency a stage)."""
+    """The ModeSet of a cyclic split's ``count`` lowest modes at one speed: the hub problem's from their samples,
+    the blade-only ones in closed form with their exact nodal diameters (content.blade_only_content); the
+    blade-only modes beyond the count still count in the multiplicities (N − 3 of each blade frequency a
+    stage)."""
     hub, blades = modes.hub, modes.blade_only
+    order = np.argsort(np.abs(np.concatenate([hub.exponent, blades.exponent])), kind="stable")
+    taken = order if modes.count is None else order[:modes.count]
+    from_blades = taken[taken >= len(hub.exponent)] - len(hub.exponent)
+    left_out = np.setdiff1d(np.arange(len(blades.exponent)), from_blades)
+    shapes = blades.shapes(from_blades)
     parts = [sampled_content(model, hub, mass_harmonics),
-             blade_only_content(blades.shapes, blades.exponent, blades.diameter, mass_harmonics[0])]
+             blade_only_content(shapes, blades.exponent[from_blades], blades.diameter[from_blades], mass_harmonics[0])]
     width = max(p["stationary_hz"].shape[1] for p in parts)
     for p in parts:
         p["stationary_hz"] = np.pad(p["stationary_hz"], ((0, 0), (0, width - p["stationary_hz"].shape[1])),
                                     constant_values=np.nan)
     content = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    lam = np.concatenate([hub.exponent, blades.exponent])
+    content["left_out"] = blades.exponent[left_out]
+    lam = np.concatenate([hub.exponent, blades.exponent[from_blades]])
     every = mode_set(model, method, lam, np.full(len(lam), float(hub.speed)), content,
-                     np.hstack([hub.periodic[:, 0, :].T, blades.shapes]))
-    return every.take(np.argsort(np.abs(lam), kind="stable")[:modes.count])
+                     np.hstack([hub.periodic[:, 0, :].T, shapes]))
+    return every.take(np.argsort(np.abs(lam), kind="stable"))
+
+
+def _multiplicities(lam: np.ndarray, speed: np.ndarray, families: np.ndarray, left_out: np.ndarray | None) -> np.ndarray:
+    """multiplicities of the modes, with the blade-only modes a cyclic split left out of them (``left_out``,
+    their exponents, at the one speed of all) counted as blade-blade ones."""
+    if left_out is None or not len(left_out) or not len(lam):
+        return multiplicities(lam, speed, families)
+    every = multiplicities(np.concatenate([lam, left_out]), np.concatenate([speed, np.full(len(left_out), speed[0])]),
+                           np.concatenate([families, np.full(len(left_out), "blade-blade", dtype=object)]))
+    return every[:len(lam)]
 
 
 def mode_set(model: RotorModel, method: str, lam: np.ndarray, speed: np.ndarray, content: dict,
              shapes: np.ndarray) -> "ModeSet":
     """The ModeSet from each mode's exponent, speed (rad/s), shape at θ = 0 (dof, mode) and ``content``: its
     per-DOF energy (mode, DOF), whirl ratio, frame frequencies, the shaft's share and the blades' nodal
-    diameter (describe_modes from samples, content.rotating_frame_content in closed form)."""
+    diameter (describe_modes from samples, content.rotating_frame_content in closed form), and, from a cyclic
+    split, ``left_out``: the exponents of blade-only modes beyond these, which count in the multiplicities."""
     shares = energy_shares(model, content["energy"])
     families = classify(shares)
     n_stages = len(model.system.stages)
@@ -254,6 +272,6 @@ def mode_set(model: RotorModel, method: str, lam: np.ndarray, speed: np.ndarray,
         "mode_stage": blade_stage(shares, families),
         "stage_blade_energy_share": np.array([shares[f"blade_stage_{k}"] for k in range(1, n_stages + 1)],
                                              dtype=float).reshape(n_stages, len(lam)).T,
-        "multiplicity": multiplicities(lam, speed, families),
+        "multiplicity": _multiplicities(lam, speed, families, content.get("left_out")),
         "shapes": normalised(shapes),
     })

@@ -22,8 +22,12 @@ by one of three methods:
   bearings, no eccentric disk), else in the rotating frame where that does (isotropic bearings),
   both checked as above, else at rest frozen (exact there).
 - ``cyclic-floquet``: the same split, the hub problem by Floquet where neither frame makes it
-  constant (an eccentric disk on anisotropic bearings): the blade-only modes exact, the others to
-  Floquet's tolerance, on a far smaller system.
+  constant (an eccentric disk on anisotropic bearings, a mistuned stage beside a tuned one): the
+  blade-only modes exact, the others by Floquet on a far smaller system, in Coleman coordinates
+  where the turned equations stay within harmonic 2 (rotating_frame.turned_harmonics), so that only
+  what the fixed frame leaves varying varies (an eccentric disk's mass centre: measured 1e-8 and
+  3e-10 from Floquet with every root, a 10 MHz cutoff and 128 steps, on the rig with 12 blades and the
+  24 + 30 blade compressor, where Floquet on the whole model is 3e-6 and 8e-6 off).
 - ``frozen`` (the paper's approximation): the blade angle frozen at θ and the parametric terms
   dropped; exact at 0 rev/min.
 
@@ -47,7 +51,8 @@ from ...solvers.modal.eigen import quadratic_eigenproblem
 from ...solvers.modal.floquet import floquet_modes, state_basis
 from ...solvers.modal.periodic_modes import PeriodicModes, matrices_at, vibrating_modes
 from ...solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, csr_entries, rotating_frame_modes,
-                                             rotating_frame_variation, rotating_frame_variation_entries)
+                                             rotating_frame_variation, rotating_frame_variation_entries,
+                                             to_fixed_frame, turned_harmonics)
 
 METHODS = ("auto", "rotating-frame", "cyclic", "floquet", "frozen")
 # the Floquet basis: the mean system's modes up to this multiple of the highest frequency wanted
@@ -222,4 +227,9 @@ def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None) ->
             frozen.append(np.repeat(undamped_frequencies(m, 0.5 * (k + k.T)), len(stage.blade_only)))
     frozen = np.sort(np.concatenate(frozen))
     wanted = frozen[min(count, len(frozen)) - 1] if count else np.inf
-    return vibrating_modes(_floquet(harmonics, speed, wanted))
+    # in Coleman coordinates only what the fixed frame does not hold constant varies (an eccentric disk's
+    # mass): Floquet's reduction to the mean system's modes neglects far less there
+    turned = turned_harmonics(*harmonics, speed, choice.split.coleman_pairs)
+    if turned is None:
+        return vibrating_modes(_floquet(harmonics, speed, wanted))
+    return vibrating_modes(to_fixed_frame(_floquet(turned, speed, wanted), choice.split.coleman_pairs, harmonics[0][0]))
