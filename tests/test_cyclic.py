@@ -296,3 +296,31 @@ def test_turned_harmonics_give_the_turned_matrices_at_any_angle(rig):
     mass = np.zeros((5, 2, 2))
     mass[0], mass[3] = np.eye(2), np.diag([0.1, -0.1])
     assert turned_harmonics(mass, np.zeros((5, 2, 2)), mass, speed, np.array([[0, 1]])) is None
+
+
+def test_rayleighs_reference_frequencies_of_a_large_model_by_the_sparse_solve(rig):
+    """Eq. (13)'s f_n1, f_n2 on 857 DOFs (40 blades) by shift-invert Lanczos, against subspace iteration with
+    exact shifted solves and a Rayleigh-Ritz step (an independent method), and the dense solve of every
+    frequency, whose round-off the lowest ones of so stiff a spectrum carry (a few 1e-9 here)."""
+    import scipy.linalg
+
+    from bladerub.model.assembly import SPARSE_REFERENCE_DOFS, distinct_frequencies, reference_frequencies, \
+        undamped_frequencies
+
+    model = build_model(rig.replace("blades.count", 40))
+    assert model.n_dof >= SPARSE_REFERENCE_DOFS
+    k0 = model.stiffness(0.0)
+    stiffness, mass = 0.5 * (k0 + k0.T), model.mass(0.0)
+    found = reference_frequencies(mass, stiffness)
+    lu = scipy.linalg.lu_factor(stiffness + mass)
+    x = np.random.default_rng(7).standard_normal((model.n_dof, 10))
+    for _ in range(80):
+        x = np.linalg.qr(scipy.linalg.lu_solve(lu, mass @ x))[0]
+    ritz = np.sqrt(np.sort(scipy.linalg.eigh(x.T @ stiffness @ x, x.T @ mass @ x, eigvals_only=True))) / (2 * np.pi)
+    np.testing.assert_allclose(found, distinct_frequencies(ritz)[:2], rtol=1e-11)
+    np.testing.assert_allclose(found, distinct_frequencies(undamped_frequencies(mass, stiffness))[:2], rtol=1e-7)
+    # below the threshold, the dense solve as before
+    small = build_model(rig)
+    k0 = small.stiffness(0.0)
+    dense = distinct_frequencies(undamped_frequencies(small.mass(0.0), 0.5 * (k0 + k0.T)))[:2]
+    assert np.array_equal(reference_frequencies(small.mass(0.0), 0.5 * (k0 + k0.T)), dense)

@@ -14,6 +14,8 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 
 from .bearing import bearing_matrices
 from .blade import BladeModel, blade_body, blade_model
@@ -23,6 +25,10 @@ from .kinematics import CONST, RotatingBody, shift_harmonics
 from .shaft import DOF_PER_NODE, TZ, shaft_matrices
 
 NODE_KINDS = ("X", "Y", "Z", "TX", "TY", "TZ")
+# reference_frequencies: from this many DOFs on, the sparse solve of the lowest few; and its shift, (rad/s)²,
+# below every eigenvalue (a free rigid-body motion's is 0)
+SPARSE_REFERENCE_DOFS = 600
+REFERENCE_SHIFT = -1.0
 BLADE_KINDS = ("U", "V", "PSI")
 
 
@@ -260,14 +266,41 @@ def build_model(system: System, speed_rpm: float = 0.0) -> RotorModel:
                        blade_models=tuple(models), rayleigh=(0.0, 0.0), bearing_speed_rpm=float(speed_rpm))
     k0 = model.stiffness(0.0)
     # cross-coupled bearings make K unsymmetric: Eq. (13)'s reference frequencies come from its symmetric part
-    f = undamped_frequencies(model.mass(0.0), 0.5 * (k0 + k0.T))
-    # f_n1 and f_n2 of Eq. (13); a repeated root (a lateral pair) counts once
-    distinct = f[np.concatenate([[True], np.diff(f) > 1e-6 * f[1:]])] if len(f) else f
+    distinct = reference_frequencies(model.mass(0.0), 0.5 * (k0 + k0.T))
     if len(distinct) >= 2:
         rayleigh = rayleigh_coefficients(distinct[0], distinct[1], system.damping.xi1, system.damping.xi2)
     else:
         rayleigh = (0.0, 0.0)
     return replace(model, rayleigh=rayleigh)
+
+
+def distinct_frequencies(f: np.ndarray) -> np.ndarray:
+    """Ascending frequencies with a repeated root (a lateral pair, a tuned stage's blade-only modes) once."""
+    return f[np.concatenate([[True], np.diff(f) > 1e-6 * f[1:]])] if len(f) else f
+
+
+def reference_frequencies(mass: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    """f_n1 and f_n2 of Eq. (13): the two lowest distinct natural frequencies (Hz) of the symmetric undamped
+    system (fewer where it has fewer).
+
+    From SPARSE_REFERENCE_DOFS DOFs on, by shift-invert Lanczos (ARPACK) on the sparse matrices, the lowest
+    k found, k doubled until two distinct ones are among them: the dense solve of every frequency costs
+    O(n³) (2 s of the 2.5 s a 1,889-DOF model took to build, at every speed of speed-dependent bearings),
+    and with it the lowest frequencies of so stiff a spectrum carry its round-off (7e-9 there)."""
+    n = mass.shape[0]
+    if n < SPARSE_REFERENCE_DOFS:
+        return distinct_frequencies(undamped_frequencies(mass, stiffness))[:2]
+    k_s, m_s = scipy.sparse.csc_matrix(stiffness), scipy.sparse.csc_matrix(mass)
+    k = 8
+    while k < n - 1:
+        # a fixed start vector: the same model, the same coefficients to the last digit
+        w2 = scipy.sparse.linalg.eigsh(k_s, k=k, M=m_s, sigma=REFERENCE_SHIFT, which="LM", v0=np.ones(n),
+                                       return_eigenvectors=False)
+        distinct = distinct_frequencies(np.sqrt(np.clip(np.sort(w2), 0.0, None)) / (2.0 * np.pi))
+        if len(distinct) >= 3:   # the second one complete: a third distinct value lies above it
+            return distinct[:2]
+        k *= 2
+    return distinct_frequencies(undamped_frequencies(mass, stiffness))[:2]
 
 
 def undamped_frequencies(mass: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
