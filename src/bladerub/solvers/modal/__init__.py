@@ -7,5 +7,6 @@ inertia count by the compiled LDLᴴ of ``ldl_kernels`` through ``inertia``, sum
 ``follow_kernels``). Modes of M(θ), D(θ), K(θ) periodic in θ = Ωt share one form,
 ``periodic_modes.PeriodicModes`` (q = e^{λt}P(Ωt)), found exactly in the turned coordinates where
 they make the equations constant (``rotating_frame``) or from the monodromy over a period
-(``floquet``).
+(``floquet``); ``cyclic`` splits tuned bladed stages into nodal diameters, the blade-only ones solved on
+their own and the rest left to either.
 """

@@ -29,8 +29,8 @@ import scipy.sparse
 from .eigen import quadratic_eigenproblem
 from .periodic_modes import PeriodicModes
 
-# a stage is split where its ND ≥ 2 coordinates' coupling to anything else, their harmonics 1 … 2 and the
-# differences between their blocks are below this share of the blade block's largest entry
+# a stage is split where its ND ≥ 2 coordinates' coupling to anything else, their blocks' θ-varying terms and
+# the differences between their blocks are below this share of the blade block's largest entry
 CYCLIC_TOLERANCE = 1e-9
 # the wave matrix must be orthogonal to this (evenly spaced blades)
 SPACING_TOLERANCE = 1e-12
@@ -139,7 +139,7 @@ def transform(n: int, stages: list[tuple[BladeStage, Waves]]) -> scipy.sparse.cs
 
 def _stage_residual(turned: list[list[scipy.sparse.csr_matrix]], slots: np.ndarray, blade_only: np.ndarray) -> float:
     """The check of one stage on the turned harmonics (turned[matrix][harmonic], CSR): the largest of the
-    ND ≥ 2 rows' entries outside their own block, their blocks' harmonics 1 … 4, and their constant blocks'
+    ND ≥ 2 rows' entries outside their own block, their blocks' terms in cos θ … sin 2θ, and their constant blocks'
     differences from the first, each relative to that matrix's first blade block (its largest entry)."""
     n = turned[0][0].shape[0]
     rows = slots[blade_only].ravel()            # group by group, n_b each
@@ -183,9 +183,9 @@ def cyclic_split(harmonics, candidates: list[BladeStage], tolerance: float = CYC
         turned = [[(t.T @ m @ t).tocsr() for m in family] for family in matrices]
         checks = []
         for k, s, w in spaced:
-            slots = s.dofs[np.arange(s.count)]   # collective coordinate g's slots: the indices blade g held
+            # collective coordinate g's slots are the indices blade g's coordinates held
             blade_only = np.flatnonzero(w.diameter >= 2)
-            checks.append(_stage_residual(turned, slots, blade_only) if len(blade_only) else 0.0)
+            checks.append(_stage_residual(turned, s.dofs, blade_only) if len(blade_only) else 0.0)
         passed = [c <= tolerance for c in checks]
         if all(passed):
             residual = max(checks, default=0.0)

@@ -3,7 +3,8 @@
 The floors, each importing only those below it:
 
 1. ``solve``: the model with its bearings at the speed, the exact method the equations allow
-   (rotating frame, Floquet) or the paper's frozen one, the modes as periodic ones q = e^{λt}P(Ωt);
+   (rotating frame, the cyclic split of tuned stages, Floquet) or the paper's frozen one, the modes as
+   periodic ones q = e^{λt}P(Ωt);
 2. ``content``: what the rotating and the fixed frame see of them (frequencies, per-DOF energy,
    whirl, nodal diameters), from samples of P or in closed form from rotating-frame eigenpairs;
 3. ``mode_set``: the ModeSet, built once from that content: frequencies in each frame, damping and

@@ -13,7 +13,9 @@ multiplicity counts the modes of the same speed and family whose frequencies agr
 REPEATED_FREQUENCY: a lateral pair at rest (×2), the blade-only modes of a tuned stage of N blades on
 its rigid disk (×(N − 3): nodal diameters 2 to N/2 share the clamped blade's frequency). Within such a
 repeated frequency the solver may return any mixture of the shapes, so a mode's nodal diameter
-(its dominant wave) is then one of the NDs the repeated frequency holds, not a property of it.
+(its dominant wave) is then one of the NDs the repeated frequency holds, not a property of it; the cyclic
+methods return every blade-only mode as one travelling wave, whose ND is exact, and count the copies they
+leave out beyond the modes asked for.
 """
 
 from __future__ import annotations
