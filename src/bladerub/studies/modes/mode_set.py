@@ -13,7 +13,9 @@ multiplicity counts the modes of the same speed and family whose frequencies agr
 REPEATED_FREQUENCY: a lateral pair at rest (×2), the blade-only modes of a tuned stage of N blades on
 its rigid disk (×(N − 3): nodal diameters 2 to N/2 share the clamped blade's frequency). Within such a
 repeated frequency the solver may return any mixture of the shapes, so a mode's nodal diameter
-(its dominant wave) is then one of the NDs the repeated frequency holds, not a property of it.
+(its dominant wave) is then one of the NDs the repeated frequency holds, not a property of it; the cyclic
+methods return every blade-only mode as one travelling wave, whose ND is exact, and count the copies they
+leave out beyond the modes asked for.
 """
 
 from __future__ import annotations
@@ -23,9 +25,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ...model.assembly import RotorModel
+from ...solvers.modal.cyclic import CyclicModes
 from ...solvers.modal.eigen import damped_frequency_hz, damping_ratio, natural_frequency_hz, normalised
 from ...solvers.modal.periodic_modes import PeriodicModes
-from .content import frame_frequencies, nodal_diameters, per_dof_energy, whirl_ratios
+from .content import blade_only_content, frame_frequencies, nodal_diameters, per_dof_energy, whirl_ratios
 
 FAMILY_TEXT = {
     "axial": "axial vibration",
@@ -201,26 +204,66 @@ def multiplicities(lam: np.ndarray, speed: np.ndarray, families: np.ndarray) -> 
     return np.bincount(group)[group]
 
 
+def sampled_content(model: RotorModel, modes: PeriodicModes, mass_harmonics, frozen_mass: np.ndarray | None = None) -> dict:
+    """What the energy, frame and blade content of modes say, from P(θ)'s samples (mode_set's ``content``)."""
+    rotating_hz, stationary_hz, shaft_share = frame_frequencies(
+        modes, model, frozen_mass if frozen_mass is not None else mass_harmonics[0])
+    return {"energy": per_dof_energy(modes, mass_harmonics, frozen_mass), "whirl_ratio": whirl_ratios(modes, model),
+            "rotating_hz": rotating_hz, "stationary_hz": stationary_hz, "shaft_share": shaft_share,
+            "nodal_diameter": nodal_diameters(modes, model)}
+
+
 def describe_modes(model: RotorModel, modes: PeriodicModes, mass_harmonics: np.ndarray, method: str,
                    frozen_mass: np.ndarray | None = None) -> "ModeSet":
     """The ModeSet of modes found by ``method`` at one speed or, with ``modes.speed`` one per mode, at many:
     what their energy, frame and blade content say, from P(θ)'s samples.
     ``mass_harmonics``: M's θ-harmonics (5, n, n), dense or a list of sparse matrices; ``frozen_mass``:
     M at the frozen angle (frozen modes)."""
-    rotating_hz, stationary_hz, shaft_share = frame_frequencies(
-        modes, model, frozen_mass if frozen_mass is not None else mass_harmonics[0])
-    content = {"energy": per_dof_energy(modes, mass_harmonics, frozen_mass), "whirl_ratio": whirl_ratios(modes, model),
-               "rotating_hz": rotating_hz, "stationary_hz": stationary_hz, "shaft_share": shaft_share,
-               "nodal_diameter": nodal_diameters(modes, model)}
-    return mode_set(model, method, modes.exponent, np.broadcast_to(modes.speed, modes.exponent.shape), content,
-                    modes.periodic[:, 0, :].T)
+    return mode_set(model, method, modes.exponent, np.broadcast_to(modes.speed, modes.exponent.shape),
+                    sampled_content(model, modes, mass_harmonics, frozen_mass), modes.periodic[:, 0, :].T)
+
+
+def describe_cyclic(model: RotorModel, modes: CyclicModes, mass_harmonics, method: str) -> "ModeSet":
+    """The ModeSet of a cyclic split's ``count`` lowest modes at one speed: the hub problem's from their samples,
+    the blade-only ones in closed form with their exact nodal diameters (content.blade_only_content); the
+    blade-only modes beyond the count still count in the multiplicities (N − 3 of each blade frequency a
+    stage)."""
+    hub, blades = modes.hub, modes.blade_only
+    order = np.argsort(np.abs(np.concatenate([hub.exponent, blades.exponent])), kind="stable")
+    taken = order if modes.count is None else order[:modes.count]
+    from_blades = taken[taken >= len(hub.exponent)] - len(hub.exponent)
+    left_out = np.setdiff1d(np.arange(len(blades.exponent)), from_blades)
+    shapes = blades.shapes(from_blades)
+    parts = [sampled_content(model, hub, mass_harmonics),
+             blade_only_content(shapes, blades.exponent[from_blades], blades.diameter[from_blades], mass_harmonics[0])]
+    width = max(p["stationary_hz"].shape[1] for p in parts)
+    for p in parts:
+        p["stationary_hz"] = np.pad(p["stationary_hz"], ((0, 0), (0, width - p["stationary_hz"].shape[1])),
+                                    constant_values=np.nan)
+    content = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    content["left_out"] = blades.exponent[left_out]
+    lam = np.concatenate([hub.exponent, blades.exponent[from_blades]])
+    every = mode_set(model, method, lam, np.full(len(lam), float(hub.speed)), content,
+                     np.hstack([hub.periodic[:, 0, :].T, shapes]))
+    return every.take(np.argsort(np.abs(lam), kind="stable"))
+
+
+def _multiplicities(lam: np.ndarray, speed: np.ndarray, families: np.ndarray, left_out: np.ndarray | None) -> np.ndarray:
+    """multiplicities of the modes, with the blade-only modes a cyclic split left out of them (``left_out``,
+    their exponents, at the one speed of all) counted as blade-blade ones."""
+    if left_out is None or not len(left_out) or not len(lam):
+        return multiplicities(lam, speed, families)
+    every = multiplicities(np.concatenate([lam, left_out]), np.concatenate([speed, np.full(len(left_out), speed[0])]),
+                           np.concatenate([families, np.full(len(left_out), "blade-blade", dtype=object)]))
+    return every[:len(lam)]
 
 
 def mode_set(model: RotorModel, method: str, lam: np.ndarray, speed: np.ndarray, content: dict,
              shapes: np.ndarray) -> "ModeSet":
     """The ModeSet from each mode's exponent, speed (rad/s), shape at θ = 0 (dof, mode) and ``content``: its
     per-DOF energy (mode, DOF), whirl ratio, frame frequencies, the shaft's share and the blades' nodal
-    diameter (describe_modes from samples, content.rotating_frame_content in closed form)."""
+    diameter (describe_modes from samples, content.rotating_frame_content in closed form), and, from a cyclic
+    split, ``left_out``: the exponents of blade-only modes beyond these, which count in the multiplicities."""
     shares = energy_shares(model, content["energy"])
     families = classify(shares)
     n_stages = len(model.system.stages)
@@ -244,6 +287,6 @@ def mode_set(model: RotorModel, method: str, lam: np.ndarray, speed: np.ndarray,
         "mode_stage": blade_stage(shares, families),
         "stage_blade_energy_share": np.array([shares[f"blade_stage_{k}"] for k in range(1, n_stages + 1)],
                                              dtype=float).reshape(n_stages, len(lam)).T,
-        "multiplicity": multiplicities(lam, speed, families),
+        "multiplicity": _multiplicities(lam, speed, families, content.get("left_out")),
         "shapes": normalised(shapes),
     })
