@@ -71,4 +71,5 @@ def test_continue_without_timed_leaves_no_earlier_timed_results(tmp_path):
     assert main(branch + ["--timed", "1"]) == 0
     assert (out / "timed.nc").exists() and (out / "branch_at_timed.nc").exists()
     assert main(branch) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["branch.nc", "branch.png"]
+    # the folder's lock stays (flock on .lock, as every folder command holds it: store/lock.py)
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "branch.nc", "branch.png"]

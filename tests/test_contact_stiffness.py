@@ -46,7 +46,9 @@ def rigid_rotor(contact_stiffness: float | None) -> System:
 
 def static_normal_force(system: System) -> float:
     """F_n of blade 1 in the static state: the one F whose deflection K⁻¹ F b leaves the law giving F back."""
-    rotor = RubbingRotor(system, Case("push", "test-rig", 0.0, DELTA0_UM, (1, 2, 3, 4), friction_coefficient=0.0))
+    # at rest: a Case runs at a speed above 0, the rotor's equations start at the speed given
+    rotor = RubbingRotor(system, Case("push", "test-rig", 986.4, DELTA0_UM, (1, 2, 3, 4), friction_coefficient=0.0),
+                         speed_rpm=0.0)
     stiffness = rotor.matrices(0.0)[2]
     rest = np.zeros(rotor.n_dof)
     direction = rotor.contact_force(0.0, rest, rest) / rotor.last_contact[NORMAL, 0]   # b: the force per newton

@@ -281,7 +281,7 @@ def test_a_record_that_cannot_fit_in_memory_is_refused_in_one_line_before_any_st
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert err[-1].startswith("bladerub: error: duration = ") and "a record that fits in memory" in err[-1], err
     assert all(line.startswith("bladerub: ") for line in err), err
-    with pytest.raises(ConfigError, match="rows of 37 values") as refused:
+    with pytest.raises(ConfigError, match=r"rows of \d+ values") as refused:   # the channels recorded a row
         simulate_module.simulate(BASE, RunOptions(duration=1e7))
     # as a Dask worker sends it back to the client
     assert str(pickle.loads(pickle.dumps(refused.value))) == str(refused.value)
