@@ -16,6 +16,7 @@ so a free rotor slows down (docs/dynamics.md, "Unbalance response with the twist
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq, minimize_scalar
 
 from bladerub.model.system import load_system
 from bladerub.studies.unbalance import unbalance_response
@@ -61,10 +62,51 @@ def test_the_free_twist_gives_the_undamped_response_of_the_linearised_equations(
     assert ratio[0] < 1.01 and ratio[speeds == 1330.0][0] > 4
 
 
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError,
-                   reason="studies/unbalance.py: the free twist's undamped peak has both half-power points at the "
-                          "peak, and the amplification factor divides by N2 - N1 = 0 (left to the lead: another "
-                          "helper edits unbalance.py)")
-def test_a_free_twist_rotor_through_its_critical_gives_a_response_not_a_traceback(tmp_path):
+def test_a_free_twist_critical_is_the_undamped_one_of_the_closed_form_with_an_infinite_amplification_factor(tmp_path):
+    """Through the critical the free twist's response is meΩ²/|Re Z|, singular where Re Z(Ω) = 0: located there, its
+    amplitude unbounded, its half-power band of zero width (AF infinite: API 617's largest margins); the held
+    twist's damped peak keeps the closed form's half-power band."""
+    held_system, free_system = systems(tmp_path)
+    speeds = np.arange(900.0, 2400.0, 100.0)
+    operating = (1600.0, 2000.0)
+    free = unbalance_response(free_system, speeds, nodes=(2,), operating_rpm=operating)
+    held = unbalance_response(held_system, speeds, nodes=(2,), operating_rpm=operating)
+
+    def z(rpm):
+        omega = rpm * 2 * np.pi / 60
+        return stiffness(omega) - MASS * omega**2
+
+    undamped = brentq(lambda rpm: z(rpm).real, 1000.0, 2000.0, xtol=1e-9)
+    assert free.sizes["critical"] == 2                     # X and Y
+    # the closed form neglects the shear and the shaft's mass: 2e-4 of the compliance (first test)
+    np.testing.assert_allclose(free.critical_speed_rpm.values, undamped, rtol=3e-4)
+    assert np.all(np.isinf(free.critical_peak_amplitude.values))
+    assert np.all(np.isinf(free.critical_amplification_factor.values))
+    np.testing.assert_array_equal(free.critical_half_power_low_rpm.values, free.critical_speed_rpm.values)
+    np.testing.assert_array_equal(free.critical_half_power_high_rpm.values, free.critical_speed_rpm.values)
+    np.testing.assert_allclose(free.critical_required_margin_pct.values, 16.0)   # min(16, 17 (1 − 1/(AF − 1.5)))
+    np.testing.assert_allclose(free.critical_separation_margin_pct.values,
+                               100 * (operating[0] - free.critical_speed_rpm.values) / operating[0])
+
+    # held: the damped peak of meΩ²/|Z| and its half-power points, where it falls to 1/√2 of the peak
+    def amplitude(rpm):
+        return (rpm * 2 * np.pi / 60) ** 2 / abs(z(rpm))
+
+    peak_rpm = minimize_scalar(lambda rpm: -amplitude(rpm), bounds=(1200.0, 1500.0), method="bounded",
+                               options={"xatol": 1e-6}).x
+    level = amplitude(peak_rpm) / np.sqrt(2)
+    low = brentq(lambda rpm: amplitude(rpm) - level, 900.0, peak_rpm)
+    high = brentq(lambda rpm: amplitude(rpm) - level, peak_rpm, 2300.0)
+    x = held.isel(critical=np.flatnonzero(held.critical_direction.values == "X")[0])
+    assert float(x.critical_amplification_factor) == pytest.approx(peak_rpm / (high - low), rel=3e-3)
+    assert np.isfinite(float(x.critical_peak_amplitude))
+
+
+def test_the_bode_plot_marks_an_undamped_critical_at_its_curve(tmp_path):
+    from bladerub.post.unbalance_plots import plot_bode
+
     _, free_system = systems(tmp_path)
-    unbalance_response(free_system, np.arange(900.0, 2400.0, 100.0), nodes=(2,))
+    ds = unbalance_response(free_system, np.arange(900.0, 2400.0, 100.0), nodes=(2,))
+    figure = plot_bode(ds)
+    marks = [t for t in figure.axes[0].texts if "undamped" in t.get_text()]
+    assert len(marks) == 2 and all(np.isfinite(t.xy[1]) for t in marks)

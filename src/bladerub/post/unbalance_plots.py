@@ -44,10 +44,11 @@ def plot_bode(ds: xr.Dataset, runup: xr.Dataset | None = None, runup_signal: str
         low, high = float(c.critical_half_power_low_rpm), float(c.critical_half_power_high_rpm)
         if np.isfinite(low) and np.isfinite(high):
             ax_a.axvspan(low, high, color="0.85", alpha=0.5, lw=0)
-        af = float(c.critical_amplification_factor)
-        ax_a.annotate(f"{n_c:.0f} rev/min\nAF {af:.1f}" if np.isfinite(af) else f"{n_c:.0f} rev/min",
-                      (n_c, float(c.critical_peak_amplitude) * 1e6), xytext=(4, 0), textcoords="offset points",
-                      fontsize=8, va="center")
+        af, peak = float(c.critical_amplification_factor), float(c.critical_peak_amplitude)
+        text = f"{n_c:.0f} rev/min" + (f"\nAF {af:.1f}" if np.isfinite(af) else "\nundamped" if af > 0 else "")
+        if not np.isfinite(peak):   # an undamped peak, unbounded: written at the curve's largest sample
+            peak = float(ds.amplitude.sel(node=int(c.critical_node), direction=str(c.critical_direction.values)).max())
+        ax_a.annotate(text, (n_c, peak * 1e6), xytext=(4, 0), textcoords="offset points", fontsize=8, va="center")
     if runup is not None:
         if "order_phase_lag_deg" not in runup:
             raise ValueError("the run-up Dataset needs order_phase_lag_deg (a run-up written by this version)")

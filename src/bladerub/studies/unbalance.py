@@ -15,7 +15,11 @@ complement on them (solvers.periodic.forced_response.HubHill, the dense solve's 
 Each peak of an amplitude curve is a critical speed N_c, located to 0.01 % by a bounded search
 between its neighbours, with its half-power points N_1 < N_c < N_2 where the amplitude is
 A_peak/√2 (root-finding on the response); the amplification factor is AF = N_c / (N_2 − N_1)
-(API 684's half-power method). Given the operating range [N_min, N_max], the separation margin
+(API 684's half-power method). A peak whose half-power band comes out narrower than the search locates
+the peak to (PEAK_TOLERANCE of N_c) is no damped resonance: the response is singular there, as the
+undamped response of a free twist's linearised equations is (docs/dynamics.md, "Unbalance response with
+the twist free"), so its amplitude is reported unbounded (inf), its band as N_1 = N_2 = N_c and its
+amplification factor infinite (the API margins' limit, 16 % below and 26 % above). Given the operating range [N_min, N_max], the separation margin
 of a critical below it is (N_min − N_c)/N_min, above it (N_c − N_max)/N_max (in %, negative
 inside the range); the margin required by API 617 (7th ed., 2.6.2.10) is none for AF < 2.5,
 else min(16, 17 (1 − 1/(AF − 1.5))) % below and min(26, 10 + 17 (1 − 1/(AF − 1.5))) % above.
@@ -44,6 +48,9 @@ from .modes.solve import lateral_pairs
 
 DIRECTIONS = ("X", "Y")
 HALF_POWER = 1.0 / np.sqrt(2.0)
+# the peak's location, relative: the bounded search's tolerance, and the narrowest half-power band (relative to
+# N_c) taken as a damped resonance's (an amplification factor up to 1/PEAK_TOLERANCE)
+PEAK_TOLERANCE = 1e-4
 # the angles the turned force is checked at, and the harmonic basis there
 FORCE_ANGLES = 2 * np.pi * np.arange(8) / 8
 FORCE_BASIS = np.array([harmonic_basis(a) for a in FORCE_ANGLES])
@@ -116,8 +123,8 @@ class LinearUnbalanceResponse:
 
 def required_margin_pct(af: float, below: bool) -> float:
     """API 617's required separation margin (%) for a critical with amplification factor af."""
-    if not np.isfinite(af) or af < 2.5:
-        return 0.0
+    if np.isnan(af) or af < 2.5:
+        return 0.0                                # no band (a peak at the range's end) or a well damped one
     margin = 17.0 * (1.0 - 1.0 / (af - 1.5))
     return min(16.0, margin) if below else min(26.0, 10.0 + margin)
 
@@ -132,7 +139,7 @@ def critical_speeds(response: LinearUnbalanceResponse, speeds: np.ndarray, ampli
             continue                              # a peak at the range's end is no located critical
         res = minimize_scalar(lambda s: -response.amplitude(s, node_index, direction),
                               bounds=(speeds[i - 1], speeds[i + 1]), method="bounded",
-                              options={"xatol": 1e-4 * speeds[i]})
+                              options={"xatol": PEAK_TOLERANCE * speeds[i]})
         n_c, peak = float(res.x), -float(res.fun)
         level = HALF_POWER * peak
 
@@ -143,7 +150,12 @@ def critical_speeds(response: LinearUnbalanceResponse, speeds: np.ndarray, ampli
         above = np.flatnonzero(amplitudes[i + 1:] < level)
         n1 = brentq(excess, speeds[below[-1]], n_c, xtol=1e-6 * n_c) if below.size else np.nan
         n2 = brentq(excess, n_c, speeds[i + 1 + above[0]], xtol=1e-6 * n_c) if above.size else np.nan
-        af = n_c / (n2 - n1) if np.isfinite(n1) and np.isfinite(n2) else np.nan
+        af = np.nan
+        if np.isfinite(n1) and np.isfinite(n2):
+            if n2 - n1 > PEAK_TOLERANCE * n_c:
+                af = n_c / (n2 - n1)
+            else:                                 # singular: undamped (module docstring)
+                peak, n1, n2, af = np.inf, n_c, n_c, np.inf
         entry = {"node": response.nodes[node_index], "direction": DIRECTIONS[direction], "speed_rpm": n_c,
                  "peak_amplitude": peak, "half_power_low_rpm": float(n1), "half_power_high_rpm": float(n2),
                  "amplification_factor": float(af), "separation_margin_pct": np.nan,
