@@ -156,6 +156,8 @@ def test_mass_spd_and_stiffness_psd_with_the_expected_rigid_modes(case, thetas):
     assert np.sum(np.abs(lam) <= zero) == rigid  # singular by exactly the free rigid-body motions ...
     # ... and clearly positive on everything else (measured over 1500 random systems: >= 2000x 'zero')
     assert lam[rigid] > 10 * zero
+    # the modal analyses' rule (model.assembly.rigid_body_limit) finds the same rigid-body motions
+    assert model.rigid_body_shapes.shape[1] == rigid
     if system.torsional_restraint is None:
         # the free motion is the rigid twist: every shaft node turns alike, no blade deforms
         twist = np.zeros(len(model.dofs_full))

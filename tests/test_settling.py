@@ -162,7 +162,7 @@ def test_a_free_twist_is_left_out_and_reported_and_an_undamped_mode_caps_the_tra
     # 306 kHz) feel no damping at all, the bearings acting on X, Y and Z only
     system = jeffcott(tmp_path, restraint="")
     got = settling(build_model(system), 0.0, max_transient=5.0)
-    assert len(got.rigid) >= 1 and all(m.family == "torsional" and m.frequency_hz < 1e-2 for m in got.rigid)
+    assert len(got.rigid) == 1 and all(m.family == "rigid twist" and m.frequency_hz == 0.0 for m in got.rigid)
     assert "rigid-body modes left out" in got.message()
     assert got.slowest.family == "torsional" and got.slowest.frequency_hz > 1e5
     assert got.capped and got.needed_s == np.inf and got.transient_s == 5.0

@@ -115,15 +115,31 @@ class RotorModel:
                         {name: model.__dict__[name] for name in ("_harmonic_pattern", "_body_entries", "_speed_free_entries")})
 
     def rest_frequencies(self, count: int = 2) -> np.ndarray:
-        """The lowest ``count`` distinct natural frequencies (Hz) of the undamped system at rest, θ = 0 (the
-        symmetric part of K where bearings are cross-coupled), a repeated one (relative gap below 1e-6, a
-        lateral pair) counted once: f_n1 and f_n2 of Eq. (13)."""
+        """The lowest ``count`` distinct elastic natural frequencies (Hz) of the undamped system at rest, θ = 0
+        (the symmetric part of K where bearings are cross-coupled), a repeated one (relative gap below 1e-6, a
+        lateral pair) counted once, a rigid-body motion (rigid_body_limit: a free twist) left out: f_n1 and
+        f_n2 of Eq. (13)."""
+        return lowest_distinct_frequencies(*self._rest_pencil, count)
+
+    @property
+    def _rest_pencil(self):
+        """M at θ = 0 and the symmetric part of K at rest, sparse (CSC)."""
         rows, cols, _ = self._harmonic_pattern
         n = self.n_dof
         mass_h, *_, rest = self._speed_free_entries
         mass = scipy.sparse.csc_matrix((harmonic_basis(0.0) @ mass_h, (rows, cols)), shape=(n, n))
         stiffness = scipy.sparse.csc_matrix((rest, (rows, cols)), shape=(n, n))
-        return lowest_distinct_frequencies(mass, 0.5 * (stiffness + stiffness.T), count)
+        return mass, 0.5 * (stiffness + stiffness.T)
+
+    @cached_property
+    def rigid_body_shapes(self) -> np.ndarray:
+        """(n, r): the system's rigid-body motions at rest (a free twist), M-orthonormal (rigid_body_modes)."""
+        return rigid_body_modes(*self._rest_pencil)
+
+    @cached_property
+    def rigid_body_limit(self) -> float:
+        """ω (rad/s) up to which a mode of this system is a rigid-body motion (module function rigid_body_limit)."""
+        return rigid_body_limit(*self._rest_pencil)
 
     def _sum_bodies(self, term) -> np.ndarray:
         n = len(self.dofs_full)
@@ -339,11 +355,58 @@ def _sharing(model: RotorModel, cached: dict) -> RotorModel:
 
 # the Rayleigh frequencies of systems up to this size from the whole dense pencil
 DENSE_PENCIL = 200
+# A mode is a rigid-body motion (a free twist: it strains nothing) where its ω lies at or below this share of the
+# pencil's stiffness/mass scale ω_s = √(max_i K_ii/M_ii) (the Rayleigh quotient of a unit vector, so at most
+# the largest ω): double precision resolves an ω² only to about 1e-16 of the largest one, so that below 1e-12 of
+# it (1e-6 in ω) an elastic mode and a rigid-body motion cannot be told apart, and a rigid one's round-off
+# lies far below it (the free-twist test rig: ω_s/2π = 260 kHz, the limit 0.26 Hz, its rigid twist solved at
+# 2e-4 to 4e-4 Hz, its lowest elastic mode 78.6 Hz). One rule for every solver and for Eq. (13).
+RIGID_BODY_RATIO = 1e-6
+# a rotor free in space has six rigid-body motions
+MOST_RIGID_BODY_MODES = 6
+
+
+def rigid_body_limit(mass, stiffness) -> float:
+    """ω (rad/s) at and below which a mode of the pencil (dense or sparse) is a rigid-body motion:
+    RIGID_BODY_RATIO of its stiffness/mass scale √(max_i K_ii/M_ii)."""
+    k, m = np.asarray(stiffness.diagonal(), float), np.asarray(mass.diagonal(), float)
+    return RIGID_BODY_RATIO * float(np.sqrt(np.max(np.abs(k[m > 0]) / m[m > 0], initial=0.0)))
+
+
+def rigid_body_modes(mass, stiffness) -> np.ndarray:
+    """(n, r): the rigid-body motions of a symmetric undamped pencil (sparse), ω at or below rigid_body_limit,
+    M-orthonormal; r = 0 where K holds every motion. Dense up to DENSE_PENCIL DOFs, else shift-and-invert
+    Lanczos below the lowest frequency on the MOST_RIGID_BODY_MODES + 1 lowest modes (more while all are
+    rigid)."""
+    limit = rigid_body_limit(mass, stiffness) ** 2
+    n = mass.shape[0]
+    wanted = MOST_RIGID_BODY_MODES + 1
+    while n > DENSE_PENCIL and wanted < n // 2:
+        try:
+            w2, vectors = scipy.sparse.linalg.eigsh(stiffness, wanted, mass, sigma=-1.0, which="LM", v0=np.ones(n),
+                                                    OPinv=_shifted_inverse(mass, stiffness))
+        except scipy.sparse.linalg.ArpackNoConvergence:
+            break
+        rigid = w2 <= limit
+        if not rigid.all():
+            return vectors[:, rigid]
+        wanted *= 2
+    w2, vectors = scipy.linalg.eigh(*(x.toarray() if scipy.sparse.issparse(x) else x for x in (stiffness, mass)))
+    return vectors[:, w2 <= limit]
+
+
+def _shifted_inverse(mass, stiffness) -> scipy.sparse.linalg.LinearOperator:
+    """(K + M)⁻¹ by a factorisation that keeps the pencil's symmetry (the blades eliminated before their disk:
+    little fill), for ARPACK's shift and invert at σ = −1."""
+    lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(stiffness + mass), permc_spec="MMD_AT_PLUS_A",
+                                  diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    return scipy.sparse.linalg.LinearOperator(mass.shape, matvec=lu.solve, dtype=float)
 
 
 def lowest_distinct_frequencies(mass, stiffness, count: int = 2) -> np.ndarray:
-    """The lowest ``count`` distinct natural frequencies (Hz) of a symmetric undamped pencil (sparse), a
-    repeated one (relative gap below 1e-6) counted once; fewer where the system has fewer.
+    """The lowest ``count`` distinct elastic natural frequencies (Hz) of a symmetric undamped pencil (sparse), a
+    repeated one (relative gap below 1e-6) counted once, a rigid-body motion (at or below rigid_body_limit: a
+    free twist's 0 Hz) left out; fewer where the system has fewer.
 
     Above DENSE_PENCIL DOFs, shift-and-invert Lanczos (ARPACK) below the lowest frequency, on more and more
     of the lowest modes until ``count`` distinct ones are among them; from a fixed start vector, so that a
@@ -354,25 +417,27 @@ def lowest_distinct_frequencies(mass, stiffness, count: int = 2) -> np.ndarray:
     rig's ζ and η as they always were), or where ARPACK does not converge.
     """
     n = mass.shape[0]
+    rigid_hz = rigid_body_limit(mass, stiffness) / (2.0 * np.pi)
     wanted = count + 2
     shifted = None
     while n > DENSE_PENCIL and wanted < n // 2:
         if shifted is None:
-            # (K + M)⁻¹ by a factorisation that keeps the pencil's symmetry (the blades eliminated before their
-            # disk: little fill), for ARPACK's shift and invert at σ = −1
-            lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(stiffness + mass), permc_spec="MMD_AT_PLUS_A",
-                                          diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-            shifted = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+            shifted = _shifted_inverse(mass, stiffness)
         try:
             w2 = scipy.sparse.linalg.eigsh(stiffness, wanted, mass, sigma=-1.0, which="LM", v0=np.ones(n),
                                            OPinv=shifted, return_eigenvectors=False)
         except scipy.sparse.linalg.ArpackNoConvergence:
             break
-        f = _distinct(np.sqrt(np.clip(np.sort(w2), 0.0, None)) / (2.0 * np.pi))
+        f = _distinct(_elastic(np.sqrt(np.clip(np.sort(w2), 0.0, None)) / (2.0 * np.pi), rigid_hz))
         if len(f) >= count:
             return f[:count]
         wanted *= 2
-    return _distinct(undamped_frequencies(mass.toarray(), stiffness.toarray()))[:count]
+    return _distinct(_elastic(undamped_frequencies(mass.toarray(), stiffness.toarray()), rigid_hz))[:count]
+
+
+def _elastic(f: np.ndarray, rigid_hz: float) -> np.ndarray:
+    """The frequencies above the rigid-body limit (ascending ones: those from the first above it)."""
+    return f[np.searchsorted(f, rigid_hz, side="right"):]
 
 
 def _distinct(f: np.ndarray) -> np.ndarray:

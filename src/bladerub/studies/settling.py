@@ -9,7 +9,7 @@ t = ln(1/SETTLE_FACTOR)/σ_min, at most ``RunOptions.max_transient`` (a capped t
 
 Two kinds of mode do not decay and are left out of the count, and reported:
 
-- a rigid-body mode (a free twist: λ ≈ 0, its shape strains nothing) drifts rather than decays;
+- a rigid-body mode (a free twist: λ = 0, its shape strains nothing; ModeSet.rigid) drifts rather than decays;
 - an unstable mode (Re λ > 0) grows: the response it belongs to does not settle at all.
 
 A mode that is stable but undamped (σ = 0) is counted: it never decays, so the transient is capped.
@@ -27,7 +27,6 @@ import numpy as np
 from ..model.assembly import RotorModel
 from ..model.casing import casing_matrices
 from ..model.case import RunOptions
-from ..units import RPM
 from .modes import ModeSet, modes_at
 
 # the slowest mode falls to this share of its start: a tenth of the samples' repeat tolerance
@@ -35,9 +34,6 @@ from .modes import ModeSet, modes_at
 # large as the response
 SETTLE_FACTOR = 1e-4
 MODE_COUNT = 24
-# a mode whose shape strains the system less than an oscillation of this frequency would (its stiffness
-# quotient sᴴKs/sᴴMs below (2π RIGID_HZ)²) is a rigid-body motion; round-off puts a free twist near 1e-4 Hz
-RIGID_HZ = 1e-2
 # a mode decaying slower than this share of its ω is undamped (round-off of σ = 0; modes_at calls a
 # mode stable up to the same share of growth)
 UNDAMPED_SHARE = 1e-7
@@ -98,15 +94,6 @@ class Settling:
         return line
 
 
-def _rigid(model: RotorModel, modes: ModeSet, speed: float) -> np.ndarray:
-    """Which modes strain nothing: sᴴK s/sᴴM s far below the flexible modes' ω²."""
-    shape = modes.shapes
-    stiffness, mass = model.stiffness(speed), model.mass(0.0)
-    quotient = np.real(np.einsum("im,ij,jm->m", shape.conj(), stiffness, shape)) / np.real(
-        np.einsum("im,ij,jm->m", shape.conj(), mass, shape))
-    return np.abs(quotient) < (2 * np.pi * RIGID_HZ) ** 2
-
-
 def casing_modes(casings, rayleigh: tuple[float, float]) -> list[SettlingMode]:
     """Each stage's casing on its mount, X and Y (the rub couples it only while in contact)."""
     out = []
@@ -139,7 +126,7 @@ def settling(model: RotorModel, speed_rpm: float, max_transient: float, casings=
     if modes is None:
         modes = modes_at(model, speed_rpm, count=MODE_COUNT)
     modes = modes.first(MODE_COUNT)
-    rigid = _rigid(model, modes, speed_rpm * RPM) if len(modes) else np.zeros(0, dtype=bool)
+    rigid = modes.rigid   # one rule for every analysis (model.assembly.rigid_body_limit)
     rotor = [SettlingMode("rotor-blade", str(modes.family[i]), float(modes.frequency_hz[i]),
                           float(modes.damping_ratio[i]), float(modes.damping_ratio[i] * 2 * np.pi * modes.frequency_hz[i]))
              for i in range(len(modes))]

@@ -43,6 +43,11 @@ SPARSE_SHARE = 0.4
 # the shift used where K is singular (a free rigid-body motion): a point on the negative real axis,
 # in rad/s, where no vibrating mode lies
 SINGULAR_SHIFT = -1.0
+# K counts as singular where its LU leaves a pivot below this share of the largest: a free rigid-body motion
+# leaves one at round-off (4e-20 on the test rig with its twist free), a structure that holds every motion
+# far above (the presets' smallest: 1.4e-9 to 4.7e-9). Factored at σ = 0 regardless, such a K gave the rig's
+# tenth mode 1e-3 off the dense solve.
+SINGULAR_PIVOT = 1e-13
 # ARPACK's restarts before the dense solve takes over (well-separated eigenvalues need two or three, a
 # cluster hundreds), and its tolerance on |μ|, far below the 1e-6 asked of the frequencies
 ARNOLDI_RESTARTS = 10
@@ -120,9 +125,11 @@ def _shift_invert(mass, damping, stiffness, radius: float, count: int | None, ma
     for shift in (0.0, SINGULAR_SHIFT):
         try:
             factor = scipy.sparse.linalg.splu((k_s + shift * d_s + shift**2 * m_s).tocsc())
-            break
         except RuntimeError:  # exactly singular
             continue
+        pivots = np.abs(factor.U.diagonal())
+        if pivots.min(initial=np.inf) > SINGULAR_PIVOT * pivots.max(initial=0.0):
+            break
     else:
         return None
     d_shift = (d_s + shift * m_s).tocsr()

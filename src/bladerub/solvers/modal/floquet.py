@@ -52,17 +52,24 @@ class StateBasis:
     eigenvalues: np.ndarray
 
 
-def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf) -> StateBasis:
+def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf, rigid_limit: float = 0.0) -> StateBasis:
     """The mean system's complex modes with |λ| up to 2π·cutoff_hz, gyroscopic and damping terms included.
 
     Left out are modes far above the ones wanted and overdamped roots (damping ratio 0.99 or
     more, which stiffness-proportional damping makes of most high modes: they vibrate at nothing
     and would only cost); the periodic terms' coupling to them is what the reduction neglects
-    (tests/test_floquet.py measures it on the test rig).
+    (tests/test_floquet.py measures it on the test rig). ``rigid_limit`` (rad/s, > 0 where the system has
+    a rigid-body motion): roots up to it are that motion's (λ = 0 and its decay, whatever round-off makes of
+    them), and they and every overdamped root below the lowest vibrating mode are kept: an eccentric disk's
+    mass couples a free twist to the whirl, and without them the free-twist rig's lateral modes at 3000
+    rev/min came out 4e-5 off the rotating frame's (3e-7 with them).
     """
     e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
     lam, left, right = scipy.linalg.eig(np.linalg.solve(e[0], f[0]), left=True, right=True)
-    keep = (np.abs(lam) <= 2.0 * np.pi * cutoff_hz) & (-lam.real < OVERDAMPED_RATIO * np.abs(lam))
+    vibrating = (-lam.real < OVERDAMPED_RATIO * np.abs(lam)) & (np.abs(lam) > rigid_limit)
+    if rigid_limit > 0.0:
+        vibrating |= np.abs(lam) < np.abs(lam[vibrating]).min(initial=np.inf)
+    keep = (np.abs(lam) <= 2.0 * np.pi * cutoff_hz) & vibrating
     lam, right = lam[keep], right[:, keep]
     left = np.linalg.solve(e[0].T, left[:, keep])      # a left vector of the pencil (F₀, E₀)
     n = mass_h.shape[1]

@@ -19,7 +19,7 @@ from ...model.system import System
 from ...solvers.modal.cyclic import CyclicModes
 from ...solvers.modal.periodic_modes import PeriodicModes, growth_rate, onset_speed
 from ...units import RPM
-from .mode_set import MARGINAL_GROWTH, ModeSet, describe_cyclic, describe_modes
+from .mode_set import MARGINAL_GROWTH, ModeSet, describe_cyclic, describe_modes, with_rigid_body
 from .solve import Equations, choose_method, model_at_speed, periodic_modes
 
 ANALYSIS_TEXT = {
@@ -45,12 +45,18 @@ def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float
     ``solver`` (solvers/modal/eigen.SOLVERS): ``dense`` (the whole eigenproblem, the reference,
     repeatable to the last digit), ``sparse`` (only the ``count`` lowest modes: the same frequencies to
     1e-8), ``reduced`` on ``basis`` (campbell.reduction_basis) where its check passes.
+
+    A rigid-body motion (a free twist: ω at or below RIGID_BODY_RATIO of the stiffness/mass scale,
+    model.assembly.rigid_body_limit) is the same mode for every method and solver: first, λ = 0, its family
+    "rigid twist" (ModeSet.rigid), counted in ``count``; the solvers' round-off roots of it are left out.
     """
     model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis)
     frozen_mass = model.mass(theta) if chosen == "frozen" else None
     if isinstance(modes, CyclicModes):
-        return describe_cyclic(model, modes, mass_harmonics, chosen)
-    return describe_modes(model, modes, mass_harmonics, chosen, frozen_mass)
+        found = describe_cyclic(model, modes, mass_harmonics, chosen)
+    else:
+        found = describe_modes(model, modes, mass_harmonics, chosen, frozen_mass)
+    return with_rigid_body(model, found, speed_rpm * RPM, count)
 
 
 def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm: float, top_hz: float,

@@ -34,7 +34,7 @@ from ...solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, TurnedPat
                                              rotating_frame_variation_entries)
 from ...solvers.modal.tracking import Follower, Pencil
 from .content import HarmonicWeight, fixed_frame_exponents, rotating_frame_content
-from .mode_set import ModeSet, describe_modes, mode_set
+from .mode_set import ModeSet, describe_modes, mode_set, with_rigid_body
 from .solve import CONSTANT_SAMPLES, lateral_pairs
 
 # the polynomial must give the assembled matrices at a fourth speed to this (relative to their largest entry)
@@ -131,6 +131,8 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         # a mode's |λ| changes by at most Ω between the frames: 2Ω more make the count lowest in the fixed one
         if follow is not None:
             lam, vectors = follow(speed, 2.0 * speed)
+            elastic = np.abs(lam) > model.rigid_body_limit   # a rigid-body motion apart (solve.elastic_modes)
+            lam, vectors = lam[elastic], vectors[:, elastic]
             if frozen_at_rest and speed == 0.0:   # the rotating frame at rest is the frozen one: the same modes
                 frozen.append((i, _constant_modes(lam[:count], normalised(vectors[:, :count]))))
             else:
@@ -140,13 +142,15 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
         reduced = projected.at(speed) if projected is not None else None
         if frozen_at_rest and speed == 0.0:
             lam, shapes = quadratic_eigenproblem(m, d, k, count=count, solver=solver, basis=basis, projected=reduced)
-            frozen.append((i, _constant_modes(lam[:count], shapes[:, :count])))
+            elastic = np.abs(lam) > model.rigid_body_limit
+            frozen.append((i, _constant_modes(lam[elastic][:count], shapes[:, elastic][:, :count])))
             continue
         lam, vectors = nearest_eigenpairs(m, d, k, count=count, margin=2.0 * speed, solver=solver, basis=basis,
                                           projected=reduced, arnoldi_k=arnoldi_k)
         arnoldi_k = arnoldi_start(lam, m.shape[0]) if solver == "sparse" else 0
-        # one of each conjugate pair: the other's turned mode is the conjugate of this one's
-        upper = lam.imag >= 0.0
+        # one of each conjugate pair: the other's turned mode is the conjugate of this one's; a rigid-body
+        # motion's round-off roots left out (solve.elastic_modes)
+        upper = (lam.imag >= 0.0) & (np.abs(lam) > model.rigid_body_limit)
         found.append((i, speed, lam[upper], vectors[:, upper]))
     if solved is not None and len(speeds):
         solved()
@@ -159,7 +163,8 @@ def diagram_modes(model: RotorModel, poly: SpeedPolynomial, speeds: np.ndarray, 
                 describe_modes(model, batch, poly.mass_harmonics, "frozen", model.mass(0.0)))
     if found:
         _spread(frames, [f[0] for f in found], *_rotating_frame_table(model, poly, found, pairs, count))
-    return frames
+    # a rigid-body motion is reported apart, as modes_at does (mode_set.rigid_body_set)
+    return [with_rigid_body(model, f, speed, count) for f, speed in zip(frames, speeds)]
 
 
 def _spread(frames: list, indices: list, sizes: list, modes: ModeSet) -> None:

@@ -28,6 +28,7 @@ from ...model.assembly import RotorModel
 from ...solvers.modal.cyclic import CyclicModes
 from ...solvers.modal.eigen import damped_frequency_hz, damping_ratio, natural_frequency_hz, normalised
 from ...solvers.modal.periodic_modes import PeriodicModes
+from .solve import CONSTANT_SAMPLES
 from .content import blade_only_content, frame_frequencies, nodal_diameters, per_dof_energy, whirl_ratios
 
 FAMILY_TEXT = {
@@ -39,7 +40,12 @@ FAMILY_TEXT = {
     "lateral+blade": "rotor lateral + blade bending",
     "torsional+blade": "rotor torsion + blade bending",
     "axial+blade": "rotor axial + blade",
+    "rigid twist": "rigid-body twist (no torsional restraint): 0 Hz, strains nothing",
+    "rigid axial": "rigid-body axial motion: 0 Hz, strains nothing",
+    "rigid lateral": "rigid-body lateral motion: 0 Hz, strains nothing",
 }
+# a rigid-body motion's family from the rotor family its energy gives
+RIGID_FAMILY = {"torsional": "rigid twist", "axial": "rigid axial"}
 DISK_SWING_SHARE = 0.05
 LATERAL_FAMILIES = ("lateral", "disk-swing", "lateral+blade")
 
@@ -148,13 +154,18 @@ class ModeSet:
         return len(self.exponent)
 
     @property
+    def rigid(self) -> np.ndarray:
+        """Which modes are rigid-body motions (family "rigid …": λ = 0, see rigid_body_set)."""
+        return np.array([str(f).startswith("rigid") for f in self.family], dtype=bool)
+
+    @property
     def damped_frequency_hz(self) -> np.ndarray:
         return damped_frequency_hz(self.exponent)
 
     @property
     def log_decrement(self) -> np.ndarray:
         """-2π Re(λ)/Im(λ) of each mode."""
-        growth = -self.exponent.real / np.abs(self.exponent)
+        growth = self.damping_ratio
         return 2 * np.pi * growth / np.sqrt(np.clip(1 - growth**2, 1e-300, None))
 
     def take(self, index) -> "ModeSet":
@@ -175,6 +186,42 @@ class ModeSet:
     def repeated_group(self) -> np.ndarray:
         """Each mode's repeated frequency, numbered from 0 in the order of its first mode (repeated_groups)."""
         return repeated_groups(self.exponent, self.speed, self.family)
+
+
+def joined(first: ModeSet, second: ModeSet) -> ModeSet:
+    """The modes of ``first`` then those of ``second`` (``second``'s method)."""
+    width = max(first.stationary_hz.shape[1], second.stationary_hz.shape[1])
+
+    def both(name):
+        a, b = getattr(first, name), getattr(second, name)
+        if name == "shapes":
+            return np.hstack([a, b])
+        if name == "stationary_hz":
+            a, b = (np.pad(x, ((0, 0), (0, width - x.shape[1])), constant_values=np.nan) for x in (a, b))
+        return np.concatenate([a, b])
+
+    return replace(second, **{f.name: both(f.name) for f in fields(second) if f.name != "method"})
+
+
+def rigid_body_set(model: RotorModel, speed: float, method: str) -> ModeSet:
+    """The rigid-body motions of the model (RotorModel.rigid_body_shapes: ω at or below rigid_body_limit,
+    RIGID_BODY_RATIO of the stiffness/mass scale) as modes at ``speed`` (rad/s): λ = 0, damping ratio 0, the
+    family "rigid twist" (or "rigid axial", "rigid lateral"), the shape at rest. The same whichever method and
+    solver found the others, which leave their round-off roots of these out (solve.elastic_modes)."""
+    shapes = model.rigid_body_shapes.astype(complex)
+    lam = np.zeros(shapes.shape[1], dtype=complex)
+    modes = PeriodicModes(lam, np.repeat(shapes.T[:, None, :], CONSTANT_SAMPLES, axis=1), speed)
+    found = describe_modes(model, modes, None, method, model.mass(0.0))
+    family = np.array([RIGID_FAMILY.get(f, "rigid lateral") for f in found.family], dtype=object)
+    return replace(found, family=family, multiplicity=multiplicities(lam, found.speed, family))
+
+
+def with_rigid_body(model: RotorModel, modes: ModeSet, speed: float, count: int | None = None) -> ModeSet:
+    """The model's rigid-body motions (rigid_body_set, at ``speed``, rad/s) first, then ``modes`` (of that
+    speed), the ``count`` lowest of all; ``modes`` as it is where the model has none."""
+    if not model.rigid_body_shapes.shape[1]:
+        return modes
+    return joined(rigid_body_set(model, speed, modes.method), modes).first(count)
 
 
 def repeated_groups(lam: np.ndarray, speed: np.ndarray, families: np.ndarray) -> np.ndarray:
@@ -278,7 +325,8 @@ def mode_set(model: RotorModel, method: str, lam: np.ndarray, speed: np.ndarray,
         "rotating_hz": content["rotating_hz"],
         "stationary_hz": stationary_hz,
         "nodal_diameter": nodal_diameter,
-        "damping_ratio": damping_ratio(lam),
+        "damping_ratio": damping_ratio(lam) if np.all(lam != 0) else np.divide(
+            -lam.real, np.abs(lam), out=np.zeros(len(lam)), where=lam != 0),   # a rigid-body motion's λ = 0
         "stable": lam.real <= MARGINAL_GROWTH * np.abs(lam),
         "family": families,
         "whirl": np.where(lateral, np.where(ratios > 0, "forward", "backward"), "-").astype(object),

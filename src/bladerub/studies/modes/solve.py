@@ -182,35 +182,56 @@ def periodic_modes(model: RotorModel, speed: float, choice: Choice, theta: float
     problems (whose modes come with their nodal diameters: CyclicModes).
     """
     method = choice.method
+    limit = model.rigid_body_limit
     if choice.split is not None:
-        return cyclic_modes(choice.split, _hub_modes(choice, speed, theta, count), count)
+        return cyclic_modes(choice.split, elastic_modes(_hub_modes(choice, speed, theta, count, _rigid_limit(model)),
+                                                       limit), count)
     pairs = lateral_pairs(model)
     if method == "frozen":
         mass = model.mass(theta)
         lam, shapes = quadratic_eigenproblem(mass, model.damping(theta) + model.gyroscopic(theta, speed),
                                              model.stiffness(speed), count=count, solver=solver, basis=basis)
         periodic = np.repeat(shapes.T[:, None, :], CONSTANT_SAMPLES, axis=1).astype(complex)
-        return PeriodicModes(lam, periodic, speed)
+        return elastic_modes(PeriodicModes(lam, periodic, speed), limit)
     harmonics = equations.dense
     if method == "rotating-frame" and count and solver in ("sparse", "reduced", "tracked"):
-        return vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES, solver=solver,
-                                                    count=count, basis=basis))
+        return elastic_modes(vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES,
+                                                                  solver=solver, count=count, basis=basis)), limit)
     frozen = undamped_frequencies(model.mass(theta), model.stiffness(speed))
     wanted = frozen[min(count, len(frozen)) - 1] if count else np.inf
     if method == "rotating-frame":
         # a mode's |λ| changes by at most Ω between frames; the frozen estimate is within 1e-3
         largest = 2 * np.pi * (1.5 * wanted) + 2 * speed
-        return vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES, largest=largest))
-    return vibrating_modes(_floquet(harmonics, speed, wanted))
+        return elastic_modes(vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES,
+                                                                  largest=largest)), limit)
+    return elastic_modes(vibrating_modes(_floquet(harmonics, speed, wanted, _rigid_limit(model))), limit)
 
 
-def _floquet(harmonics, speed: float, wanted_hz: float) -> PeriodicModes:
-    """Floquet's modes on the mean system's basis up to FLOQUET_CUTOFF_FACTOR times the highest frequency wanted."""
-    basis = state_basis(*harmonics, max(FLOQUET_CUTOFF_FACTOR * wanted_hz, FLOQUET_MIN_CUTOFF_HZ))
+def elastic_modes(modes: PeriodicModes, limit: float) -> PeriodicModes:
+    """The modes with |λ| above ``limit`` (RotorModel.rigid_body_limit). A rigid-body motion (a free twist) has
+    λ = 0 in exact arithmetic; a solver returns it as round-off, a tiny complex pair that passes for a
+    vibrating mode or two real roots that do not, so that one solver kept it and another dropped it. Every
+    solver's roots at or below the limit are left out here, and the rigid-body motions are reported apart,
+    the same for every method and solver (mode_set.rigid_body_set)."""
+    keep = np.abs(modes.exponent) > limit
+    if keep.all():
+        return modes
+    return PeriodicModes(modes.exponent[keep], modes.periodic[keep], modes.speed)
+
+
+def _floquet(harmonics, speed: float, wanted_hz: float, rigid_limit: float = 0.0) -> PeriodicModes:
+    """Floquet's modes on the mean system's basis up to FLOQUET_CUTOFF_FACTOR times the highest frequency wanted
+    (with a rigid-body motion's roots where ``rigid_limit`` > 0: floquet.state_basis)."""
+    basis = state_basis(*harmonics, max(FLOQUET_CUTOFF_FACTOR * wanted_hz, FLOQUET_MIN_CUTOFF_HZ), rigid_limit)
     return floquet_modes(*harmonics, speed, basis, resolve_hz=1.25 * wanted_hz)
 
 
-def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None) -> PeriodicModes:
+def _rigid_limit(model: RotorModel) -> float:
+    """The model's rigid-body limit where it has a rigid-body motion, else 0 (floquet.state_basis as before)."""
+    return model.rigid_body_limit if model.rigid_body_shapes.shape[1] else 0.0
+
+
+def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None, rigid_limit: float = 0.0) -> PeriodicModes:
     """The cyclic split's hub problem's vibrating modes, all of them (it is small), by the frame that makes it
     constant, frozen at rest where none does, or by Floquet up to the ``count``-th frequency of the whole."""
     harmonics = choice.split.hub_harmonics
@@ -232,5 +253,6 @@ def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None) ->
     # mass): Floquet's reduction to the mean system's modes neglects far less there
     turned = turned_harmonics(*harmonics, speed, choice.split.coleman_pairs)
     if turned is None:
-        return vibrating_modes(_floquet(harmonics, speed, wanted))
-    return vibrating_modes(to_fixed_frame(_floquet(turned, speed, wanted), choice.split.coleman_pairs, harmonics[0][0]))
+        return vibrating_modes(_floquet(harmonics, speed, wanted, rigid_limit))
+    return vibrating_modes(to_fixed_frame(_floquet(turned, speed, wanted, rigid_limit), choice.split.coleman_pairs,
+                                          harmonics[0][0]))
