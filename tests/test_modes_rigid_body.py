@@ -18,7 +18,7 @@ from bladerub.model.assembly import build_model, node_dofs, rayleigh_coefficient
 from bladerub.model.shaft import TZ
 from bladerub.model.system import load_system
 from bladerub.studies.campbell import campbell, reduction_basis
-from bladerub.studies.modes import modes_at
+from bladerub.studies.modes import modes_at, modes_reaching
 from test_settling import jeffcott  # tests/ is on sys.path under pytest
 
 SOLVERS = ("dense", "sparse", "reduced", "tracked")
@@ -78,6 +78,13 @@ def test_a_campbell_diagram_has_one_rigid_twist_branch_at_0_hz_with_every_solver
         assert np.all(ds.frequency_hz.values[:, 0] == 0.0)
         np.testing.assert_allclose(ds.frequency_hz.values[:, 1:], reference.frequency_hz.values[:, 1:], rtol=1e-8)
     assert np.isnan(reference.attrs["onset_speed_rpm"])   # the rigid twist's λ = 0 is no instability
+
+
+def test_the_natural_modes_a_feature_lies_near_leave_the_rigid_twist_out(free_rig):
+    # at 1000 rev/min 1× (16.7 Hz) lies nearer 0 Hz than the lowest elastic mode (78.6 Hz): no resonance there
+    model, _ = free_rig
+    near = modes_reaching(model, 1000.0, 200.0)
+    assert not near.rigid.any() and near.frequency_hz.min() > 50.0
 
 
 def test_a_held_twist_has_no_rigid_mode(free_rig):

@@ -63,7 +63,8 @@ def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm:
                    method: str = "auto") -> ModeSet:
     """The modes at a speed that a harmonic up to ``top_hz`` can lie nearest to, lowest first: every mode seen at or
     below ``top_hz`` in a frame a feature compares with (its own, the rotating frame's, the fixed frame's), and in
-    each frame the mode seen lowest above it; all the modes where the model has none that high.
+    each frame the mode seen lowest above it; all the modes where the model has none that high. A rigid-body
+    motion (a free twist's 0 Hz, ModeSet.rigid) is left out.
 
     Only as many modes are solved as the frozen undamped frequencies say reach 1.25 (top_hz + 2 f_r): a mode's
     frequency differs between the frames by the running speed at most, as the shaft sees it."""
@@ -71,6 +72,7 @@ def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm:
     frozen = undamped_frequencies(model.mass(0.0), model.stiffness(speed_rpm * RPM))
     count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * speed_rpm / 60.0))) + 4
     modes = modes_at(model, speed_rpm, count=None if count >= len(frozen) else count, method=method)
+    modes = modes.take(np.flatnonzero(~modes.rigid))   # a rigid-body motion (0 Hz) is no resonance to lie near
     seen = [modes.frequency_hz[:, None], modes.rotating_hz[:, None],
             np.atleast_2d(modes.stationary_hz)]           # NaN where the shaft sees nothing of a mode
     keep = np.zeros(len(modes), dtype=bool)

@@ -8,7 +8,8 @@ rotating frame (``diagram``), and read by ``modes``, ``campbell``, the features,
 the sweeps, which re-derive none of it.
 
 A family comes from the mode's kinetic energy: the shares of the rotor's axial, torsional and
-lateral DOFs, of the blades and of the disk's tilt (``energy_shares``, ``classify``). The
+lateral DOFs, of the blades and of the disk's tilt (``energy_shares``, ``classify``); a rigid-body motion (a
+free twist, λ = 0, reported by every method alike: ``rigid_body_set``) is "rigid twist" (``ModeSet.rigid``). The
 multiplicity counts the modes of the same speed and family whose frequencies agree to
 REPEATED_FREQUENCY: a lateral pair at rest (×2), the blade-only modes of a tuned stage of N blades on
 its rigid disk (×(N − 3): nodal diameters 2 to N/2 share the clamped blade's frequency). Within such a
