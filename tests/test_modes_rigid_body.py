@@ -4,7 +4,7 @@ Without a torsional restraint K is singular by the rigid twist: every shaft node
 axis, no blade deforming (tests/test_properties.py checks that null vector on random systems). Its λ is 0
 in exact arithmetic; the solvers used to return it as round-off, the sparse and tracked ones as a
 1e-5 Hz "mode", the dense and reduced ones not at all (at 3000 rev/min none of them). Now a mode whose
-ω lies at or below RIGID_BODY_RATIO (1e-6) of the stiffness/mass scale √(max K_ii/M_ii) is a rigid-body
+ω lies at or below RIGID_BODY_RATIO (1e-7) of the stiffness/mass scale √(max K_ii/M_ii) is a rigid-body
 motion (model.assembly.rigid_body_limit), reported first by every method and solver with λ = 0 and the
 family "rigid twist". References: the rigid twist's shape in closed form, the dense solve for the
 frequencies of the other solvers (to their stated 1e-8) and of Floquet (its 1e-6), and for Eq. (13) a
@@ -113,3 +113,17 @@ def test_rayleigh_damping_takes_the_first_two_elastic_frequencies_with_the_twist
     held = build_model(jeffcott(tmp_path, xi1=xi1, xi2=xi2))
     np.testing.assert_allclose(free.rayleigh, held.rayleigh, rtol=1e-8)
     assert free.rayleigh == rayleigh_coefficients(*free.rest_frequencies(), xi1, xi2)
+
+
+def test_the_modes_command_lists_the_rigid_twist_and_leaves_it_out_of_the_damping(tmp_path, capsys):
+    from bladerub.cli import main
+    from bladerub.model.serialise import save_system
+
+    path = tmp_path / "free.toml"
+    save_system(load_system("test-rig").replace("torsional_restraint", None), path)
+    assert main(["modes", str(path), "--count", "3"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "rigid twist" in lines[2] and "rigid twist" not in "".join(lines[3:5])
+    # the smallest damping ratio is the elastic modes' (the lateral pair's 0.0415), not the rigid twist's 0
+    assert any(line.startswith("stable: every elastic mode listed decays") and "0.0415" in line for line in lines)
+    assert lines[-1].startswith("rigid-body modes") and lines[-1].endswith(": 1")

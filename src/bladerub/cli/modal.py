@@ -56,8 +56,12 @@ def cmd_modes(args) -> int:
     if unstable:
         print(f"unstable modes: {', '.join(map(str, unstable))}; onset of instability at {onset:.1f} rev/min")
     else:
-        print(f"stable: every mode listed decays at {args.speed_rpm:g} rev/min "
-              f"(smallest damping ratio {float(modes.damping_ratio.min()):.4f})")
+        elastic = modes.damping_ratio[~modes.rigid]
+        print(f"stable: every {'elastic ' if modes.rigid.any() else ''}mode listed decays at {args.speed_rpm:g} rev/min"
+              + (f" (smallest damping ratio {float(elastic.min()):.4f})" if elastic.size else ""))
+    if modes.rigid.any():
+        print(f"rigid-body modes (no restoring force, they neither decay nor grow): "
+              f"{', '.join(str(int(m) + 1) for m in np.flatnonzero(modes.rigid))}")
     return 0
 
 

@@ -357,11 +357,13 @@ def _sharing(model: RotorModel, cached: dict) -> RotorModel:
 DENSE_PENCIL = 200
 # A mode is a rigid-body motion (a free twist: it strains nothing) where its ω lies at or below this share of the
 # pencil's stiffness/mass scale ω_s = √(max_i K_ii/M_ii) (the Rayleigh quotient of a unit vector, so at most
-# the largest ω): double precision resolves an ω² only to about 1e-16 of the largest one, so that below 1e-12 of
-# it (1e-6 in ω) an elastic mode and a rigid-body motion cannot be told apart, and a rigid one's round-off
-# lies far below it (the free-twist test rig: ω_s/2π = 260 kHz, the limit 0.26 Hz, its rigid twist solved at
-# 2e-4 to 4e-4 Hz, its lowest elastic mode 78.6 Hz). One rule for every solver and for Eq. (13).
-RIGID_BODY_RATIO = 1e-6
+# the largest ω): double precision resolves an ω² only to about 1e-16 of the largest one, so that a rigid
+# motion's ω comes out near 1e-8 of ω_s, and below 1e-14 of ω_s² (1e-7 in ω) an elastic ω² would hold no more
+# than two digits. Measured: the free-twist test rig's ω_s/2π = 260 kHz, the limit 0.026 Hz, its rigid twist
+# solved at 2e-4 to 4e-4 Hz (7e-10 to 1.5e-9 of ω_s), its lowest elastic mode 78.6 Hz (3e-4); over 300 of
+# tests/test_properties.py's random systems the rigid motions at most 1.8e-8 of ω_s, the softest elastic mode
+# 4.5e-7 (1e-6 called two such modes rigid). One rule for every solver and for Eq. (13).
+RIGID_BODY_RATIO = 1e-7
 # a rotor free in space has six rigid-body motions
 MOST_RIGID_BODY_MODES = 6
 
