@@ -5,6 +5,12 @@ blade's assumed-mode coordinates (U, V, Ψ; 3·N_mod per blade), stage by stage.
 removed from the vector. Everything that depends on the blade angles lives in the rotating
 bodies (disks and blades, see kinematics.py), each touching only its disk node's 6 DOFs and
 its own coordinates, so that a time integrator can update it cheaply.
+
+Why one module: the matrices and what the model reads off its own undamped pencil at rest (Eq. 13's
+reference frequencies, the rigid-body motions and their limit, which every modal analysis shares) are
+RotorModel's cached properties on one harmonic pattern, and the modal studies and the tests import the
+pencil's helpers (undamped_frequencies, lowest_distinct_frequencies) from here; the helpers are the last
+hundred lines, a module of their own were the file to grow further.
 """
 
 from __future__ import annotations
