@@ -19,7 +19,7 @@ from ...model.system import System
 from ...solvers.modal.cyclic import CyclicModes
 from ...solvers.modal.periodic_modes import PeriodicModes, growth_rate, onset_speed
 from ...units import RPM
-from .mode_set import MARGINAL_GROWTH, ModeSet, describe_cyclic, describe_modes
+from .mode_set import MARGINAL_GROWTH, ModeSet, describe_cyclic, describe_modes, with_rigid_body
 from .solve import Equations, choose_method, model_at_speed, periodic_modes
 
 ANALYSIS_TEXT = {
@@ -45,19 +45,26 @@ def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float
     ``solver`` (solvers/modal/eigen.SOLVERS): ``dense`` (the whole eigenproblem, the reference,
     repeatable to the last digit), ``sparse`` (only the ``count`` lowest modes: the same frequencies to
     1e-8), ``reduced`` on ``basis`` (campbell.reduction_basis) where its check passes.
+
+    A rigid-body motion (a free twist: ω at or below RIGID_BODY_RATIO of the stiffness/mass scale,
+    model.assembly.rigid_body_limit) is the same mode for every method and solver: first, λ = 0, its family
+    "rigid twist" (ModeSet.rigid), counted in ``count``; the solvers' round-off roots of it are left out.
     """
     model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis)
     frozen_mass = model.mass(theta) if chosen == "frozen" else None
     if isinstance(modes, CyclicModes):
-        return describe_cyclic(model, modes, mass_harmonics, chosen)
-    return describe_modes(model, modes, mass_harmonics, chosen, frozen_mass)
+        found = describe_cyclic(model, modes, mass_harmonics, chosen)
+    else:
+        found = describe_modes(model, modes, mass_harmonics, chosen, frozen_mass)
+    return with_rigid_body(model, found, speed_rpm * RPM, count)
 
 
 def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm: float, top_hz: float,
                    method: str = "auto") -> ModeSet:
     """The modes at a speed that a harmonic up to ``top_hz`` can lie nearest to, lowest first: every mode seen at or
     below ``top_hz`` in a frame a feature compares with (its own, the rotating frame's, the fixed frame's), and in
-    each frame the mode seen lowest above it; all the modes where the model has none that high.
+    each frame the mode seen lowest above it; all the modes where the model has none that high. A rigid-body
+    motion (a free twist's 0 Hz, ModeSet.rigid) is left out.
 
     Only as many modes are solved as the frozen undamped frequencies say reach 1.25 (top_hz + 2 f_r): a mode's
     frequency differs between the frames by the running speed at most, as the shaft sees it."""
@@ -65,6 +72,7 @@ def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm:
     frozen = undamped_frequencies(model.mass(0.0), model.stiffness(speed_rpm * RPM))
     count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * speed_rpm / 60.0))) + 4
     modes = modes_at(model, speed_rpm, count=None if count >= len(frozen) else count, method=method)
+    modes = modes.take(np.flatnonzero(~modes.rigid))   # a rigid-body motion (0 Hz) is no resonance to lie near
     seen = [modes.frequency_hz[:, None], modes.rotating_hz[:, None],
             np.atleast_2d(modes.stationary_hz)]           # NaN where the shaft sees nothing of a mode
     keep = np.zeros(len(modes), dtype=bool)
