@@ -6,8 +6,9 @@ this one for ``System.to_dict``, ``to_toml`` and ``replace``
 
 ``system_to_dict(s)`` gives the tables of a system file, so that ``System.from_dict(system_to_dict(s)) == s``;
 ``save_system`` writes them with tomli-w; ``with_changes`` edits fields by their names in the file
-(``"blades.count"``, ``"casing.radius"``, ``"bearings[0].kxy"``) and loads the result again, so a
-variant is checked exactly as a file would be.
+(``"blades.count"``, ``"casing.radius"``, ``"bearings[0].kxy"``, lists indexed from 0 as in the file), or a
+stage's by its number from 1 (``"stages[2].blades.count"``), and loads the result again, so a variant is
+checked exactly as a file would be.
 """
 
 from __future__ import annotations
@@ -159,10 +160,54 @@ def _set(data: dict, path: str, value: Any) -> None:
         raise ConfigError(path, value, "a field inside a table")
 
 
+_STAGE = re.compile(r"stages\[(\d+)\](?:\.(blades|casing|disk)(?=$|[.\[])(.*))?")
+
+
+def _stage_map(system) -> str:
+    """Which stage is which file table in this system, for the refusals: "stage 1 = disks[0].blades, ..."."""
+    if len(system.stages) == 1:
+        return f"stage 1 = blades and casing, on disks[{system.stages[0].disk}]"
+    return ", ".join(f"stage {k} = disks[{stage.disk}].blades" for k, stage in enumerate(system.stages, 1)) or "no stages"
+
+
+def _file_path(system, path: str) -> str:
+    """The file's name of a field given as ``stages[N].blades…``, ``stages[N].casing…`` or ``stages[N].disk…``.
+
+    Stages are numbered from 1, as everywhere else (the CLI, the results, the messages); the file's lists
+    (``disks[i]``, ``bearings[i]``) are indexed from 0, and a path in that form keeps its meaning. So
+    ``stages[0]`` is refused rather than read as either, and a path in any other form is returned as given.
+    """
+    if not (isinstance(path, str) and re.match(r"stages\b", path)):
+        return path
+    match = _STAGE.fullmatch(path)
+    if match is None:
+        raise ConfigError(path, None, 'a stage\'s field as "stages[N].blades.<key>", "stages[N].casing.<key>" or '
+                                      '"stages[N].disk.<key>", N from 1')
+    k, part, rest = int(match.group(1)), match.group(2), match.group(3) or ""
+    which = _stage_map(system)
+    if not 1 <= k <= len(system.stages):
+        hint = " (stages are numbered from 1; disks[i] counts the [[disks]] entries from 0)" if k == 0 else ""
+        raise ConfigError(path, None, f"a stage number from 1 to {len(system.stages)}{hint}: {which}")
+    if part is None:
+        raise ConfigError(path, None, f'a field of the stage: "stages[{k}].blades.<key>", "stages[{k}].casing.<key>" '
+                                      f'or "stages[{k}].disk.<key>" ({which})')
+    stage = system.stages[k - 1]
+    if part == "disk":
+        return f"disks[{stage.disk}]{rest}"
+    return f"{part}{rest}" if len(system.stages) == 1 else f"disks[{stage.disk}].{part}{rest}"
+
+
 def with_changes(system, changes: dict[str, Any]):
-    """A variant of the system: each field named as in the file set to its value (None removes it), checked."""
+    """A variant of the system: each field named as in the file (or ``stages[N]…``, N from 1) set to its value
+    (None removes it), checked. Two names of one field in the same call are refused: which one holds is not clear."""
     data = system_to_dict(system)
+    given: dict[str, str] = {}
     for path, value in changes.items():
-        _set(data, path, _plain(value))
+        in_file = _file_path(system, path)
+        if in_file in given:
+            raise ConfigError(path, value, f"one name per field: {given[in_file]!r} names the same field "
+                                           f"({in_file}; {_stage_map(system)})")
+        given[in_file] = path
+        _set(data, in_file, _plain(value))
     return type(system).from_dict(data)
 

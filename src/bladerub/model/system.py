@@ -143,7 +143,9 @@ class System:
 
     def replace(self, path: str | None = None, value: Any = None, /, **changes: Any) -> "System":
         """A variant, checked as a file would be: ``s.replace("blades.count", 12)``,
-        ``s.replace(**{"casing.radius": 0.23, "bearings[0].kxy": 1e6})``; a value None removes the field."""
+        ``s.replace(**{"casing.radius": 0.23, "bearings[0].kxy": 1e6})``; a value None removes the field.
+        The file's lists are indexed from 0 (``disks[1]`` is the second [[disks]] entry); a stage's
+        fields may also be named by its number from 1, ``s.replace("stages[2].blades.count", 28)``."""
         return with_changes(self, ({path: value} if path is not None else {}) | changes)
 
     def _check_conditioning(self) -> None:
