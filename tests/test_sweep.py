@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,3 +126,35 @@ def test_sweep_on_an_existing_cluster_equals_the_local_one(tmp_path):
     local = run_sweep(BUILTIN_CASES["case2"], grid, RUN, tmp_path / "local", workers=0, progress=False)
     for name in local.data_vars:
         assert np.array_equal(remote[name].values, local[name].values, equal_nan=True), name
+
+
+WORKER_TASK = """
+import sys
+from pathlib import Path
+from bladerub.studies.sweep import run_points
+
+def save(case, path):
+    import atexit
+    import time
+
+    import bladerub.studies.simulate  # noqa: F401  (a point's imports: numba, scipy, xarray)
+    # what those imports cost a worker's exit on a loaded machine, made certain: 6 s past Dask's 4 s
+    atexit.register(time.sleep, 6.0)
+    Path(path).write_text(case)
+
+folder = Path(sys.argv[1])
+run_points([(name, str(folder / name)) for name in ("a", "b")], 2, None, None, task=save)
+"""
+
+
+def test_local_dask_workers_stop_on_their_own_after_a_sweep(tmp_path):
+    """Dask's nanny kills a worker not gone 4 s after it is asked to stop, saying "Worker process still alive
+    ... killing"; a worker that imported bladerub took 3-5 s on a loaded 2-core machine, so it was said after
+    most sweeps. Here each worker's exit takes 6 s more: it must be waited for, not killed."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parents[1] / "src"),
+                                                         os.environ.get("PYTHONPATH", "")])}
+    done = subprocess.run([sys.executable, "-c", WORKER_TASK, str(tmp_path)], capture_output=True, text=True,
+                          timeout=600, env=env)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "a").read_text() == "a" and (tmp_path / "b").read_text() == "b"
+    assert "still alive" not in done.stderr and "killing" not in done.stderr, done.stderr

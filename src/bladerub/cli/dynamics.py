@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,14 +20,20 @@ def cmd_bifurcation(args) -> int:
     from ..studies.bifurcation import CONTINUATIONS, BifurcationStudy, class_ranges, run_bifurcation, study_cases
 
     base = _with_cli_run_options(load_case(args.case), args)
-    given = [(name, text) for name, text in (("speed_rpm", args.speeds_rpm), ("delta0_um", args.delta0_um),
-                                             ("mu", args.mu)) if text is not None]
     option = {"speed_rpm": "--speeds-rpm", "delta0_um": "--delta0-um", "mu": "--mu"}
-    if len(given) != 1:
-        raise ConfigError("--speeds-rpm/--delta0-um/--mu", [g[0] for g in given] or None,
-                          "exactly one swept parameter (the case gives the others)")
-    parameter, text = given[0]
-    values = parse_range(text, option[parameter])
+    given = {name: parse_range(text, option[name]) for name, text in (
+        ("speed_rpm", args.speeds_rpm), ("delta0_um", args.delta0_um), ("mu", args.mu)) if text is not None}
+    # as in sweep: beside the swept parameter, an option of one value fixes that parameter for every point
+    swept = [name for name, values in given.items() if len(values) > 1] or list(given)
+    if len(swept) != 1:
+        raise ConfigError("/".join(option[name] for name in swept) or "--speeds-rpm/--delta0-um/--mu", None,
+                          "exactly one swept parameter with several values; beside it, the others one value each "
+                          "(fixed) or left to the case")
+    parameter = swept[0]
+    text, values = getattr(args, option[parameter][2:].replace("-", "_")), given[parameter]
+    fixed = {name: float(values[0]) for name, values in given.items() if name != parameter}
+    if fixed:
+        base = replace(base, **{{"mu": "friction_coefficient"}.get(name, name): value for name, value in fixed.items()})
     if args.workers < 0:
         raise ConfigError("--workers", args.workers, "a number of worker processes >= 0 (0: no Dask)")
     if not 0 < args.tolerance < 1:
@@ -46,16 +53,17 @@ def cmd_bifurcation(args) -> int:
                              progress=not args.quiet, tolerance=args.tolerance)
         elapsed = time.perf_counter() - start
         plot_bifurcation(ds, signal=args.signal).savefig(out / "bifurcation.png", dpi=110)
-        unit = {"speed_rpm": "rev/min", "delta0_um": "µm", "mu": ""}[parameter]
         after = ("a transient sized from each point's slowest mode" if args.transient_revolutions is None
                  else f"{args.transient_revolutions}")
-        print(f"{base.name}: {len(values)} values of {parameter}, {args.revolutions} revolutions each after "
+        units = {"speed_rpm": " rev/min", "delta0_um": " µm", "mu": ""}
+        held = "".join(f", {name} = {value:g}{units[name]} fixed" for name, value in fixed.items())
+        print(f"{base.name}: {len(values)} values of {parameter}{held}, {args.revolutions} revolutions each after "
               f"{after}, {ds.attrs['continuation']}; {elapsed:.1f} s")
         for branch in ds.branch.values:
             print(f"  {branch}:")
             for low, high, kind in class_ranges(ds, str(branch)):
                 span = f"{low:g}" if low == high else f"{low:g} – {high:g}"
-                line = f"    {span} {unit}: {kind}"
+                line = f"    {span}{units[parameter]}: {kind}"
                 if kind == "not settled":
                     sel = ds.sel(branch=branch).where((ds[parameter] >= low) & (ds[parameter] <= high), drop=True)
                     more = sel.revolutions_needed.values[np.isfinite(sel.revolutions_needed.values)]

@@ -156,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("case", help="case1 … case5 or a case TOML file: the system, blades and the fixed parameters")
     bf.add_argument("--speeds-rpm", default=None, help="START:STOP:STEP (stop included) or A,B,C in rev/min")
     bf.add_argument("--delta0-um", default=None, help="initial penetrations in µm")
-    bf.add_argument("--mu", default=None, help="friction coefficients")
+    bf.add_argument("--mu", default=None, help="friction coefficients (of these three, the one with several values "
+                                               "is swept; one value beside it fixes that parameter, as in sweep)")
     bf.add_argument("--revolutions", type=int, default=100, help="revolutions recorded per point (default 100)")
     bf.add_argument("--transient-revolutions", type=int, default=None,
                     help="revolutions integrated and discarded first (default: until each point's slowest decaying "

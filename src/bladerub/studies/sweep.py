@@ -14,7 +14,7 @@ import json
 import logging
 import os
 import warnings
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -232,6 +232,26 @@ def local_cluster(workers: int):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
 
 
+# How long a local worker may take to stop before its nanny kills it. Dask's own is 4 s (0.8 of
+# LocalCluster's 5 s close timeout); a worker that has imported bladerub (numba, scipy, xarray) takes
+# 1.5-2 s to finalise its interpreter alone, 3-5 s to stop on a loaded 2-core machine (measured),
+# so each sweep ended in "Worker process still alive after 4.0 seconds, killing".
+WORKER_STOP_S = 30.0
+
+
+def close_local_cluster(cluster) -> None:
+    """Stop the workers together, each given WORKER_STOP_S to exit on its own, then the cluster."""
+    import asyncio
+
+    async def stop_workers():
+        await asyncio.gather(*(nanny.close(timeout=WORKER_STOP_S / 0.8) for nanny in list(cluster.workers.values())))
+
+    try:
+        cluster.sync(stop_workers)
+    finally:
+        cluster.close()
+
+
 def _run_on_dask(todo, workers: int, scheduler: str | None, bar, task=run_point,
                  connect_timeout: float = 30.0) -> None:
     from dask.distributed import Client, as_completed
@@ -258,8 +278,9 @@ def _run_on_dask(todo, workers: int, scheduler: str | None, bar, task=run_point,
         # a client that lost its scheduler logs its failure to reconnect, as tracebacks, when it is closed
         with _logging_off():
             client.close()
-            if cluster is not None:
-                cluster.close()
+        if cluster is not None:      # its workers stop on their own: nothing to hold back unless it was lost
+            with _logging_off() if lost else nullcontext():
+                close_local_cluster(cluster)
     if lost:
         saved = sum(Path(p).is_file() for _, p in todo)
         where = f"Dask scheduler at {scheduler}" if scheduler is not None else "local Dask cluster's scheduler"
