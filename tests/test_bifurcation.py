@@ -76,3 +76,34 @@ def test_bifurcation_inputs_are_checked(tmp_path, capsys):
                         (["--speeds-rpm", "900", "--tolerance", "2"], "--tolerance")):
         assert main(["bifurcation", "case4", "--out", str(tmp_path / "x"), "--quiet"] + argv) == 2, argv
         assert field in capsys.readouterr().err
+
+
+def test_a_fixed_delta0_beside_the_swept_speeds_is_taken_as_sweep_takes_it(tmp_path, monkeypatch, capsys):
+    """One --delta0-um value beside several --speeds-rpm: every point at that δ0, as `sweep` gives it."""
+    import bladerub.studies.bifurcation as bifurcation
+    from bladerub.studies.sweep import SweepGrid, point_cases
+
+    class Started(Exception):
+        pass
+
+    def started(base, study, run, folder, **kwargs):
+        seen.update(base=base, study=study)
+        raise Started
+
+    seen = {}
+    monkeypatch.setattr(bifurcation, "run_bifurcation", started)
+    with pytest.raises(Started):
+        main(["bifurcation", "case4", "--speeds-rpm", "900,1000", "--delta0-um", "30", "--out", str(tmp_path / "b"),
+              "--quiet"])
+    study = seen["study"]
+    assert study.parameter == "speed_rpm" and study.values == (900.0, 1000.0)
+    swept = [case for _, case in point_cases(BUILTIN_CASES["case4"], SweepGrid((900.0, 1000.0), (30.0,), (None,)),
+                                             RunOptions())]
+    ours = study_cases(seen["base"], study, RunOptions())
+    assert [(c.speed_rpm, c.delta0_um, c.friction_coefficient) for c in ours] == \
+        [(c.speed_rpm, c.delta0_um, c.friction_coefficient) for c in swept]
+    assert BUILTIN_CASES["case4"].delta0_um != 30.0       # the value given, not the case's
+    # two parameters of several values each: which is swept is not clear
+    assert main(["bifurcation", "case4", "--speeds-rpm", "900,1000", "--delta0-um", "30,40", "--out",
+                 str(tmp_path / "c"), "--quiet"]) == 2
+    assert "--speeds-rpm/--delta0-um" in capsys.readouterr().err
