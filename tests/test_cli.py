@@ -297,3 +297,46 @@ def test_case_file_runs(tmp_path):
     path.write_text('system = "test-rig"\nspeed_rpm = 1200\ndelta0_um = 30\nrubbing_blades = "all"\n')
     case = load_case(str(path))
     assert (case.name, case.speed_rpm, case.delta0_um, case.rubbing_blades) == ("mine", 1200.0, 30.0, (1, 2, 3, 4))
+
+
+# ----------------------------------------------------------------------------- stopped: what was kept
+def test_what_a_stopped_command_kept_names_this_runs_files_only(tmp_path):
+    from bladerub.cli.entry import what_was_kept
+
+    out = tmp_path / "study"
+    (out / "points").mkdir(parents=True)
+    old = out / "points" / "earlier.nc"
+    old.write_text("an earlier run's point")
+    os.utime(old, (1e9, 1e9))
+    (out / ".lock").write_text("{}")
+    (out / "sweep.nc.part").write_text("cut short")
+    since = 2e9 - 10     # every file below is written "after" it, but the earlier point
+    for p in (out / "points" / "a.nc", out / "points" / "b.nc", out / "branch.nc", out / ".lock", out / "sweep.nc.part"):
+        p.write_text("x")
+        os.utime(p, (2e9, 2e9))
+    assert what_was_kept(out, since) == f"kept from this run: {out / 'points'}/ (2 files), {out / 'branch.nc'}"
+    assert what_was_kept(out, 2e9 + 1) == f"nothing was saved in {out} by this run"
+    assert what_was_kept(None, since).startswith("nothing was saved")
+
+
+def test_sigterm_before_anything_is_saved_says_nothing_was(tmp_path):
+    """The issue's `unbalance-response` said "what was saved is kept" after SIGTERM though nothing was."""
+    import signal
+    import time
+
+    case = tmp_path / "case.toml"
+    case.write_text('system = "compressor"\nspeed_rpm = 10500.0\ndelta0_um = {2 = 40}\nrubbing_blades = {2 = "all"}\n')
+    out = tmp_path / "steady"
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1",
+               PYTHONPATH=os.pathsep.join([str(Path(__file__).parents[1] / "src"), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-m", "bladerub.cli", "steady", str(case), "--out", str(out)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not (out / ".lock").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)      # the folder is held: the command has started its work, and saved nothing yet
+    assert proc.poll() is None, proc.communicate()[1]
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=300)[1]
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert f"stopped by SIGTERM; nothing was saved in {out} by this run" in err, err
+    assert "what was saved is kept" not in err and not (out / "result.nc").exists()

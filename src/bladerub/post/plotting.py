@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from .blade_lines import blade_styles, may_rub_text, where_in_stage  # noqa: E402
 from .features import rubbing_blade_numbers, shown_blade  # noqa: E402
 
 WHIRL_MARKERS = {"forward": "^", "backward": "v"}
@@ -229,23 +230,6 @@ def plot_mode_shapes(ds: xr.Dataset, modes=None):
     return fig
 
 
-# with more blades than this, the blades are told apart by a colour bar instead of a legend
-MAX_LEGEND_BLADES = 6
-
-
-def _blade_colours(fig, ax, blades):
-    """A colour per blade from a continuous map; a legend for a few blades, a colour bar for many."""
-    cmap = plt.get_cmap("viridis")
-    colours = {b: cmap(i / max(len(blades) - 1, 1)) for i, b in enumerate(blades)}
-    if len(blades) > MAX_LEGEND_BLADES:
-        from matplotlib.cm import ScalarMappable
-        from matplotlib.colors import Normalize
-
-        bar = fig.colorbar(ScalarMappable(Normalize(blades[0], blades[-1]), cmap), ax=ax, pad=0.01)
-        bar.set_label("blade")
-    return colours
-
-
 def _delta0_text(ds: xr.Dataset) -> str:
     """δ0 in the title: each stage's whose blades may rub ("30 µm at stage 2"), or the one number a result holds."""
     if "stage_delta0_um" in ds:
@@ -274,11 +258,12 @@ def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float
     fig = plt.figure(figsize=(12, 20), constrained_layout=True)
     grid = fig.add_gridspec(7, 2)
     axes = np.array([[fig.add_subplot(grid[r, c]) for c in range(2)] for r in range(6)])
-    title = (f"{ds.attrs.get('case', '')}: {ds.attrs['speed_rpm']:g} rev/min (f_r = {f_r:.2f} Hz), "
-             f"δ0 = {_delta0_text(ds)}, rubbing blades {ds.attrs.get('rubbing_blades')}")
-    fig.suptitle(title)
     # the blades that may rub (every blade where none may): the others carry no force
-    blades = rubbing_blade_numbers(ds) or [int(b) for b in ds.blade.values]
+    may_rub = rubbing_blade_numbers(ds)
+    blades = may_rub or [int(b) for b in ds.blade.values]
+    styles = blade_styles(ds, blades)
+    fig.suptitle(f"{ds.attrs.get('case', '')}: {ds.attrs['speed_rpm']:g} rev/min (f_r = {f_r:.2f} Hz), "
+                 f"δ0 = {_delta0_text(ds)}, {may_rub_text(ds, may_rub)}")
     several_stages = ds.sizes.get("stage", 1) > 1
     casing = f", stage {ds.attrs.get('casing_stage', 1)}" if several_stages else ""
 
@@ -305,14 +290,20 @@ def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float
     def per_blade(ax, var, label, scale=1.0):
         if var not in ds:      # a plain rotor has no rub forces
             return
-        colours = _blade_colours(fig, ax, blades)
-        for b in blades:
-            ax.plot(t[shown], ds[var].sel(blade=b).values[shown] * scale, lw=0.8, color=colours[b],
-                    label=f"blade {b}")
+        rest = [b for b in blades if styles[b][2] is None]
+        named = [b for b in styles if styles[b][2] is not None]      # the hardest rubbing first
+        lines = {}
+        for b in rest + named[::-1]:     # the highlighted over the grey
+            colour, width, name = styles[b]
+            lines[b], = ax.plot(t[shown], ds[var].sel(blade=b).values[shown] * scale, lw=width, color=colour,
+                                label=name or f"the {len(rest)} other blades that may rub", gid=f"blade{b}")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(label)
-        if 0 < len(blades) <= MAX_LEGEND_BLADES:
-            ax.legend(fontsize=7)
+        if rest:      # room above the lines for the legend
+            low, high = ax.get_ylim()
+            ax.set_ylim(low, high + 0.3 * (high - low))
+        if blades:
+            ax.legend(handles=[lines[b] for b in named + rest[:1]], fontsize=7, loc="upper right", framealpha=0.85)
         ax.grid(alpha=0.3)
 
     waveform(axes[0, 0], ds.rotor_x.values, f"(a) rotor X, node {ds.attrs.get('output_node')}", 1e6, "µm")
@@ -336,9 +327,7 @@ def plot_response(ds: xr.Dataset, features: dict | None = None, max_order: float
     per_blade(axes[4, 0], "blade_bending", "(i) blade tip bending (µm)", 1e6)
     if blades:
         one = shown_blade(ds)
-        where = f" (stage {int(ds.blade_stage.sel(blade=one))}'s {int(ds.stage_blade.sel(blade=one))})" \
-            if several_stages and "stage_blade" in ds.coords else ""
-        spectrum(axes[4, 1], f"blade{one}_bending", f"(j) blade {one}{where} bending", 1e6, "µm")
+        spectrum(axes[4, 1], f"blade{one}_bending", f"(j) blade {one}{where_in_stage(ds, one)} bending", 1e6, "µm")
     else:
         axes[4, 1].set_axis_off()
     per_blade(axes[5, 0], "tangential_force", "(k) tangential rub force (N)")
