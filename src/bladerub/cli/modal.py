@@ -10,21 +10,47 @@ import numpy as np
 from ..errors import ConfigError
 from ..model.case import MAX_SPEED_RPM
 from .options import (CAMPBELL_SPEEDS_PER_S, MAX_CAMPBELL_SPEEDS, _ask_for_yes, _figure_path, _mode_count,
-                      _non_negative_speed, _save, parse_range)
+                      _non_negative_speed, _save, _show_progress, parse_range)
 
 
 def cmd_modes(args) -> int:
     from ..model.assembly import build_model
     from ..model.system import load_system
     from ..studies.modes import FAMILY_TEXT, modes_at, stability_onset
-    from ..studies.modes.at_speed import ANALYSIS_TEXT
+    from ..studies.modes.at_speed import ANALYSIS_TEXT, growth_at
 
     system = load_system(args.system)
     model = build_model(system)
     speed = _non_negative_speed(args.speed_rpm)
-    modes = modes_at(model, speed, count=_mode_count(args.count), method=args.method)
-    unstable = [int(m) + 1 for m in np.flatnonzero(~modes.stable)]
-    onset = stability_onset(model, np.linspace(0.0, speed, 9), modes.method, args.count) if unstable else None
+    count = _mode_count(args.count)
+    bar = None
+    if _show_progress(args):    # a periodic (Floquet) solve at speed takes long on a large model: say how large
+        from tqdm import tqdm
+
+        print(f"{system.name}: {model.n_dof} DOF at {speed:g} rev/min, the lowest {count} modes "
+              f"({'the method chosen by the equations' if args.method == 'auto' else args.method}; "
+              "a mode that grows adds 9 speeds for the onset of instability)", file=sys.stderr)
+        bar = tqdm(total=1, desc=f"{system.name}: modes", unit="speed", file=sys.stderr)
+    try:
+        modes = modes_at(model, speed, count=count, method=args.method)
+        if bar is not None:
+            bar.update(1)
+        unstable = [int(m) + 1 for m in np.flatnonzero(~modes.stable)]
+        onset = None
+        if unstable:
+            speeds = np.linspace(0.0, speed, 9)
+            if bar is not None:
+                bar.total += len(speeds)
+                bar.set_postfix_str(f"{modes.method}; a mode grows: the onset of instability", refresh=True)
+            growth = []
+            for s in speeds:          # stability_onset's scan, counted
+                growth.append(growth_at(model, s, modes.method, args.count))
+                if bar is not None:
+                    bar.update(1)
+            onset = stability_onset(model, speeds, modes.method, args.count, growth=np.array(growth))
+    finally:
+        if bar is not None:
+            bar.close()
     stationary = [[float(f) for f in row if np.isfinite(f)] for row in modes.stationary_hz]
     if args.json:
         out = {"speed_rpm": float(args.speed_rpm), "system": system.name, "method": modes.method,

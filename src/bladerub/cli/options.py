@@ -20,6 +20,21 @@ from ..model.case import MAX_SPEED_RPM
 MAX_RANGE = 10**7
 
 
+def _show_progress(args) -> bool:
+    """Progress bars and the size of the work before it: on a terminal, unless --quiet."""
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
+def _harmonic_balance_size(case, n_harmonics: int) -> str:
+    """The harmonic balance's size for the line printed before it starts: the model's DOFs and the unknowns."""
+    from ..model.assembly import build_model
+    from ..model.system import load_system
+
+    n = build_model(load_system(case.system), case.speed_rpm).n_dof
+    return (f"H = {n_harmonics} harmonics on {n} DOF: {(2 * n_harmonics + 1) * n:,} unknowns, "
+            "condensed on the contact coordinates")
+
+
 def parse_range(text: str, name: str) -> np.ndarray:
     """'start:stop:step' (stop included) or a comma-separated list."""
     count = 0.0

@@ -67,6 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "else the cyclic split of tuned stages (3 or more identical, evenly spaced blades) into "
                         "nodal diameters, Floquet otherwise; frozen: the blade angle frozen at 0, as the paper does")
     m.add_argument("--json", action="store_true")
+    m.add_argument("--quiet", action="store_true", help="no size line or progress bar (shown on a terminal only)")
     m.set_defaults(func=cmd_modes)
 
     c = sub.add_parser("campbell", help="Campbell diagram with engine-order lines and crossings")
@@ -212,6 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--duration", type=float, default=None, help="length of the synthesised record (s)")
     st.add_argument("--transient", type=float, default=None, help="where the record starts (s), as simulate's")
     st.add_argument("--dt", type=float, default=None, help="the record's step is 5 dt, as simulate's (s)")
+    st.add_argument("--quiet", action="store_true", help="no size line or progress bar (shown on a terminal only)")
     st.set_defaults(func=cmd_steady)
 
     co = sub.add_parser("continue", help="a branch of steady states over speed or δ0, with stability and folds")

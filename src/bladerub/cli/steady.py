@@ -7,7 +7,20 @@ import sys
 import numpy as np
 
 from ..errors import ConfigError
-from .options import _case_from_args, _held_output_folder, _with_cli_run_options, _write_features
+from .options import (_case_from_args, _harmonic_balance_size, _held_output_folder, _show_progress,
+                      _with_cli_run_options, _write_features)
+
+
+def _newton_bar(case):
+    """A bar over the Newton steps of one solve, |G| against its goal beside it; (bar, on_step)."""
+    from tqdm import tqdm
+
+    bar = tqdm(desc=f"{case.name}: Newton", unit="step", file=sys.stderr)
+
+    def on_step(iteration, norm, goal):
+        bar.set_postfix_str(f"|G| = {norm:.3g} (goal {goal:.3g})", refresh=False)
+        bar.update(1)
+    return bar, on_step
 
 
 def _harmonics_option(value: int) -> int:
@@ -45,13 +58,22 @@ def cmd_steady(args) -> int:
         case = replace(case, speed_rpm=_positive_speed("--speed-rpm", args.speed_rpm))
     n_harmonics = _harmonics_option(args.harmonics)
     with _held_output_folder(args.out) as out:
+        bar, on_step = None, None
+        if _show_progress(args):
+            print(f"{case.name}: harmonic balance at {case.speed_rpm:g} rev/min, "
+                  f"{_harmonic_balance_size(case, n_harmonics)}; the operator is built before the first Newton step",
+                  file=sys.stderr)
+            bar, on_step = _newton_bar(case)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                ds = steady_state(case, n_harmonics=n_harmonics, run=case.run)
+                ds = steady_state(case, n_harmonics=n_harmonics, run=case.run, on_step=on_step)
             except NewtonFailed as exc:
                 print(f"bladerub: error: {exc}; try more harmonics or another speed", file=sys.stderr)
                 return 3
+            finally:
+                if bar is not None:
+                    bar.close()
         for w in caught:
             print(f"bladerub: warning: {w.message}", file=sys.stderr)
         replace_atomically(out / "result.nc", lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
@@ -101,10 +123,16 @@ def cmd_continue(args) -> int:
     if args.timed < 0:
         raise ConfigError("--timed", args.timed, "a number of time integrations >= 0")
     n_harmonics = _harmonics_option(args.harmonics)
+    progress = _show_progress(args)
     with _held_output_folder(args.out) as out:
+        if progress:
+            judged = "" if args.no_stability else (f"; the stability of every {args.stability_every}th point"
+                                                   if args.stability_every > 1 else "; the stability of each point")
+            print(f"{case.name}: a branch of up to {args.max_points} points, each a harmonic balance of "
+                  f"{_harmonic_balance_size(case, n_harmonics)}{judged}", file=sys.stderr)
         branch = continue_case(case, parameter, start, end, n_harmonics=n_harmonics,
                                step=args.step, max_points=args.max_points, stability=not args.no_stability,
-                               run=case.run, progress=not args.quiet, stability_every=args.stability_every)
+                               run=case.run, progress=progress, stability_every=args.stability_every)
         replace_atomically(out / "branch.nc", lambda tmp: branch.to_netcdf(tmp, engine="h5netcdf"))
         for name in TIMED_OUTPUTS:      # an earlier run's, compared with another branch
             (out / name).unlink(missing_ok=True)
@@ -112,9 +140,9 @@ def cmd_continue(args) -> int:
         if args.timed:
             values = np.linspace(start, end, args.timed)
             # the harmonic balance at the time integrations' own values, each judged, to compare with them
-            at = branch_at(case, branch, values, case.run, stability=not args.no_stability, progress=not args.quiet)
+            at = branch_at(case, branch, values, case.run, stability=not args.no_stability, progress=progress)
             replace_atomically(out / "branch_at_timed.nc", lambda tmp: at.to_netcdf(tmp, engine="h5netcdf"))
-            timed = compare_with_branch(at, timed_points(case, parameter, values, case.run, progress=not args.quiet))
+            timed = compare_with_branch(at, timed_points(case, parameter, values, case.run, progress=progress))
             replace_atomically(out / "timed.nc", lambda tmp: timed.to_netcdf(tmp, engine="h5netcdf"))
         plot_branch(branch, timed).savefig(out / "branch.png", dpi=110)
         key = branch.attrs["parameter"]

@@ -125,10 +125,10 @@ class SteadyProblem:
             return g @ pinv, dphi
         return force
 
-    def solve(self, speed_rpm=None, delta0_um=None, start=None):
-        """(Z, Newton iterations, the condensed problem) at this speed and δ0."""
+    def solve(self, speed_rpm=None, delta0_um=None, start=None, on_step=None):
+        """(Z, Newton iterations, the condensed problem) at this speed and δ0 (``on_step``: HarmonicBalance.solve's)."""
         hb = self.at(speed_rpm, delta0_um)
-        z, iterations = hb.solve(start)
+        z, iterations = hb.solve(start, on_step=on_step)
         return z, iterations, hb
 
     def contact_samples(self, hb: HarmonicBalance, z: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -208,8 +208,9 @@ def basis_at(theta: np.ndarray, n_harmonics: int) -> np.ndarray:
 
 
 def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None,
-                 run: RunOptions | None = None) -> xr.Dataset:
+                 run: RunOptions | None = None, on_step=None) -> xr.Dataset:
     """The periodic steady state as a Dataset in ``simulate``'s layout, synthesised at its record's times.
+    ``on_step(iteration, |G|, goal)`` is called after each Newton step (HarmonicBalance.solve).
 
     Attributes add the solver's: ``harmonics``, ``time_samples``, ``newton_iterations``,
     ``top_energy_fraction`` (the largest share, over the recorded signals, of the energy in the
@@ -219,7 +220,7 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     """
     run = run or case.run
     problem = SteadyProblem(case, n_harmonics, n_samples)
-    z, iterations, hb = problem.solve()
+    z, iterations, hb = problem.solve(on_step=on_step)
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
     modes = result_modes(problem.rotor.model, case.speed_rpm)
