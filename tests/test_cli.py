@@ -340,3 +340,39 @@ def test_sigterm_before_anything_is_saved_says_nothing_was(tmp_path):
     assert proc.returncode == 128 + signal.SIGTERM, err
     assert f"stopped by SIGTERM; nothing was saved in {out} by this run" in err, err
     assert "what was saved is kept" not in err and not (out / "result.nc").exists()
+
+
+def _stderr_on_a_terminal(argv) -> str:
+    """What a command writes to stderr when that is a terminal (a pseudo-terminal 120 columns wide)."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    main_fd, terminal = pty.openpty()
+    fcntl.ioctl(terminal, termios.TIOCSWINSZ, struct.pack("HHHH", 40, 120, 0, 0))
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1",
+               PYTHONPATH=os.pathsep.join([str(Path(__file__).parents[1] / "src"), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-m", "bladerub.cli", *argv], stderr=terminal,
+                            stdout=subprocess.DEVNULL, env=env)
+    os.close(terminal)
+    chunks = []
+    while True:
+        try:
+            data = os.read(main_fd, 4096)
+        except OSError:      # the command closed its end
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(main_fd)
+    assert proc.wait(timeout=300) == 0
+    return b"".join(chunks).decode(errors="replace")
+
+
+def test_modes_says_its_size_and_shows_progress_on_a_terminal_only():
+    argv = ["modes", "test-rig", "--speed-rpm", "1000", "--count", "5"]
+    err = _stderr_on_a_terminal(argv)
+    assert "test-rig: 137 DOF at 1000 rev/min, the lowest 5 modes" in err
+    assert "test-rig: modes: 100%" in err and "1/1" in err
+    assert _stderr_on_a_terminal(argv + ["--quiet"]) == ""
