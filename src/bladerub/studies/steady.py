@@ -128,7 +128,7 @@ class SteadyProblem:
     def solve(self, speed_rpm=None, delta0_um=None, start=None, on_step=None):
         """(Z, Newton iterations, the condensed problem) at this speed and δ0 (``on_step``: HarmonicBalance.solve's)."""
         hb = self.at(speed_rpm, delta0_um)
-        z, iterations = hb.solve(start, on_step=on_step)
+        z, iterations = hb.solve(start) if on_step is None else hb.solve(start, on_step=on_step)
         return z, iterations, hb
 
     def contact_samples(self, hb: HarmonicBalance, z: np.ndarray, theta: np.ndarray) -> np.ndarray:

@@ -350,10 +350,8 @@ class HarmonicBalance:
             return g, None
         return g, ContactJacobian(self.condensed.by_coordinate, contact_factors(dphi_t, self.basis), self.weight)
 
-    def solve(self, z0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 60,
-              on_step=None) -> tuple[np.ndarray, int]:
-        """Newton with backtracking on |G|; returns (Z, iterations). Converged: |G| ≤ tol × max|Z_lin| × √n.
-        ``on_step(iteration, |G|, goal)``, where given, is called after each step (a progress bar's update).
+    def solve(self, z0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 60, on_step=lambda it, norm, goal: None) -> tuple[np.ndarray, int]:
+        """Newton with backtracking on |G| (on_step after each step); returns (Z, iterations). Converged: |G| ≤ tol × max|Z_lin| × √n.
 
         Each step solves the exact Jacobian's system by Woodbury in the space of the contact samples
         (:mod:`bladerub.solvers.periodic.contact_jacobian`), recomputed at every iterate, so samples entering or
@@ -379,8 +377,7 @@ class HarmonicBalance:
             z = trial
             g, dphi_t = self._residual_samples(z)
             norm = np.linalg.norm(g)
-            if on_step is not None:
-                on_step(it, norm, limit)
+            on_step(it, norm, limit)
         if norm <= limit:
             return z, max_iter
         raise NewtonFailed(f"harmonic balance: |G| = {norm:.3g} after {max_iter} Newton steps (goal {limit:.3g})")
