@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast install clean fit-rig bench
+.PHONY: demo test test-fast install compile clean fit-rig bench
 
 # pip's own progress shows while it installs (a minute or two on a fresh machine)
 $(STAMP): pyproject.toml
@@ -19,12 +19,19 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# numba compiles the step loop on its first use, once per version of its sources, and caches it
+compile: $(STAMP)
+	@echo "== compiling the step loop (once: about 2 minutes of CPU, progress below; later runs load it from the cache)"
+	OPENBLAS_NUM_THREADS=1 $(BIN)/bladerub compile
+
 demo: $(STAMP)
 	@echo "== natural modes of the test rig at rest"
 	$(BIN)/bladerub modes test-rig
-	@echo "== Campbell diagram, mode shapes, and case 4 (the first run compiles the step loop: about a minute)"
+	@echo "== Campbell diagram and mode shapes"
 	$(BIN)/bladerub campbell test-rig --speeds-rpm 0:3000:50 --orders 1:24:1 --max-hz 700 --out out/campbell.png
 	$(BIN)/bladerub mode-shapes test-rig --out out/mode-shapes.png
+	@$(MAKE) --no-print-directory compile
+	@echo "== case 4: a rubbing run, its features and figure"
 	OPENBLAS_NUM_THREADS=1 $(BIN)/bladerub simulate case4 --out out/case4
 	@echo "figures written to out/"
 

@@ -41,6 +41,7 @@ from bladerub.model.serialise import system_to_dict  # noqa: E402
 from bladerub.model.system import System, load_system  # noqa: E402
 from bladerub.studies.campbell import campbell  # noqa: E402
 from bladerub.studies.modes import modes_at  # noqa: E402
+from machine import cpu_model  # noqa: E402
 
 TABLE_RPM = [0.0, 3000.0, 6000.0, 9000.0, 12000.0]
 FLUID_FILM = {"kxx": [3.0e7, 3.4e7, 4.0e7, 4.8e7, 5.6e7], "kyy": [6.0e7, 6.8e7, 8.0e7, 9.6e7, 1.12e8],
@@ -48,14 +49,6 @@ FLUID_FILM = {"kxx": [3.0e7, 3.4e7, 4.0e7, 4.8e7, 5.6e7], "kyy": [6.0e7, 6.8e7, 
               "cxx": [2.0e4, 1.8e4, 1.6e4, 1.5e4, 1.4e4], "cyy": [3.0e4, 2.7e4, 2.4e4, 2.2e4, 2.0e4],
               "cxy": [0.0, 1.0e3, 2.0e3, 3.0e3, 4.0e3], "cyx": [0.0, 1.0e3, 2.0e3, 3.0e3, 4.0e3]}
 ORDERS = 30
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            return next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        return "unknown"
 
 
 def with_fluid_film(data: dict) -> System:
@@ -142,7 +135,7 @@ def main(argv=None) -> int:
     systems = [(two_stage(False), args.floquet_campbell), (two_stage(True), args.floquet_campbell)]
     if not args.skip_four_stage:
         systems.append((four_stage(), False))
-    result = {"cpu": cpu_name(), "load_average": os.getloadavg()[0], "rpm": args.rpm, "speeds": args.speeds,
+    result = {"cpu": cpu_model(), "load_average": os.getloadavg()[0], "rpm": args.rpm, "speeds": args.speeds,
               "count": args.count, "systems": [measure(s, args, f) for s, f in systems]}
     if args.json:
         print(json.dumps(result))

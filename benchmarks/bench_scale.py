@@ -44,6 +44,7 @@ from bladerub.studies.modes import modes_at  # noqa: E402
 from bladerub.studies.simulate import simulate  # noqa: E402
 from bladerub.studies.steady import steady_state  # noqa: E402
 from bladerub.studies.unbalance import unbalance_response  # noqa: E402
+from machine import cpu_model  # noqa: E402
 
 FAMILIES = {
     # (stages, blades a stage, shaft elements, anisotropic)
@@ -53,17 +54,6 @@ FAMILIES = {
 }
 ANALYSES = ("modes", "campbell", "unbalance", "steady", "steps")
 SPEED_RPM = 10000.0
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def timed(work) -> float:

@@ -32,6 +32,7 @@ shape on its own matrix, all of them one after another, as a step does; the best
 the run): what a step made of nothing but the ceiling's products would reach; ``fraction_of_chained_ceiling``
 is steps_per_s over it. ``max_rel_diff`` compares the two integrators over the reference's steps,
 channel by channel (largest difference over the channel's largest value).
+``cpu`` names the CPU (/proc/cpuinfo's model name): the ratios differ between CPUs (README, Performance).
 ``peak_rss_mb`` is the peak memory of a separate process running ``simulate`` on case 4 for
 ``--memory-duration`` seconds of physical time with the compiled integrator.
 
@@ -67,6 +68,7 @@ from bladerub.model.case import BUILTIN_CASES, RunOptions, load_case  # noqa: E4
 from bladerub.contact.rubbing_rotor import RubbingRotor  # noqa: E402
 from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded  # noqa: E402
 from bladerub.studies.result import recorded_channels  # noqa: E402
+from machine import cpu_model  # noqa: E402
 
 RECORD_EVERY = 5
 # case 4 against a casing whose contact is this many times its mount's stiffness, at the case's own
@@ -272,7 +274,7 @@ def memory_main(args) -> int:
         peak_rss_of_cli_run(min(durations), args.memory_dt, f"{tmp}/warm")   # compile or load the cache first
         peaks = {d: peak_rss_of_cli_run(d, args.memory_dt, f"{tmp}/run-{d:g}") for d in durations}
     base = peaks[min(durations)]
-    result = {"dt_s": args.memory_dt, "peak_rss_mb": {f"{d:g}": mb for d, mb in peaks.items()},
+    result = {"cpu": cpu_model(), "dt_s": args.memory_dt, "peak_rss_mb": {f"{d:g}": mb for d, mb in peaks.items()},
               "ratio_to_shortest": {f"{d:g}": mb / base for d, mb in peaks.items()}}
     if args.json:
         print(json.dumps(result))
@@ -310,7 +312,7 @@ def main(argv=None) -> int:
     if args.reference_steps > args.steps or args.two_stage_reference_steps > args.two_stage_steps:
         p.error("the reference steps must not exceed the compiled ones")
 
-    result = {"dt_s": args.dt}
+    result = {"cpu": cpu_model(), "load_average": os.getloadavg()[0], "dt_s": args.dt}
     case4, two_stage = BUILTIN_CASES["case4"], load_case(str(TWO_STAGE_CASE))
     runs = (("case4", case4, args.steps, args.reference_steps),
             ("two_stage", two_stage, args.two_stage_steps, args.two_stage_reference_steps))
@@ -340,6 +342,7 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(result))
         return 0
+    print(f"CPU: {result['cpu']}; one BLAS thread; load average {result['load_average']:.2f}")
     print("dense matrix-vector rates on this machine (GFLOP/s by size): "
           + ", ".join(f"{k}: {v:.1f}" for k, v in result["matvec_gflops_by_size"].items()))
     shafts = [(f"shaft of {n} elements, case 4", by_elements[str(n)]) for n in SHAFT_ELEMENTS]

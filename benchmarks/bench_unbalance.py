@@ -33,16 +33,9 @@ from bladerub.model.serialise import system_to_dict  # noqa: E402
 from bladerub.model.system import System, load_system  # noqa: E402
 from bladerub.solvers.periodic.forced_response import periodic_response  # noqa: E402
 from bladerub.studies.unbalance import LinearUnbalanceResponse, unbalance_response  # noqa: E402
+from machine import cpu_model  # noqa: E402
 
 ROSS_RIG_CPU_S = 1.47   # ROSS 2.3.0, the bladeless rig over 200 speeds (quoted)
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            return next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "unknown")
-    except OSError:
-        return "unknown"
 
 
 def bladeless_rig() -> System:

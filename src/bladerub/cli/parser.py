@@ -9,12 +9,12 @@ from .dynamics import cmd_bifurcation, cmd_unbalance_response
 from .files import cmd_check, cmd_features, cmd_schema, cmd_show
 from .modal import cmd_campbell, cmd_mode_shapes, cmd_modes
 from .steady import cmd_continue, cmd_steady
-from .time_runs import cmd_runup, cmd_simulate, cmd_sweep
+from .time_runs import cmd_compile, cmd_runup, cmd_simulate, cmd_sweep
 
 # studies.modes.solve.METHODS, written out: the parser loads no SciPy (tests/test_cyclic.py keeps them equal)
 MODAL_METHODS = ("auto", "rotating-frame", "cyclic", "floquet", "frozen")
 DESCRIPTION = """Command line: ``bladerub modes|campbell|mode-shapes|show|check|schema|simulate|features|sweep|bifurcation|runup|
-unbalance-response|steady|continue``."""
+unbalance-response|steady|continue|compile``."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -129,6 +129,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--yes", action="store_true", help="run even when it would take more than an hour")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_simulate)
+
+    cp = sub.add_parser("compile", help="compile the step loop once, up front (about 2 minutes of CPU; later runs "
+                                        "load it from the cache)")
+    cp.add_argument("--verbose", action="store_true", help="list each kernel compiled with its CPU seconds")
+    cp.set_defaults(func=cmd_compile)
 
     sw = sub.add_parser("sweep", help="a grid of rub simulations over speed, δ0 and μ, in parallel on Dask")
     sw.add_argument("case", help="case1 … case5 or a case TOML file: the system, blades and run options")

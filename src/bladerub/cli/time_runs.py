@@ -1,4 +1,4 @@
-"""The time-integration commands: ``simulate``, ``sweep`` and ``runup``."""
+"""The time-integration commands: ``simulate``, ``sweep``, ``runup``, and ``compile`` (their kernels, up front)."""
 
 from __future__ import annotations
 
@@ -174,4 +174,30 @@ def cmd_runup(args) -> int:
         print(f"  {args.signal} 1×: largest {float(track[peak]):.4g} {ds[args.signal].attrs.get('units', '')} "
               f"at {float(track.speed_bin_rpm[peak]):.0f} rev/min")
         print(f"written: {out / 'runup.nc'}, {out / 'spectrogram.png'}, {out / 'order-tracks.png'}")
+    return 0
+
+
+def cmd_compile(args) -> int:
+    """Compile the step loop's kernels into numba's cache (a few steps of case 4), saying how long it took."""
+    import time
+    from dataclasses import replace
+
+    from .. import jit
+    from ..model.case import load_case
+    from ..studies.simulate import simulate
+
+    case = load_case("case4")
+    cpu, wall, before = time.process_time(), time.perf_counter(), len(jit.COMPILED)
+    # one revolution after a short transient: a few thousand steps, whose types are every time run's
+    simulate(case, replace(case.run, duration=60.0 / case.speed_rpm, transient=0.01))
+    compiled = jit.COMPILED[before:]
+    if not compiled:
+        print(f"the step loop is compiled already (loaded from {jit.cache_folder()}; "
+              f"{time.process_time() - cpu:.1f} s of CPU)")
+        return 0
+    print(f"the step loop is compiled ({len(compiled)} kernels, {time.process_time() - cpu:.0f} s of CPU, "
+          f"{time.perf_counter() - wall:.0f} s): later runs load it from {jit.cache_folder()}")
+    if args.verbose:
+        for name, seconds, depth in compiled:
+            print(f"  {seconds:6.1f} s  {'  ' * depth}{name}")
     return 0
