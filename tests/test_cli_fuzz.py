@@ -53,6 +53,7 @@ BASE = {
               "--out", "{tmp}/r", "--quiet"],
     "features": ["features", "{result}"],
     "show": ["show", "test-rig"],
+    "compile": ["compile"],
     "check": ["check", "test-rig"],
     "schema": ["schema", "system"],
     "unbalance-response": ["unbalance-response", "test-rig", "--speeds-rpm", "600:1200:300", "--out", "{tmp}/u", "--quiet"],
