@@ -92,7 +92,8 @@ def continue_case(case: Case, parameter: str, start: float, end: float, n_harmon
     run = run or case.run
     key, unit = PARAMETERS[parameter]
     first = replace(case, **{key: start})
-    problem = SteadyProblem(first, n_harmonics)
+    # over speed, the θ-harmonics are assembled once for the whole range (RotorAtSpeed)
+    problem = SteadyProblem(first, n_harmonics, top_speed_rpm=max(abs(start), abs(end)) if parameter == "speed" else None)
     dependent = next((i for i, b in enumerate(problem.system.bearings) if b.speed_dependent), None)
     if parameter == "speed" and dependent is not None:
         # the branch's equations keep the start speed's bearing matrices; a table would change them
@@ -217,7 +218,8 @@ def branch_at(case: Case, branch: xr.Dataset, values, run: RunOptions | None = N
     parameter = next(p for p, (k, _) in PARAMETERS.items() if k == key)
     run = run or case.run
     lam, states = branch[key].values, branch["state"].values
-    problem = SteadyProblem(replace(case, **{key: float(lam[0])}), int(branch.attrs["harmonics"]))
+    problem = SteadyProblem(replace(case, **{key: float(lam[0])}), int(branch.attrs["harmonics"]),
+                            top_speed_rpm=float(np.max(np.abs(lam))) if parameter == "speed" else None)
     record = Branch()
     for value in values:
         found = []

@@ -21,10 +21,15 @@ import xarray as xr
 
 from ..contact.law import rub_samples
 from ..contact.rubbing_rotor import RubbingRotor
+from ..model.at_speed import RotorAtSpeed
 from ..model.case import Case, RunOptions, casing_stage, recording_steps
+from ..model.casing import casing_matrices
+from ..model.kinematics import CONST
 from ..model.system import load_system
+from ..solvers.periodic.forced_response import HubHill
 from ..solvers.periodic.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
                                         harmonic_amplitudes, linear_operator, periodic_hub, top_energy_fraction)
+from ..solvers.periodic.hub_balance import condense_on_hubs
 from ..units import RPM
 from .result import recorded_channels, result_dataset, result_modes
 from .settling import resolved_run
@@ -68,9 +73,17 @@ def rub_coordinates(rotor: RubbingRotor) -> np.ndarray:
 
 
 class SteadyProblem:
-    """One case's harmonic balance at a chosen speed and δ0, with H harmonics and N time samples."""
+    """One case's harmonic balance at a chosen speed and δ0, with H harmonics and N time samples.
 
-    def __init__(self, case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None):
+    The linear part is condensed through the hubs' Schur complement (solvers.periodic.hub_balance) on the
+    rotor's θ-harmonics assembled once (RotorAtSpeed, good to about ``top_speed_rpm``, the case's speed
+    unless given), the hubs being the disks' nodes and every DOF the contact touches; ``dense``: main's
+    earlier path instead, the dense harmonics rebuilt at each speed and A_OO factorised whole per harmonic
+    (the reference the structured one is checked and timed against).
+    """
+
+    def __init__(self, case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None,
+                 top_speed_rpm: float | None = None, dense: bool = False):
         self.case = case
         self.system = load_system(case.system)
         self.rotor = RubbingRotor(self.system, case)
@@ -82,8 +95,22 @@ class SteadyProblem:
         self.touched = np.flatnonzero(np.any(self.coupling != 0.0, axis=0))
         self.position = np.full(self.rotor.n_dof, -1, dtype=np.int64)
         self.position[self.touched] = np.arange(self.touched.size)
-        self.hub = periodic_hub(self.rotor.mass_h, self.rotor.damping_h, self.rotor.stiffness_h)
-        self._cache = {}
+        self.dense = dense
+        if dense:
+            self.hub = periodic_hub(self.rotor.mass_h, self.rotor.damping_h, self.rotor.stiffness_h)
+        else:
+            self.equations = RotorAtSpeed(self.rotor.model, case.speed_rpm if top_speed_rpm is None else top_speed_rpm)
+            rows, cols = self.rotor.model.harmonic_pattern
+            # each stage's casing: its own constant 2 × 2 block after the rotor's DOFs
+            casings = [(casing, dofs) for casing, dofs in zip(self.rotor.stage_casings, self.rotor.stage_casing_dofs)
+                       if casing is not None]
+            self.casing_rows = np.concatenate([np.repeat(dofs, 2) for _, dofs in casings] or [np.zeros(0, int)])
+            self.casing_cols = np.concatenate([np.tile(dofs, 2) for _, dofs in casings] or [np.zeros(0, int)])
+            self.casings = [casing for casing, _ in casings]
+            disks = np.concatenate([hubs for hubs in self.rotor.hub_structure()[0]] or [np.zeros(0, int)])
+            self.hill = HubHill(np.r_[rows, self.casing_rows], np.r_[cols, self.casing_cols], self.rotor.n_dof,
+                                disks)
+        self._cache, self._condensed = {}, None
 
     def at(self, speed_rpm: float | None = None, delta0_um: float | None = None) -> HarmonicBalance:
         """The condensed problem at this speed and δ0 (the last one is kept)."""
@@ -95,16 +122,36 @@ class SteadyProblem:
             self._cache[key] = self._build(speed_rpm, delta0_um)
         return self._cache[key]
 
+    def harmonic_entries(self, speed_rpm: float):
+        """M, D, K's harmonics on the hub solver's pattern ((5, entries) each: the rotor's, then the casings')
+        and the force (5, n), at this speed."""
+        mass, damping, stiffness, force = self.equations.harmonic_entries(speed_rpm)
+        rayleigh = self.equations.model(speed_rpm).rayleigh
+        extra = np.zeros((3, 5, self.casing_rows.size))
+        for c, casing in enumerate(self.casings):
+            extra[:, CONST, 4 * c:4 * c + 4] = np.array(casing_matrices(casing, rayleigh)).reshape(3, 4)
+        force = np.concatenate([force, np.zeros((5, self.rotor.n_dof - force.shape[1]))], axis=1)
+        return (*(np.concatenate([x, e], axis=1) for x, e in zip((mass, damping, stiffness), extra)), force)
+
+    def condensed(self, speed_rpm: float):
+        """The linear part condensed on the contact coordinates at this speed (the last one is kept: a
+        branch over δ0 stays at one speed)."""
+        if self._condensed is None or self._condensed[0] != speed_rpm:
+            speed, h = speed_rpm * RPM, self.n_harmonics
+            if self.dense:
+                m, d, k, f = self.rotor.equation_harmonics(speed, 0.0)
+                condensed = condense(linear_operator(m, d, k, speed, h), forcing_vector(f, h), self.coupling, self.hub)
+            else:
+                condensed = condense_on_hubs(self.hill, *self.harmonic_entries(speed_rpm), self.coupling, speed, h)
+            self._condensed = (speed_rpm, condensed)
+        return self._condensed[1]
+
     def _build(self, speed_rpm: float, delta0_um: float) -> HarmonicBalance:
         speed = speed_rpm * RPM
         rotor = self.rotor
-        m, d, k, f = rotor.equation_harmonics(speed, 0.0)
         h = self.n_harmonics
-        a = linear_operator(m, d, k, speed, h)
-        forcing = forcing_vector(f, h)
         geometry = replace(rotor.geometry, eccentricity=rotor.eccentricity_at(delta0_um))
-        hb = HarmonicBalance(condense(a, forcing, self.coupling, self.hub), self._force(geometry.arrays(), speed),
-                             h, self.n_samples)
+        hb = HarmonicBalance(self.condensed(speed_rpm), self._force(geometry.arrays(), speed), h, self.n_samples)
         hb.speed, hb.geometry = speed, geometry
         return hb
 

@@ -66,6 +66,11 @@ def periodic_response(mass_h, damping_h, stiffness_h, force_h, speed: float, n_h
     return q[n_harmonics:]
 
 
+def _near(j: int, big_k: int) -> list[int]:
+    """The harmonics l that harmonic j couples to (|j − l| ≤ 2) inside −K..K."""
+    return [l for l in range(j - 2, j + 3) if abs(l) <= big_k]
+
+
 # blocks of A_OO up to this size are solved dense, many at once (LAPACK's batched solve); larger ones by SuperLU
 DENSE_BLOCK = 64
 
@@ -173,11 +178,17 @@ class _Split:
             count = touch.shape[0]
             out = []
             for offsets in (np.array(near_j) + big_k, big_k - np.array(near_j)):
-                slots = (offsets[:, None, None] * n_h + touch[None]).transpose(1, 0, 2).reshape(count, -1)
+                slots = hub_slots(offsets, touch, n_h)
                 columns = np.concatenate([np.full((count, 1), size), slots], axis=1)
                 out.append(slots[:, :, None] * (size + 1) + columns[:, None, :])
             self._places[key] = tuple(out)
         return self._places[key]
+
+
+def hub_slots(offsets: np.ndarray, touch: np.ndarray, n_h: int) -> np.ndarray:
+    """The unknowns (k, touch) of the hub, k the harmonics' places ``offsets``, for each row of ``touch``:
+    (rows, offsets × touch's width)."""
+    return (offsets[:, None, None] * n_h + touch[None]).transpose(1, 0, 2).reshape(touch.shape[0], -1)
 
 
 class HubHill:
@@ -210,6 +221,17 @@ class HubHill:
         return hub
 
     def solve(self, mass, damping, stiffness, force, speed: float, n_harmonics: int) -> np.ndarray:
+        reduced = self.reduce(mass, damping, stiffness, force, speed, n_harmonics)
+        q_hub = scipy.linalg.solve(reduced.schur, reduced.rhs, check_finite=False) if reduced.hub.size else reduced.rhs
+        return reduced.response(q_hub)
+
+    def reduce(self, mass, damping, stiffness, force, speed: float, n_harmonics: int,
+               extra: np.ndarray | None = None) -> "HubReduction":
+        """The hubs' Schur complement S and reduced right-hand side at harmonics −K..K, and what recovers Q.
+
+        ``extra`` (n, e), real: further loads E applied at every harmonic (the harmonic balance's Cᵀ), whose
+        A_OO(j)⁻¹ E_O are kept beside the force's and whose Z_{k,j}[H, O] A_OO(j)⁻¹ E_O are summed into
+        HubReduction.extra_to_hub."""
         hub = self.hub(mass, damping, stiffness)
         split, big_k = self._split, n_harmonics
         n_h, size = hub.size, (2 * n_harmonics + 1) * hub.size
@@ -227,9 +249,6 @@ class HubHill:
         def f_at(k):
             return fh[k] if abs(k) <= 2 else np.zeros(self.n, dtype=complex)
 
-        def neighbours(j):
-            return [l for l in range(j - 2, j + 3) if abs(l) <= big_k]
-
         schur = np.zeros((size, size), dtype=complex)
         rhs = np.concatenate([f_at(k)[hub] for k in range(-big_k, big_k + 1)])
         hh_at, hh_r, hh_c = split.hh
@@ -238,24 +257,28 @@ class HubHill:
         # per harmonic j ≥ 0 and block group: A_OO(j)⁻¹ [f̂_j | Z_{j,l}[O, H] for the l near j], and its
         # products with Z_{k,j}[H, O]; the harmonic −j's are their conjugates, at −k and −l
         solved, terms = {}, []
+        n_e = 0 if extra is None else extra.shape[1]
+        extra_o = None if extra is None else np.asarray(extra, dtype=float)[split.others]
+        extra_terms = []
         for j in range(big_k + 1):
             w = j * speed
             a_values = -w**2 * oo_static[0] + 1j * w * oo_static[1] + oo_static[2]
-            near_j = neighbours(j) if n_h else []
+            near_j = _near(j, big_k) if n_h else []
             to_o = z_pairs[[pair_index[j, l] for l in near_j]]       # Z_{j,l}, rows in O
             from_o = z_pairs[[pair_index[k, j] for k in near_j]]     # Z_{k,j}, columns in O
             f_o = f_at(j)[split.others]
             for g, group in enumerate(split.groups):
                 count, width = group.touch.shape
                 block = group.members.shape[1]
-                if not n_h and not np.any(f_o[group.members]):
+                if not n_h and extra is None and not np.any(f_o[group.members]):
                     solved[j, g] = np.zeros((count, block, 1))
                     continue
                 right = np.zeros((len(near_j), count * block * width), dtype=complex)
                 right[:, group.oh_flat] = to_o[:, group.oh_at]
                 columns = np.concatenate([f_o[group.members][:, :, None],
                                           right.reshape(len(near_j), count, block, width).transpose(1, 2, 0, 3)
-                                          .reshape(count, block, len(near_j) * width)], axis=2)
+                                          .reshape(count, block, len(near_j) * width)]
+                                         + ([] if extra is None else [extra_o[group.members]]), axis=2)
                 x = group.solve(a_values, columns)
                 solved[j, g] = x
                 if not n_h:
@@ -268,6 +291,12 @@ class HubHill:
                 # DOFs (a stage's blades): they go to the same places
                 product = left @ x
                 product = (group.classes @ product.reshape(count, -1)).reshape(-1, *product.shape[1:])
+                if n_e:       # the extra loads' columns: rows (k, touch), columns (j, e)
+                    product, to_extra = product[:, :, :-n_e], product[:, :, -n_e:]
+                    for sign in ((1, -1) if j else (1,)):
+                        slots = hub_slots(big_k + sign * np.array(near_j), group.class_touch, n_h)
+                        extra_terms.append(((slots[:, :, None] * (2 * big_k + 1) + big_k + sign * j) * n_e
+                                            + np.arange(n_e), to_extra if sign > 0 else np.conj(to_extra)))
                 places, mirrored = split.places(j, g, near_j, big_k)
                 terms.append((places.ravel(), product.ravel()))
                 if j:                                             # harmonic 0 is its own mirror
@@ -279,22 +308,87 @@ class HubHill:
             total = np.bincount(where, values.real, size * (size + 1)) + 1j * np.bincount(where, values.imag,
                                                                                          size * (size + 1))
             total = total.reshape(size, size + 1)
-            q_hub = scipy.linalg.solve(schur - total[:, :size], rhs - total[:, size],
-                                       check_finite=False).reshape(2 * big_k + 1, n_h)
-        else:
-            q_hub = np.zeros((2 * big_k + 1, 0), dtype=complex)
+            schur -= total[:, :size]
+            rhs -= total[:, size]
+        extra_to_hub = np.zeros((size, (2 * big_k + 1) * n_e), dtype=complex)
+        if extra_terms:
+            where = np.concatenate([t[0].ravel() for t in extra_terms])
+            values = np.concatenate([t[1].ravel() for t in extra_terms])
+            extra_to_hub += (np.bincount(where, values.real, extra_to_hub.size)
+                             + 1j * np.bincount(where, values.imag, extra_to_hub.size)).reshape(extra_to_hub.shape)
+        return HubReduction(hub, schur, rhs, split, solved, self.n, big_k, extra_to_hub)
+
+
+class HubReduction:
+    """HubHill's elimination of the other DOFs O at one speed: the hubs' Schur complement ``schur`` and
+    reduced right-hand side ``rhs`` on the unknowns (k, hub DOF), k = −K..K (harmonic-major), and
+    A_OO(j)⁻¹ [f̂_j[O] | Z_{j,l}[O, H] | E_O] per harmonic j ≥ 0 and block group, which :meth:`response`
+    and :meth:`project` use; ``extra_to_hub`` ((2K+1) n_H, (2K+1) e): Z_{k,j}[H, O] A_OO(j)⁻¹ E_O, rows
+    (k, hub DOF), columns (j, extra load)."""
+
+    def __init__(self, hub, schur, rhs, split: _Split, solved: dict, n: int, n_harmonics: int, extra_to_hub):
+        self.hub, self.schur, self.rhs, self.n, self.n_harmonics = hub, schur, rhs, n, n_harmonics
+        self.extra_to_hub = extra_to_hub
+        self._split, self._solved = split, solved
+
+    def _columns(self, k: int, group) -> tuple[int, int]:
+        """Where the Z_{k,l}[O, H] columns of harmonic k's solves start and end (after f̂'s one)."""
+        return 1, 1 + len(_near(k, self.n_harmonics) if self.hub.size else []) * group.touch.shape[1]
+
+    def response(self, q_hub: np.ndarray, extra_load: np.ndarray | None = None) -> np.ndarray:
+        """Q_0..Q_K ((K+1, n)) from the hubs' Q_k, k = −K..K ((2K+1) n_H, harmonic-major), with the
+        extra loads' weights ``extra_load`` ((2K+1, e), exponential, k = −K..K) added to the force."""
+        split, big_k, n_h = self._split, self.n_harmonics, self.hub.size
+        q_hub = np.asarray(q_hub).reshape(2 * big_k + 1, n_h)
         q = np.zeros((big_k + 1, self.n), dtype=complex)
-        q[:, hub] = q_hub[big_k:]
+        q[:, self.hub] = q_hub[big_k:]
         for k in range(big_k + 1):
-            near_k = neighbours(k) if n_h else []
+            near_k = _near(k, big_k) if n_h else []
             q_o = np.zeros(split.others.size, dtype=complex)
             for g, group in enumerate(split.groups):
-                x = solved[k, g]
+                x = self._solved[k, g]
                 values = x[:, :, 0]
+                width = group.touch.shape[1]
                 for c, l in enumerate(near_k):
-                    width = group.touch.shape[1]
                     values = values - (x[:, :, 1 + c * width:1 + (c + 1) * width]
                                        @ q_hub[l + big_k][group.touch][:, :, None])[:, :, 0]
+                if extra_load is not None:
+                    values = values + x[:, :, self._columns(k, group)[1]:] @ extra_load[k + big_k]
                 q_o[group.members] = values
             q[k, split.others] = q_o
         return q
+
+    def project(self, p: np.ndarray):
+        """P_O A_OO(j)⁻¹ [f̂_j[O] | Z_{j,l}[O, H] | E_O] for P (r × n, real, the harmonic balance's C), at
+        k = −K..K: (P_O A_OO⁻¹ f̂_O (2K+1, r); P_O A_OO⁻¹ Z_OH ((2K+1) r, (2K+1) n_H), rows (j, r), columns
+        (l, hub DOF); P_O A_OO⁻¹ E_O (2K+1, r, e))."""
+        split, big_k, n_h = self._split, self.n_harmonics, self.hub.size
+        n_coef, r = 2 * big_k + 1, p.shape[0]
+        n_e = self.extra_to_hub.shape[1] // n_coef
+        p_o = np.asarray(p, dtype=float)[:, split.others]
+        on_force = np.zeros((n_coef, r), dtype=complex)
+        on_extra = np.zeros((n_coef, r, n_e), dtype=complex)
+        where, values = [], []
+        for g, group in enumerate(split.groups):
+            p_g = p_o[:, group.members].transpose(1, 0, 2)            # (count, r, block)
+            chosen = np.flatnonzero(np.any(p_g != 0.0, axis=(1, 2)))
+            if not chosen.size:
+                continue
+            for k in range(big_k + 1):
+                w = p_g[chosen] @ self._solved[k, g][chosen]          # (chosen, r, columns)
+                first, last = self._columns(k, group)
+                for sign in ((1, -1) if k else (1,)):
+                    value = w if sign > 0 else np.conj(w)
+                    on_force[big_k + sign * k] += value[:, :, 0].sum(axis=0)
+                    on_extra[big_k + sign * k] += value[:, :, last:].sum(axis=0)
+                    if last > first:
+                        slots = hub_slots(big_k + sign * np.array(_near(k, big_k)), group.touch[chosen], n_h)
+                        rows = (big_k + sign * k) * r + np.arange(r)
+                        where.append((rows[None, :, None] * n_coef * n_h + slots[:, None, :]).ravel())
+                        values.append(value[:, :, first:last].ravel())
+        size = n_coef * r * n_coef * n_h
+        on_hub = np.zeros(size, dtype=complex)
+        if where:
+            where, values = np.concatenate(where), np.concatenate(values)
+            on_hub = np.bincount(where, values.real, size) + 1j * np.bincount(where, values.imag, size)
+        return on_force, on_hub.reshape(n_coef * r, n_coef * n_h), on_extra

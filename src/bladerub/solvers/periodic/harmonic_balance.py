@@ -145,13 +145,8 @@ class Condensed:
 
     receptance: np.ndarray  # R = C A⁻¹ Cᵀ, (2H+1) n_z square
     z_linear: np.ndarray    # (2H+1) n_z
-    solve: Callable         # (2H+1, n) ↦ A⁻¹ of it
+    full_response: Callable  # Φ (2H+1, n_z) ↦ Q (2H+1, n) = A⁻¹ (F + Cᵀ Φ)
     coupling: np.ndarray    # C
-    forcing: np.ndarray     # F, (2H+1, n)
-
-    def full_response(self, phi: np.ndarray) -> np.ndarray:
-        """Q (2H+1, n) = A⁻¹ (F + Cᵀ Φ), Φ of shape (2H+1, n_z)."""
-        return self.solve(self.forcing + phi @ self.coupling)
 
     @cached_property
     def by_coordinate(self) -> np.ndarray:
@@ -227,8 +222,7 @@ def _condense_whole(operator, forcing, coupling) -> Condensed:
     def solve(rhs):
         return lu.solve(np.ascontiguousarray(rhs).ravel()).reshape(rhs.shape)
 
-    z_lin = (solve(forcing) @ coupling.T).ravel()
-    return Condensed(receptance, z_lin, solve, coupling, forcing)
+    return _condensed(receptance, solve, coupling, forcing)
 
 
 def _condense_on_hub(a: sp.csr_matrix, forcing, coupling, hub) -> Condensed:
@@ -292,8 +286,13 @@ def _condense_on_hub(a: sp.csr_matrix, forcing, coupling, hub) -> Condensed:
         q[d_index] = q_d
         return q.reshape(np.shape(rhs))
 
-    z_lin = (solve(forcing) @ coupling.T).ravel()
-    return Condensed(receptance, z_lin, solve, coupling, forcing)
+    return _condensed(receptance, solve, coupling, forcing)
+
+
+def _condensed(receptance, solve, coupling, forcing) -> Condensed:
+    """Condensed from A⁻¹ (``solve``: (2H+1, n) ↦ A⁻¹ of it) and the forcing F."""
+    return Condensed(receptance, (solve(forcing) @ coupling.T).ravel(),
+                     lambda phi: solve(forcing + phi @ coupling), coupling)
 
 
 class HarmonicBalance:

@@ -1,0 +1,70 @@
+"""The harmonic balance's linear part through HubHill's structure against the dense condensation."""
+
+import numpy as np
+import pytest
+
+from bladerub.solvers.periodic.forced_response import HubHill
+from bladerub.solvers.periodic.harmonic_balance import condense, forcing_vector, linear_operator
+from bladerub.solvers.periodic.hub_balance import condense_on_hubs, exponential_to_real, real_to_exponential
+
+
+def hub_and_leaf_system(rng, n_leaves=5, leaf=3, n_chain=6):
+    """A chain of n_chain DOFs (a shaft's band) with a 2-DOF hub in it, and leaves of ``leaf`` DOFs hanging
+    on the hub alone (blades on a disk); the θ-varying entries all in the hub's rows or columns."""
+    hub = np.array([2, 3])
+    n = n_chain + n_leaves * leaf
+    pattern = np.zeros((n, n), bool)
+    for i in range(n_chain - 1):
+        pattern[i, i + 1] = pattern[i + 1, i] = True
+    for b in range(n_leaves):
+        dofs = n_chain + b * leaf + np.arange(leaf)
+        pattern[np.ix_(dofs, dofs)] = True
+        pattern[np.ix_(dofs, hub)] = pattern[np.ix_(hub, dofs)] = True
+    pattern |= np.eye(n, dtype=bool)
+    varying = np.zeros((n, n), bool)
+    varying[hub, :] = varying[:, hub] = True
+    varying &= pattern
+    sym = lambda a: a + np.swapaxes(a, -1, -2)
+    m, d, k = (0.05 * sym(rng.normal(size=(5, n, n))) for _ in range(3))
+    d += 0.05 * (rng.normal(size=(5, n, n)) - np.swapaxes(rng.normal(size=(5, n, n)), 1, 2))   # gyroscopic-like
+    for x, diag in ((m, 1.0), (d, 0.2), (k, 5.0)):
+        x *= pattern
+        x[1:] *= varying
+        x[0] += diag * np.diag(1 + np.arange(n))
+    f = rng.normal(size=(5, n))
+    return m, d, k, f, pattern, hub
+
+
+@pytest.mark.parametrize("seed, h, contact_in_hub", [(0, 1, False), (1, 4, False), (2, 9, False), (3, 5, True)])
+def test_condensation_through_the_hubs_equals_the_dense_one_on_random_hub_and_leaf_systems(seed, h, contact_in_hub):
+    """The contact coordinates on the hub and on a leaf (a blade's tip); the leaf kept outside the hub, or in it."""
+    rng = np.random.default_rng(seed)
+    m, d, k, f, pattern, hub = hub_and_leaf_system(rng)
+    n, speed = m.shape[1], 1.3
+    # contact coordinates: the hub's two DOFs and two DOFs of one leaf (its tip), as a rub touches them
+    contact = np.array([2, 3, 9, 10])
+    coupling = np.zeros((3, n))
+    coupling[:, contact] = rng.normal(size=(3, contact.size))
+    a, forcing = linear_operator(m, d, k, speed, h), forcing_vector(f, h)
+    dense = condense(a, forcing, coupling)
+    rows, cols = np.nonzero(pattern)
+    hill = HubHill(rows, cols, n, np.union1d(hub, contact) if contact_in_hub else hub)
+    structured = condense_on_hubs(hill, m[:, rows, cols], d[:, rows, cols], k[:, rows, cols], f, coupling, speed, h)
+    assert np.abs(structured.receptance - dense.receptance).max() < 1e-10 * np.abs(dense.receptance).max()
+    assert np.abs(structured.z_linear - dense.z_linear).max() < 1e-10 * np.abs(dense.z_linear).max()
+    phi = rng.normal(size=(2 * h + 1, 3))
+    q = np.linalg.solve(a.toarray(), (forcing + phi @ coupling).ravel()).reshape(-1, n)
+    assert np.abs(structured.full_response(phi) - q).max() < 1e-10 * np.abs(q).max()
+
+
+def test_exponential_and_real_coefficients_convert_both_ways():
+    """x(θ) = x_0 + Σ x_ck cos kθ + x_sk sin kθ = Σ x̂_k e^{ikθ}, checked at a few angles."""
+    rng = np.random.default_rng(5)
+    h = 4
+    real = rng.normal(size=(2 * h + 1, 3))
+    exp = real_to_exponential(real)
+    theta = np.array([0.3, 1.9, 4.0])
+    k = np.arange(1, h + 1)
+    at = real[0] + np.cos(np.outer(theta, k)) @ real[1::2] + np.sin(np.outer(theta, k)) @ real[2::2]
+    assert np.allclose(np.exp(1j * np.outer(theta, np.arange(-h, h + 1))) @ exp, at, atol=1e-13)
+    assert np.allclose(exponential_to_real(exp), real, atol=1e-14)
