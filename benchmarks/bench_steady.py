@@ -2,6 +2,7 @@
 
     python benchmarks/bench_steady.py [--cases case2,case4] [--harmonics 30,40,60] [--json]
     python benchmarks/bench_steady.py --continuation [--harmonics 16]
+    python benchmarks/bench_steady.py --compressor [--compressor-harmonics 40] [--compressor-blades "1;1,2,3,25"]
 
 The accuracy table compares `steady` (H harmonics) with `simulate` on its default transient and
 record: rotor X at 1×, 4×, 8×, 16×, casing X acceleration at 4×…24×, blade 1's 22×, each blade's
@@ -11,6 +12,15 @@ the same quantities (two revolutions recorded), against the time `steady` takes 
 this run; both are warmed up first so that no compilation is counted), and their ratio. The
 continuation of case 2 over 950–1050 rev/min at H = 16 (no stability) follows, in points per
 second; ``--continuation`` times only that.
+
+Main's dense path against the structured one (``SteadyProblem(dense=True)``: the dense θ-harmonics rebuilt
+at the speed and A_OO factorised whole per harmonic; the default: RotorAtSpeed's entries and HubHill's
+per-harmonic block solves with the hubs' Schur complement), in the same run, CPU seconds
+(``time.process_time``, the machine being shared), one BLAS thread, the CPU named from /proc/cpuinfo:
+the continuation above, and (``--compressor``, or the default run) one steady state of the ``compressor``
+preset (567 DOF, 24 + 30 blades) at 10,500 rev/min, δ0 = 50 µm, with each set of rubbing blades of
+``--compressor-blades`` (sets separated by ";"): the linear part's condensation, Newton's solve, and the
+largest difference of the two states, relative to the state's largest coefficient.
 """
 
 from __future__ import annotations
@@ -23,8 +33,11 @@ import warnings
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import numpy as np  # noqa: E402
 
-from bladerub.model.case import BUILTIN_CASES, RunOptions  # noqa: E402
+
+from bench_cyclic import cpu_name  # noqa: E402
+from bladerub.model.case import BUILTIN_CASES, Case, RunOptions  # noqa: E402
 from bladerub.post.features import fault_features  # noqa: E402
 from bladerub.studies.simulate import simulate  # noqa: E402
 from bladerub.studies.steady import steady_state  # noqa: E402
@@ -88,16 +101,83 @@ def accuracy(cases, harmonics) -> list[dict]:
 
 
 def continuation_speed(harmonics: int) -> dict:
-    from bladerub.studies.branch import continue_case
+    """The case 2 branch by the structured path and by main's dense one (CPU seconds), the same points."""
+    from bladerub.studies import branch
 
     case = BUILTIN_CASES["case2"]
-    start = time.perf_counter()
-    with warnings.catch_warnings(record=True):
-        warnings.simplefilter("always")
-        br = continue_case(case, "speed", 950.0, 1050.0, n_harmonics=harmonics, step=0.2, stability=False)
-    seconds = time.perf_counter() - start
-    return {"case": "case2", "harmonics": harmonics, "points": br.sizes["point"], "seconds": seconds,
-            "points_per_second": br.sizes["point"] / seconds}
+    structured = branch.SteadyProblem
+    out = {"case": "case2", "harmonics": harmonics}
+    for name in ("dense", "structured"):
+        # the dense reference through the same continuation: continue_case makes its SteadyProblem by name
+        branch.SteadyProblem = ((lambda *a, **k: structured(*a, **k, dense=True)) if name == "dense" else structured)
+        try:
+            start = time.process_time()
+            with warnings.catch_warnings(record=True):
+                warnings.simplefilter("always")
+                br = branch.continue_case(case, "speed", 950.0, 1050.0, n_harmonics=harmonics, step=0.2,
+                                          stability=False)
+            seconds = time.process_time() - start
+        finally:
+            branch.SteadyProblem = structured
+        out[name] = {"points": br.sizes["point"], "cpu_s": seconds, "points_per_second": br.sizes["point"] / seconds,
+                     "state": br["state"].values}
+    a, b = out["dense"].pop("state"), out["structured"].pop("state")
+    out["points"], out["seconds"] = out["structured"]["points"], out["structured"]["cpu_s"]
+    out["points_per_second"] = out["structured"]["points_per_second"]
+    out["speedup"] = out["dense"]["cpu_s"] / out["structured"]["cpu_s"]
+    out["largest_state_difference"] = (float(np.abs(a - b).max() / np.abs(a).max()) if a.shape == b.shape
+                                       else "different point counts")
+    return out
+
+
+def compressor_steady(harmonics: int, blade_sets: list[tuple[int, ...]]) -> list[dict]:
+    """One steady state of the compressor preset at 10,500 rev/min by main's dense path and the structured one."""
+    from bladerub.studies.steady import SteadyProblem
+
+    rows = []
+    for blades in blade_sets:
+        case = Case("compressor", "compressor", 10500.0, 50.0, blades)
+        row = {"blades": list(blades), "harmonics": harmonics}
+        states = {}
+        for name in ("dense", "structured"):
+            start = time.process_time()
+            problem = SteadyProblem(case, harmonics, dense=name == "dense")
+            setup = time.process_time()
+            hb = problem.at()
+            condensed = time.process_time()
+            with warnings.catch_warnings(record=True):
+                warnings.simplefilter("always")
+                z, iterations = hb.solve()
+            done = time.process_time()
+            states[name] = z
+            row[name] = {"setup_cpu_s": setup - start, "condense_cpu_s": condensed - setup,
+                         "newton_cpu_s": done - condensed, "newton_iterations": iterations,
+                         "total_cpu_s": done - start}
+            row["contact_coordinates"] = problem.coupling.shape[0]
+        row["speedup"] = row["dense"]["total_cpu_s"] / row["structured"]["total_cpu_s"]
+        row["condense_speedup"] = row["dense"]["condense_cpu_s"] / row["structured"]["condense_cpu_s"]
+        row["largest_state_difference"] = float(np.abs(states["dense"] - states["structured"]).max()
+                                                / np.abs(states["dense"]).max())
+        rows.append(row)
+    return rows
+
+
+def print_compressor(rows: list[dict]) -> None:
+    for r in rows:
+        print(f"\ncompressor at 10,500 rev/min, H = {r['harmonics']}, blades {r['blades']} rubbing "
+              f"({r['contact_coordinates']} contact coordinates): states differ by {r['largest_state_difference']:.2g}")
+        for name in ("dense", "structured"):
+            t = r[name]
+            print(f"    {name:10s} setup {t['setup_cpu_s']:6.2f} s, condensation {t['condense_cpu_s']:6.2f} s, "
+                  f"Newton {t['newton_cpu_s']:6.2f} s ({t['newton_iterations']} steps): {t['total_cpu_s']:6.2f} s")
+        print(f"    speed-up {r['speedup']:.2f}x (condensation {r['condense_speedup']:.1f}x)")
+
+
+def print_continuation(speed: dict) -> None:
+    print(f"\ncontinuation, {speed['case']}, H = {speed['harmonics']}: dense {speed['dense']['points']} points in "
+          f"{speed['dense']['cpu_s']:.1f} s, structured {speed['structured']['points']} points in "
+          f"{speed['structured']['cpu_s']:.1f} s ({speed['points_per_second']:.3f} points/s), speed-up "
+          f"{speed['speedup']:.2f}x, states differ by {speed['largest_state_difference']}")
 
 
 def main() -> None:
@@ -105,19 +185,35 @@ def main() -> None:
     p.add_argument("--cases", default="case2,case4")
     p.add_argument("--harmonics", default="30,40,60")
     p.add_argument("--continuation", action="store_true", help="time only the continuation")
+    p.add_argument("--compressor", action="store_true", help="time only the compressor's steady states")
+    p.add_argument("--compressor-harmonics", type=int, default=40)
+    p.add_argument("--compressor-blades", default="1;1,2,3,25",
+                   help="sets of rubbing blades of the compressor, separated by ';'")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     harmonics = [int(h) for h in args.harmonics.split(",")]
-    if args.continuation:
-        result = continuation_speed(harmonics[0])
-        print(json.dumps(result) if args.json else
-              f"continuation, {result['case']}, H = {result['harmonics']}: {result['points']} points in "
-              f"{result['seconds']:.1f} s, {result['points_per_second']:.3f} points/s")
+    blade_sets = [tuple(int(b) for b in part.split(",")) for part in args.compressor_blades.split(";")]
+    if not args.json:
+        print(f"CPU: {cpu_name()}, OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, CPU seconds")
+    if args.continuation or args.compressor:
+        result = {"cpu": cpu_name()}
+        if args.continuation:
+            result["continuation"] = continuation_speed(harmonics[0])
+        if args.compressor:
+            result["compressor"] = compressor_steady(args.compressor_harmonics, blade_sets)
+        if args.json:
+            print(json.dumps(result, indent=1))
+            return
+        if args.continuation:
+            print_continuation(result["continuation"])
+        if args.compressor:
+            print_compressor(result["compressor"])
         return
     rows = accuracy(args.cases.split(","), harmonics)
     speed = continuation_speed(16)
+    compressor = compressor_steady(args.compressor_harmonics, blade_sets)
     if args.json:
-        print(json.dumps({"steady": rows, "continuation": speed}, indent=1))
+        print(json.dumps({"cpu": cpu_name(), "steady": rows, "continuation": speed, "compressor": compressor}, indent=1))
         return
     for r in rows:
         print(f"\n{r['case']}  H = {r['harmonics']} ({r['time_samples']} samples, {r['newton_iterations']} Newton "
@@ -126,8 +222,8 @@ def main() -> None:
               f"transient in {r['simulate_1pct_s']:.2f} s; speed-up {r['speedup_vs_1pct_simulate']:.3f}")
         for k, v in r["ratios"].items():
             print(f"    {k:22s} {v:.5f}")
-    print(f"\ncontinuation, {speed['case']}, H = {speed['harmonics']}: {speed['points']} points in "
-          f"{speed['seconds']:.1f} s, {speed['points_per_second']:.3f} points/s")
+    print_continuation(speed)
+    print_compressor(compressor)
 
 
 if __name__ == "__main__":

@@ -48,7 +48,7 @@ def cmd_steady(args) -> int:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                ds = steady_state(case, n_harmonics=n_harmonics, run=case.run)
+                ds = steady_state(case, n_harmonics=n_harmonics, run=case.run, progress=sys.stderr.isatty())
             except NewtonFailed as exc:
                 print(f"bladerub: error: {exc}; try more harmonics or another speed", file=sys.stderr)
                 return 3

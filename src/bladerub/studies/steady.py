@@ -255,7 +255,7 @@ def basis_at(theta: np.ndarray, n_harmonics: int) -> np.ndarray:
 
 
 def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None,
-                 run: RunOptions | None = None) -> xr.Dataset:
+                 run: RunOptions | None = None, progress: bool = False) -> xr.Dataset:
     """The periodic steady state as a Dataset in ``simulate``'s layout, synthesised at its record's times.
 
     Attributes add the solver's: ``harmonics``, ``time_samples``, ``newton_iterations``,
@@ -263,13 +263,28 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     top three harmonics; a warning is given when it exceeds TOP_ENERGY_WARNING),
     ``largest_coordinate`` (the largest |q_i| over the period; a warning is given when it exceeds
     ``run.divergence_limit``, at which ``simulate`` would stop the run as diverged).
+    ``progress``: a bar over the three stages (the harmonic balance, the modes at the speed, the record).
     """
-    run = run or case.run
+    if not progress:
+        return _steady_state(case, n_harmonics, n_samples, run or case.run, None)
+    from tqdm import tqdm
+    with tqdm(total=3, unit="stage", desc=f"{case.name}: steady") as bar:
+        bar.set_postfix_str(f"harmonic balance, H = {n_harmonics}")
+        return _steady_state(case, n_harmonics, n_samples, run or case.run, bar)
+
+
+def _steady_state(case: Case, n_harmonics: int, n_samples: int | None, run: RunOptions, bar) -> xr.Dataset:
     problem = SteadyProblem(case, n_harmonics, n_samples)
     z, iterations, hb = problem.solve()
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
+    if bar is not None:
+        bar.set_postfix_str(f"{iterations} Newton steps; modes at {case.speed_rpm:g} rev/min")
+        bar.update(1)
     modes = result_modes(problem.rotor.model, case.speed_rpm)
+    if bar is not None:
+        bar.set_postfix_str("the record")
+        bar.update(1)
     # the record at the times simulate's would hold, after the transient simulate would take
     run, _ = resolved_run(run, problem.rotor.model, case.speed_rpm, problem.rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
@@ -289,6 +304,8 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     ds["order_amplitude"] = (("channel", "order"), harmonic_amplitudes(coef).T,
                              {"units": "SI of each channel", "long_name": "amplitude of each order of f_r (0: mean)"})
     ds = ds.assign_coords(channel=labels, order=np.arange(n_harmonics + 1))
+    if bar is not None:
+        bar.update(1)
     return ds
 
 
