@@ -68,3 +68,30 @@ def test_exponential_and_real_coefficients_convert_both_ways():
     at = real[0] + np.cos(np.outer(theta, k)) @ real[1::2] + np.sin(np.outer(theta, k)) @ real[2::2]
     assert np.allclose(np.exp(1j * np.outer(theta, np.arange(-h, h + 1))) @ exp, at, atol=1e-13)
     assert np.allclose(exponential_to_real(exp), real, atol=1e-14)
+
+
+def test_the_rigs_condensation_through_the_hubs_equals_the_dense_one():
+    """Case 4 (the rig, four blades rubbing): R, Z_lin and a response, structured against main's dense path."""
+    from bladerub.model.case import BUILTIN_CASES
+    from bladerub.studies.steady import SteadyProblem
+
+    case, h = BUILTIN_CASES["case4"], 8
+    dense = SteadyProblem(case, h, dense=True).condensed(case.speed_rpm)
+    structured = SteadyProblem(case, h).condensed(case.speed_rpm)
+    assert np.abs(structured.receptance - dense.receptance).max() < 1e-10 * np.abs(dense.receptance).max()
+    assert np.abs(structured.z_linear - dense.z_linear).max() < 1e-10 * np.abs(dense.z_linear).max()
+    phi = np.random.default_rng(6).normal(size=(2 * h + 1, dense.coupling.shape[0]))
+    q = dense.full_response(phi)
+    assert np.abs(structured.full_response(phi) - q).max() < 1e-10 * np.abs(q).max()
+
+
+def test_case2_steady_state_through_the_hubs_equals_the_dense_paths():
+    """Newton on either condensation ends on the same rubbing state, to the harmonic balance's tolerance."""
+    from bladerub.model.case import BUILTIN_CASES
+    from bladerub.studies.steady import SteadyProblem
+
+    case = BUILTIN_CASES["case2"]
+    z_dense, _, hb = SteadyProblem(case, 12, dense=True).solve()
+    z, _, _ = SteadyProblem(case, 12).solve()
+    assert np.linalg.norm(z - z_dense) < 1e-7 * np.abs(hb.condensed.z_linear).max() * np.sqrt(z.size)
+    assert np.abs(z - hb.condensed.z_linear).max() > 1e-3 * np.abs(z).max()    # the rub changed the state
