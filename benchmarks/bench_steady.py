@@ -120,13 +120,16 @@ def continuation_speed(harmonics: int) -> dict:
         finally:
             branch.SteadyProblem = structured
         out[name] = {"points": br.sizes["point"], "cpu_s": seconds, "points_per_second": br.sizes["point"] / seconds,
-                     "state": br["state"].values}
+                     "state": br["state"].values, "speed_rpm": br["speed_rpm"].values}
     a, b = out["dense"].pop("state"), out["structured"].pop("state")
+    lam_a, lam_b = out["dense"].pop("speed_rpm"), out["structured"].pop("speed_rpm")
     out["points"], out["seconds"] = out["structured"]["points"], out["structured"]["cpu_s"]
     out["points_per_second"] = out["structured"]["points_per_second"]
     out["speedup"] = out["dense"]["cpu_s"] / out["structured"]["cpu_s"]
-    out["largest_state_difference"] = (float(np.abs(a - b).max() / np.abs(a).max()) if a.shape == b.shape
-                                       else "different point counts")
+    # the points' places follow the step control (a finite-difference tangent), so they differ a little too
+    same = a.shape == b.shape
+    out["largest_state_difference"] = float(np.abs(a - b).max() / np.abs(a).max()) if same else "different point counts"
+    out["largest_speed_difference_rpm"] = float(np.abs(lam_a - lam_b).max()) if same else "different point counts"
     return out
 
 
@@ -177,7 +180,8 @@ def print_continuation(speed: dict) -> None:
     print(f"\ncontinuation, {speed['case']}, H = {speed['harmonics']}: dense {speed['dense']['points']} points in "
           f"{speed['dense']['cpu_s']:.1f} s, structured {speed['structured']['points']} points in "
           f"{speed['structured']['cpu_s']:.1f} s ({speed['points_per_second']:.3f} points/s), speed-up "
-          f"{speed['speedup']:.2f}x, states differ by {speed['largest_state_difference']}")
+          f"{speed['speedup']:.2f}x; the points differ by {speed['largest_speed_difference_rpm']:.2g} rev/min, "
+          f"the states by {speed['largest_state_difference']:.2g} of the largest")
 
 
 def main() -> None:

@@ -62,7 +62,12 @@ def contact_factors(jacobian_samples: np.ndarray, basis: np.ndarray) -> list[Con
         u, s, vt = np.linalg.svd(basis[run], full_matrices=False)
         r = int(np.sum(s > RANK_TOLERANCE * s[0]))
         us = u[:, :r] * s[:r]
-        middle = np.einsum("jp,jq,jab->apbq", us, us, jac, optimize=True).reshape(r * coords.size, r * coords.size)
+        # K_W[(a, p), (b, q)] = Σ_j Ũ_jp Ũ_jq J_j[a, b]: one product over the samples (einsum's loop took
+        # seconds a step at 22 coordinates and 200 samples)
+        n_c = coords.size
+        pairs = (us[:, :, None] * us[:, None, :]).reshape(len(run), r * r)
+        middle = (pairs.T @ jac.reshape(len(run), n_c * n_c)).reshape(r, r, n_c, n_c).transpose(2, 0, 3, 1)
+        middle = middle.reshape(r * n_c, r * n_c)
         runs.append(ContactRun(coords, vt[:r].T, middle))
     return runs
 
