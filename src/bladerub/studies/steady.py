@@ -4,8 +4,9 @@ The rubbing rotor's M, D, K and f are Fourier series in the disk angle θ (up to
 :class:`~bladerub.contact.rubbing_rotor.RubbingRotor`), so at constant speed its steady state
 is periodic in θ and :mod:`bladerub.solvers.periodic.harmonic_balance` applies. The rub forces act on,
 and depend on, only a few combinations of the DOFs (see :func:`rub_coordinates`), on which the
-linear part is condensed. The forces and their exact Jacobian come from the compiled law at the
-time samples (:func:`bladerub.contact.law.rub_samples`).
+linear part is condensed (through the hubs' Schur complement, :mod:`bladerub.solvers.periodic.hub_balance`,
+on the θ-harmonics assembled once by :class:`~bladerub.model.at_speed.RotorAtSpeed`). The forces and
+their exact Jacobian come from the compiled law at the time samples (:func:`bladerub.contact.law.rub_samples`).
 
 Stability: the Floquet multipliers of the one-period map of the same compiled Newmark
 integrator that ``simulate`` runs, started on the harmonic-balance solution.

@@ -22,7 +22,9 @@ hubs at every harmonic, (2K+1) n_H unknowns (84 for two stages and K = 3):
 
 A real system's harmonics come in conjugate pairs (Z_{−k,−l} = conj Z_{k,l}, Q_{−k} = conj Q_k), so
 only A_OO(j), j ≥ 0, is factorised (SuperLU). Without any θ-dependent entry (no hub) the harmonics
-do not couple and each forced one is one sparse solve.
+do not couple and each forced one is one sparse solve. :meth:`HubHill.reduce` stops at S and its
+right-hand side (:class:`HubReduction`, which recovers Q from q_H, and carries further loads through
+the same block solves): the harmonic balance's linear part is condensed from it (:mod:`.hub_balance`).
 """
 
 from __future__ import annotations
@@ -164,7 +166,7 @@ class _Split:
                 blk = which[label[t_c[at_ho]]]
                 ho_map = (at_ho, (blk * width + slot[blk, t_r[at_ho]]) * size + rank[t_c[at_ho]])
                 self.groups.append(_Group(members, touch, oo_map, oh_map, ho_map))
-        self._places = {}
+        self._places, self._extra_places = {}, {}
 
     def places(self, j: int, g: int, near_j: list[int], big_k: int):
         """Where group g's products at harmonic j go in [S | rhs] (flat, size × (size + 1)): rows (k, touch)
@@ -183,6 +185,17 @@ class _Split:
                 out.append(slots[:, :, None] * (size + 1) + columns[:, None, :])
             self._places[key] = tuple(out)
         return self._places[key]
+
+    def extra_places(self, j: int, g: int, near_j: list[int], big_k: int, n_e: int):
+        """Where group g's products with e extra loads at harmonic j go in HubReduction.extra_to_hub (flat,
+        (2K+1) n_H × (2K+1) e): rows (k, touch) for the k near j, columns (j, load); and the mirrored ones
+        (−k, −j) of harmonic −j."""
+        key = (j, g, big_k, n_e)
+        if key not in self._extra_places:
+            self._extra_places[key] = tuple(
+                (hub_slots(big_k + sign * np.array(near_j), self.groups[g].class_touch, self.hub.size)[:, :, None]
+                 * (2 * big_k + 1) + big_k + sign * j) * n_e + np.arange(n_e) for sign in (1, -1))
+        return self._extra_places[key]
 
 
 def hub_slots(offsets: np.ndarray, touch: np.ndarray, n_h: int) -> np.ndarray:
@@ -293,10 +306,8 @@ class HubHill:
                 product = (group.classes @ product.reshape(count, -1)).reshape(-1, *product.shape[1:])
                 if n_e:       # the extra loads' columns: rows (k, touch), columns (j, e)
                     product, to_extra = product[:, :, :-n_e], product[:, :, -n_e:]
-                    for sign in ((1, -1) if j else (1,)):
-                        slots = hub_slots(big_k + sign * np.array(near_j), group.class_touch, n_h)
-                        extra_terms.append(((slots[:, :, None] * (2 * big_k + 1) + big_k + sign * j) * n_e
-                                            + np.arange(n_e), to_extra if sign > 0 else np.conj(to_extra)))
+                    for sign, at in zip((1, -1), split.extra_places(j, g, near_j, big_k, n_e)[:1 + (j > 0)]):
+                        extra_terms.append((at, to_extra if sign > 0 else np.conj(to_extra)))
                 places, mirrored = split.places(j, g, near_j, big_k)
                 terms.append((places.ravel(), product.ravel()))
                 if j:                                             # harmonic 0 is its own mirror

@@ -7,15 +7,19 @@ basis (0, c1, s1, ..., cH, sH): with T the map from a real coefficient vector to
 coefficients x̂_k, k = −H..H (x̂_0 = x_0, x̂_{±k} = (x_ck ∓ i x_sk)/2), the real and the exponential
 balance are the same equations, A = T⁻¹ Z T, DOF by DOF.
 
-:class:`~.forced_response.HubHill` eliminates the DOFs O outside a hub H per harmonic (sparse, banded
-blocks) and leaves the Schur complement S on (2H+1) n_H unknowns. Given a hub that holds every DOF the
-contact touches (C's support: the disks' and casings' X and Y, the twist, the rubbing blades' modal
-DOFs), Cᵀ Φ has no part in O, so
+:class:`~.forced_response.HubHill` eliminates the DOFs O outside the hubs H (the disks' nodes and a
+cover of the θ-varying entries) harmonic by harmonic, in A_OO(j)'s small blocks (each blade, the
+shaft's pieces), and leaves the Schur complement S on (2H+1) n_H unknowns (12 DOFs on the two-stage
+compressor). The contact coordinates touch H (a disk's X, Y, twist) and O (the casings, the rubbing
+blades' modal DOFs), so Cᵀ rides along as extra loads E of the same block solves, and
 
-    R = (I ⊗ C_H) S_r⁻¹ (I ⊗ C_Hᵀ),    S_r = T⁻¹ S T (real),
-    A⁻¹ (F + Cᵀ Φ): q_H = S_r⁻¹ (T⁻¹ g + (I ⊗ C_Hᵀ) Φ),  q_O from HubHill's back-substitution,
+    R = C_O A_OO⁻¹ C_Oᵀ + (C_H − C_O A_OO⁻¹ A_OH) S⁻¹ (C_Hᵀ − A_HO A_OO⁻¹ C_Oᵀ),
+    Z_lin = C_O A_OO⁻¹ F_O + (C_H − C_O A_OO⁻¹ A_OH) S⁻¹ g,     g = F_H − A_HO A_OO⁻¹ F_O,
 
-with g the reduced right-hand side of F alone: one factorisation of S_r, nothing of size n (2H+1).
+the first term block-diagonal in the harmonic, the factors banded (two harmonics apart at most), all
+turned to the real basis before the products (T⁻¹ X T is real), and S factorised once. The response
+takes q_H = S⁻¹ (g + (C_Hᵀ − A_HO A_OO⁻¹ C_Oᵀ) Φ) and q_O from HubHill's back-substitution with the
+extra loads' weights Φ. Nothing of size n (2H+1) is formed or factorised.
 """
 
 from __future__ import annotations
