@@ -78,7 +78,8 @@ class SteadyProblem:
 
     The linear part is condensed through the hubs' Schur complement (solvers.periodic.hub_balance) on the
     rotor's θ-harmonics assembled once (RotorAtSpeed, good to about ``top_speed_rpm``, the case's speed
-    unless given), the hubs being the disks' nodes and every DOF the contact touches; ``dense``: main's
+    unless given), the hubs being the disks' nodes (the contact's other DOFs, on the blades and casings, ride
+    along as extra loads of the block solves); ``dense``: main's
     earlier path instead, the dense harmonics rebuilt at each speed and A_OO factorised whole per harmonic
     (the reference the structured one is checked and timed against).
     """
