@@ -4,8 +4,9 @@ The rubbing rotor's M, D, K and f are Fourier series in the disk angle θ (up to
 :class:`~bladerub.contact.rubbing_rotor.RubbingRotor`), so at constant speed its steady state
 is periodic in θ and :mod:`bladerub.solvers.periodic.harmonic_balance` applies. The rub forces act on,
 and depend on, only a few combinations of the DOFs (see :func:`rub_coordinates`), on which the
-linear part is condensed. The forces and their exact Jacobian come from the compiled law at the
-time samples (:func:`bladerub.contact.law.rub_samples`).
+linear part is condensed (through the hubs' Schur complement, :mod:`bladerub.solvers.periodic.hub_balance`,
+on the θ-harmonics assembled once by :class:`~bladerub.model.at_speed.RotorAtSpeed`). The forces and
+their exact Jacobian come from the compiled law at the time samples (:func:`bladerub.contact.law.rub_samples`).
 
 Stability: the Floquet multipliers of the one-period map of the same compiled Newmark
 integrator that ``simulate`` runs, started on the harmonic-balance solution.
@@ -21,10 +22,15 @@ import xarray as xr
 
 from ..contact.law import rub_samples
 from ..contact.rubbing_rotor import RubbingRotor
+from ..model.at_speed import RotorAtSpeed
 from ..model.case import Case, RunOptions, casing_stage, recording_steps
+from ..model.casing import casing_matrices
+from ..model.kinematics import CONST
 from ..model.system import load_system
+from ..solvers.periodic.forced_response import HubHill
 from ..solvers.periodic.harmonic_balance import (HarmonicBalance, condense, derivative_matrix, forcing_vector,
                                         harmonic_amplitudes, linear_operator, periodic_hub, top_energy_fraction)
+from ..solvers.periodic.hub_balance import condense_on_hubs
 from ..units import RPM
 from .result import recorded_channels, result_dataset, result_modes
 from .settling import resolved_run
@@ -68,9 +74,18 @@ def rub_coordinates(rotor: RubbingRotor) -> np.ndarray:
 
 
 class SteadyProblem:
-    """One case's harmonic balance at a chosen speed and δ0, with H harmonics and N time samples."""
+    """One case's harmonic balance at a chosen speed and δ0, with H harmonics and N time samples.
 
-    def __init__(self, case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None):
+    The linear part is condensed through the hubs' Schur complement (solvers.periodic.hub_balance) on the
+    rotor's θ-harmonics assembled once (RotorAtSpeed, good to about ``top_speed_rpm``, the case's speed
+    unless given), the hubs being the disks' nodes (the contact's other DOFs, on the blades and casings, ride
+    along as extra loads of the block solves); ``dense``: main's
+    earlier path instead, the dense harmonics rebuilt at each speed and A_OO factorised whole per harmonic
+    (the reference the structured one is checked and timed against).
+    """
+
+    def __init__(self, case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None,
+                 top_speed_rpm: float | None = None, dense: bool = False):
         self.case = case
         self.system = load_system(case.system)
         self.rotor = RubbingRotor(self.system, case)
@@ -82,8 +97,22 @@ class SteadyProblem:
         self.touched = np.flatnonzero(np.any(self.coupling != 0.0, axis=0))
         self.position = np.full(self.rotor.n_dof, -1, dtype=np.int64)
         self.position[self.touched] = np.arange(self.touched.size)
-        self.hub = periodic_hub(self.rotor.mass_h, self.rotor.damping_h, self.rotor.stiffness_h)
-        self._cache = {}
+        self.dense = dense
+        if dense:
+            self.hub = periodic_hub(self.rotor.mass_h, self.rotor.damping_h, self.rotor.stiffness_h)
+        else:
+            self.equations = RotorAtSpeed(self.rotor.model, case.speed_rpm if top_speed_rpm is None else top_speed_rpm)
+            rows, cols = self.rotor.model.harmonic_pattern
+            # each stage's casing: its own constant 2 × 2 block after the rotor's DOFs
+            casings = [(casing, dofs) for casing, dofs in zip(self.rotor.stage_casings, self.rotor.stage_casing_dofs)
+                       if casing is not None]
+            self.casing_rows = np.concatenate([np.repeat(dofs, 2) for _, dofs in casings] or [np.zeros(0, int)])
+            self.casing_cols = np.concatenate([np.tile(dofs, 2) for _, dofs in casings] or [np.zeros(0, int)])
+            self.casings = [casing for casing, _ in casings]
+            disks = np.concatenate([hubs for hubs in self.rotor.hub_structure()[0]] or [np.zeros(0, int)])
+            self.hill = HubHill(np.r_[rows, self.casing_rows], np.r_[cols, self.casing_cols], self.rotor.n_dof,
+                                disks)
+        self._cache, self._condensed = {}, None
 
     def at(self, speed_rpm: float | None = None, delta0_um: float | None = None) -> HarmonicBalance:
         """The condensed problem at this speed and δ0 (the last one is kept)."""
@@ -95,16 +124,36 @@ class SteadyProblem:
             self._cache[key] = self._build(speed_rpm, delta0_um)
         return self._cache[key]
 
+    def harmonic_entries(self, speed_rpm: float):
+        """M, D, K's harmonics on the hub solver's pattern ((5, entries) each: the rotor's, then the casings')
+        and the force (5, n), at this speed."""
+        mass, damping, stiffness, force = self.equations.harmonic_entries(speed_rpm)
+        rayleigh = self.equations.model(speed_rpm).rayleigh
+        extra = np.zeros((3, 5, self.casing_rows.size))
+        for c, casing in enumerate(self.casings):
+            extra[:, CONST, 4 * c:4 * c + 4] = np.array(casing_matrices(casing, rayleigh)).reshape(3, 4)
+        force = np.concatenate([force, np.zeros((5, self.rotor.n_dof - force.shape[1]))], axis=1)
+        return (*(np.concatenate([x, e], axis=1) for x, e in zip((mass, damping, stiffness), extra)), force)
+
+    def condensed(self, speed_rpm: float):
+        """The linear part condensed on the contact coordinates at this speed (the last one is kept: a
+        branch over δ0 stays at one speed)."""
+        if self._condensed is None or self._condensed[0] != speed_rpm:
+            speed, h = speed_rpm * RPM, self.n_harmonics
+            if self.dense:
+                m, d, k, f = self.rotor.equation_harmonics(speed, 0.0)
+                condensed = condense(linear_operator(m, d, k, speed, h), forcing_vector(f, h), self.coupling, self.hub)
+            else:
+                condensed = condense_on_hubs(self.hill, *self.harmonic_entries(speed_rpm), self.coupling, speed, h)
+            self._condensed = (speed_rpm, condensed)
+        return self._condensed[1]
+
     def _build(self, speed_rpm: float, delta0_um: float) -> HarmonicBalance:
         speed = speed_rpm * RPM
         rotor = self.rotor
-        m, d, k, f = rotor.equation_harmonics(speed, 0.0)
         h = self.n_harmonics
-        a = linear_operator(m, d, k, speed, h)
-        forcing = forcing_vector(f, h)
         geometry = replace(rotor.geometry, eccentricity=rotor.eccentricity_at(delta0_um))
-        hb = HarmonicBalance(condense(a, forcing, self.coupling, self.hub), self._force(geometry.arrays(), speed),
-                             h, self.n_samples)
+        hb = HarmonicBalance(self.condensed(speed_rpm), self._force(geometry.arrays(), speed), h, self.n_samples)
         hb.speed, hb.geometry = speed, geometry
         return hb
 
@@ -208,7 +257,7 @@ def basis_at(theta: np.ndarray, n_harmonics: int) -> np.ndarray:
 
 
 def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: int | None = None,
-                 run: RunOptions | None = None, on_step=None) -> xr.Dataset:
+                 run: RunOptions | None = None, on_step=None, progress: bool = False) -> xr.Dataset:
     """The periodic steady state as a Dataset in ``simulate``'s layout, synthesised at its record's times.
     ``on_step(iteration, |G|, goal)`` is called after each Newton step (HarmonicBalance.solve).
 
@@ -217,13 +266,29 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     top three harmonics; a warning is given when it exceeds TOP_ENERGY_WARNING),
     ``largest_coordinate`` (the largest |q_i| over the period; a warning is given when it exceeds
     ``run.divergence_limit``, at which ``simulate`` would stop the run as diverged).
+    ``progress``: a bar over the three stages (the harmonic balance, the modes at the speed, the record).
     """
-    run = run or case.run
+    if not progress:
+        return _steady_state(case, n_harmonics, n_samples, run or case.run, None, on_step)
+    from tqdm import tqdm
+    with tqdm(total=3, unit="stage", desc=f"{case.name}: steady") as bar:
+        bar.set_postfix_str(f"harmonic balance, H = {n_harmonics}")
+        return _steady_state(case, n_harmonics, n_samples, run or case.run, bar, on_step)
+
+
+def _steady_state(case: Case, n_harmonics: int, n_samples: int | None, run: RunOptions, bar,
+                  on_step) -> xr.Dataset:
     problem = SteadyProblem(case, n_harmonics, n_samples)
     z, iterations, hb = problem.solve(on_step=on_step)
     f_r = case.speed_rpm / 60.0
     n_rev = max(1, int(round(run.duration * f_r)))
+    if bar is not None:
+        bar.set_postfix_str(f"{iterations} Newton steps; modes at {case.speed_rpm:g} rev/min")
+        bar.update(1)
     modes = result_modes(problem.rotor.model, case.speed_rpm)
+    if bar is not None:
+        bar.set_postfix_str("the record")
+        bar.update(1)
     # the record at the times simulate's would hold, after the transient simulate would take
     run, _ = resolved_run(run, problem.rotor.model, case.speed_rpm, problem.rotor.stage_casings, modes)
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
@@ -243,6 +308,8 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     ds["order_amplitude"] = (("channel", "order"), harmonic_amplitudes(coef).T,
                              {"units": "SI of each channel", "long_name": "amplitude of each order of f_r (0: mean)"})
     ds = ds.assign_coords(channel=labels, order=np.arange(n_harmonics + 1))
+    if bar is not None:
+        bar.update(1)
     return ds
 
 
