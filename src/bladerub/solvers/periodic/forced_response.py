@@ -25,6 +25,11 @@ only A_OO(j), j ≥ 0, is factorised (SuperLU). Without any θ-dependent entry (
 do not couple and each forced one is one sparse solve. :meth:`HubHill.reduce` stops at S and its
 right-hand side (:class:`HubReduction`, which recovers Q from q_H, and carries further loads through
 the same block solves): the harmonic balance's linear part is condensed from it (:mod:`.hub_balance`).
+
+Why one module: the dense reference and the structured solve are two ways through the same
+equation, and HubReduction is HubHill's own factorised state (the block groups, their SuperLU
+factors, the harmonic pairs) handed out; split apart, the reduction would reach into HubHill's
+internals from another file.
 """
 
 from __future__ import annotations
