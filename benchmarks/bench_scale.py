@@ -1,10 +1,13 @@
 """How the analyses scale with a machine's size: a generated family of machines, CPU seconds of each analysis.
 
-    python benchmarks/bench_scale.py [--family quick|full] [--budget 120] [--json] [--ross-python PATH]
+    python benchmarks/bench_scale.py [--family quick|full] [--budget 120] [--machines NAME,...] [--json]
+                                     [--ross-python PATH]
 
 The machines come from ``bladerub.model.generated.generated_machine`` (1 to 4 stages, 4 to 64 blades
-a stage, 10 to 80 shaft elements, isotropic or anisotropic speed-tabled bearings). For each, in one
-process with one BLAS thread, the CPU seconds (``time.process_time``, the machine being shared) of:
+a stage, 10 to 80 shaft elements, isotropic or anisotropic speed-tabled bearings); the full family also
+holds the ``compressor`` preset (24 + 30 blades, one mistuned, speed-tabled anisotropic bearings: the
+issue's two-stage machine). For each, in one process with one BLAS thread, the CPU seconds
+(``time.process_time``, the machine being shared) of:
 
 - ``modes``: the 20 lowest modes at 10,000 rev/min (``modes_at``, method ``auto``);
 - ``campbell``: a 30-speed Campbell diagram, 0 to 12,000 rev/min, 20 modes;
@@ -12,12 +15,17 @@ process with one BLAS thread, the CPU seconds (``time.process_time``, the machin
 - ``steady``: one harmonic-balance steady state of the first stage rubbing at 10,000 rev/min;
 - ``steps``: 1,000 compiled time steps of that rubbing case (after a warm-up run that compiles).
 
-An analysis that takes more than ``--budget`` seconds on a machine is not run on the larger ones of
-its family (marked ``over budget``), so that the benchmark ends. The log-log slope of each analysis's
-CPU seconds against the DOF count is fitted over the machines where it ran. With ``--ross-python``
-(a Python with ROSS 2.3.0 installed, e.g. a separate venv: ROSS installs on Python 3.11 with
-``plotly<6``), the bladeless rig's unbalance response (200 speeds) and Campbell diagram (50 speeds) are
-timed in ROSS in a subprocess and in bladerub here, side by side, and printed as ratios.
+Every analysis is first run once, untimed, on the smallest machine (what a first call compiles is not
+charged to the first row). An analysis is stopped once it has used ``--budget`` CPU seconds on a machine
+(a CPU-time alarm, SIGPROF) and is not run on the larger ones of its family (marked ``over budget``), so
+that the benchmark ends. ``--machines`` keeps the machines whose name holds one of the parts given (to
+repeat the key rows). The log-log slope of each analysis's CPU seconds against the DOF count is fitted
+over the machines where it ran. With ``--ross-python`` (a Python with ROSS 2.3.0 installed, e.g. a
+separate venv: ROSS installs on Python 3.11 with ``plotly<6``), the bladeless rig's unbalance response
+(200 speeds, one node) and Campbell diagram (50 speeds, 14 modes) are timed in ROSS in a subprocess and
+in bladerub here, side by side: each side warmed up on three other speeds, then run twice (ROSS on a
+rotor built anew each time: a ROSS Rotor caches its eigensolutions by speed), the best of each compared;
+bladerub's Campbell diagram by its default solver (sparse) and by the tracked one.
 The CPU model is named (ratios differ between CPUs of one core count).
 """
 
@@ -26,6 +34,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -46,13 +55,15 @@ from bladerub.studies.steady import steady_state  # noqa: E402
 from bladerub.studies.unbalance import unbalance_response  # noqa: E402
 
 FAMILIES = {
-    # (stages, blades a stage, shaft elements, anisotropic)
+    # (stages, blades a stage, shaft elements, anisotropic), or a preset's name
     "quick": [(1, 4, 10, False), (1, 16, 20, True), (2, (24, 30), 20, True)],
-    "full": [(1, 4, 10, False), (1, 16, 20, True), (2, (24, 30), 20, True), (2, 48, 40, True),
+    "full": [(1, 4, 10, False), (1, 16, 20, True), "compressor", (2, (24, 30), 20, True), (2, 48, 40, True),
              (3, 50, 60, True), (4, 50, 40, True), (4, 64, 80, True)],
 }
+WARM_UP_MACHINE = (1, 4, 10, False)
 ANALYSES = ("modes", "campbell", "unbalance", "steady", "steps")
 SPEED_RPM = 10000.0
+ROSS_REPEAT = 2   # each side's runs of the ROSS pair; the best is compared
 
 
 def cpu_model() -> str:
@@ -66,10 +77,37 @@ def cpu_model() -> str:
     return "unknown CPU"
 
 
-def timed(work) -> float:
+class OverBudget(BaseException):
+    """Raised by the CPU-time alarm inside an analysis that ran past the budget (a BaseException, so that
+    no ``except Exception`` in the analysis swallows it)."""
+
+
+def _over_budget(signum, frame):
+    raise OverBudget
+
+
+def timed(work, budget: float | None = None) -> float:
+    """CPU seconds of ``work()``; with a ``budget``, stopped by SIGPROF (which counts this process's CPU
+    time) once it has used that many, raising OverBudget."""
+    previous = signal.signal(signal.SIGPROF, _over_budget) if budget else None
+    if budget:
+        signal.setitimer(signal.ITIMER_PROF, budget)
     start = time.process_time()
-    work()
+    try:
+        work()
+    finally:
+        if budget:
+            signal.setitimer(signal.ITIMER_PROF, 0.0)
+            signal.signal(signal.SIGPROF, previous)
     return time.process_time() - start
+
+
+def family_machine(entry):
+    """A family's entry as a System: a preset's name, or (stages, blades, elements, anisotropic)."""
+    if isinstance(entry, str):
+        return load_system(entry)
+    stages, blades, elements, aniso = entry
+    return generated_machine(stages=stages, blades=blades, elements=elements, anisotropic=aniso)
 
 
 def rubbing_case(system, steps: int | None = None) -> Case:
@@ -101,10 +139,21 @@ def fit_slope(dofs, seconds) -> float | None:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def run_family(name: str, budget: float, only: tuple[str, ...]) -> dict:
+def warm_up(only: tuple[str, ...]) -> None:
+    """Each analysis once, untimed, on the smallest machine: what a first call compiles (the harmonic
+    balance's and the step loop's kernels) or loads is then not charged to the family's first machine."""
+    work = analyses(family_machine(WARM_UP_MACHINE))
+    for analysis in only:
+        work[analysis]()
+
+
+def run_family(name: str, budget: float, only: tuple[str, ...], machines: str | None = None) -> dict:
+    warm_up(only)
     rows, over = [], set()
-    for stages, blades, elements, aniso in FAMILIES[name]:
-        system = generated_machine(stages=stages, blades=blades, elements=elements, anisotropic=aniso)
+    for entry in FAMILIES[name]:
+        system = family_machine(entry)
+        if machines and not any(part in system.name for part in machines.split(",")):
+            continue
         row = {"machine": system.name, "dof": int(build_model(system, 0.0).n_dof), "blades": system.n_blades}
         work = analyses(system)
         for analysis in only:
@@ -114,7 +163,13 @@ def run_family(name: str, budget: float, only: tuple[str, ...]) -> dict:
             if analysis == "steps":
                 simulate(replace(rubbing_case(system, 50), name="warm-up"))   # compiles the step loop's kernels
             try:
-                seconds = timed(work[analysis])
+                seconds = timed(work[analysis], budget)
+            except OverBudget:
+                # stopped at the budget: this machine's figure is "more than the budget", the larger ones skip it
+                row[analysis] = None
+                row[f"{analysis}_error"] = f"over budget: stopped after {budget:g} CPU seconds"
+                over.add(analysis)
+                continue
             except Exception as exc:   # a benchmark reports what failed and goes on
                 row[analysis] = None
                 row[f"{analysis}_error"] = f"{type(exc).__name__}: {exc}"[:200]
@@ -139,16 +194,30 @@ shaft = [rs.ShaftElement(L=L, idl=0.0, odl=D, material=steel, shear_effects=True
                          gyroscopic=True) for L, D in zip(spec["lengths"], spec["diameters"])]
 disks = [rs.DiskElement(n=d["node"] - 1, m=d["mass"], Id=d["Id"], Ip=d["Ip"]) for d in spec["disks"]]
 bearings = [rs.BearingElement(n=b["node"] - 1, kxx=b["k"], kyy=b["k"], cxx=b["c"], cyy=b["c"]) for b in spec["bearings"]]
-rotor = rs.Rotor(shaft, disks, bearings)
 speeds = np.array(spec["unbalance_rpm"]) * np.pi / 30
-start = time.process_time()
-rotor.run_unbalance_response(node=[spec["disks"][0]["node"] - 1], unbalance_magnitude=[1e-4], unbalance_phase=[0.0],
-                             frequency=speeds)
-unbalance = time.process_time() - start
-start = time.process_time()
-rotor.run_campbell(np.array(spec["campbell_rpm"]) * np.pi / 30, frequencies=14)
-campbell = time.process_time() - start
-print(json.dumps({"unbalance": unbalance, "campbell": campbell}))
+campbell_speeds = np.array(spec["campbell_rpm"]) * np.pi / 30
+node = spec["disks"][0]["node"] - 1
+
+
+def analyses(rotor, unbalance_speeds, campbell_speeds):
+    rotor.run_unbalance_response(node=[node], unbalance_magnitude=[1e-4], unbalance_phase=[0.0],
+                                 frequency=unbalance_speeds)
+    yield "unbalance"
+    rotor.run_campbell(campbell_speeds, frequencies=14)
+    yield "campbell"
+
+
+# a warm-up on other speeds (what a first call sets up), then each run on a rotor built anew: a Rotor
+# caches its eigensolutions by speed, which would make a second run on the same rotor a look-up
+for _ in analyses(rs.Rotor(shaft, disks, bearings), speeds[:3] * 1.01, campbell_speeds[:3] * 1.01):
+    pass
+runs = {"unbalance": [], "campbell": []}
+for _ in range(spec["repeat"]):
+    start = time.process_time()
+    for name in analyses(rs.Rotor(shaft, disks, bearings), speeds, campbell_speeds):
+        runs[name].append(time.process_time() - start)
+        start = time.process_time()
+print(json.dumps({"version": rs.__version__, **runs}))
 """
 
 
@@ -160,16 +229,32 @@ def ross_comparison(python: str) -> dict:
             "disks": [{"node": d.node, "mass": d.mass, "Id": d.diametral_inertia, "Ip": d.polar_inertia}
                       for d in rig.disks],
             "bearings": [{"node": b.node, "k": float(b.kxx), "c": float(b.cxx)} for b in rig.bearings],
-            "unbalance_rpm": list(np.linspace(300.0, 12000.0, 200)), "campbell_rpm": list(np.linspace(0.0, 3000.0, 50))}
-    proc = subprocess.run([python, "-c", ROSS_SCRIPT, json.dumps(spec)], capture_output=True, text=True, timeout=1800)
+            "unbalance_rpm": list(np.linspace(300.0, 12000.0, 200)), "campbell_rpm": list(np.linspace(0.0, 3000.0, 50)),
+            "repeat": ROSS_REPEAT}
+    proc = subprocess.run([python, "-c", ROSS_SCRIPT, json.dumps(spec)], capture_output=True, text=True, timeout=1800,
+                          env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
     if proc.returncode:
         return {"error": proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit {proc.returncode}"}
     ross = json.loads(proc.stdout.strip().splitlines()[-1])
-    ours = {"unbalance": timed(lambda: unbalance_response(bladeless, spec["unbalance_rpm"],
-                                                          nodes=(rig.disks[0].node,))),
-            "campbell": timed(lambda: campbell(bladeless, spec["campbell_rpm"], count=14))}
-    return {"ross_s": ross, "bladerub_s": ours,
-            "speedup": {k: ross[k] / ours[k] for k in ours if ours[k] > 0}}
+    node = rig.disks[0].node
+
+    def work(unbalance_rpm, campbell_rpm):
+        # the Campbell diagram by the default solver (sparse: ARPACK's proof that no mode is missing) and by
+        # the tracked one (docs/model.md: faster, its completeness check resting on the undamped system)
+        return {"unbalance": lambda: unbalance_response(bladeless, unbalance_rpm, nodes=(node,)),
+                "campbell": lambda: campbell(bladeless, campbell_rpm, count=14),
+                "campbell_tracked": lambda: campbell(bladeless, campbell_rpm, count=14, solver="tracked")}
+
+    # the same warm-up on other speeds as ROSS's, then the runs, alternating as ROSS's are
+    for w in work(np.array(spec["unbalance_rpm"][:3]) * 1.01, np.array(spec["campbell_rpm"][:3]) * 1.01).values():
+        w()
+    ours = {k: [] for k in work((), ())}
+    for _ in range(spec["repeat"]):
+        for k, w in work(spec["unbalance_rpm"], spec["campbell_rpm"]).items():
+            ours[k].append(timed(w))
+    # each side's best run
+    return {"ross_version": ross.pop("version"), "ross_s": ross, "bladerub_s": ours,
+            "speedup": {k: min(ross[k.split("_")[0]]) / min(ours[k]) for k in ours if min(ours[k]) > 0}}
 
 
 def main() -> int:
@@ -177,6 +262,8 @@ def main() -> int:
     p.add_argument("--family", choices=sorted(FAMILIES), default="quick")
     p.add_argument("--budget", type=float, default=120.0, help="CPU seconds past which larger machines skip an analysis")
     p.add_argument("--analyses", default=",".join(ANALYSES), help="a comma-separated subset of " + ", ".join(ANALYSES))
+    p.add_argument("--machines", default=None,
+                   help="comma-separated parts of machine names: only the family's machines whose name holds one")
     p.add_argument("--ross-python", default=None, help="a Python with ROSS 2.3.0, for the side-by-side comparison")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
@@ -184,7 +271,7 @@ def main() -> int:
     unknown = set(only) - set(ANALYSES)
     if unknown:
         p.error(f"unknown analyses {sorted(unknown)}; choose from {', '.join(ANALYSES)}")
-    out = {"cpu": cpu_model(), "family": args.family, "budget_s": args.budget, **run_family(args.family, args.budget, only)}
+    out = {"cpu": cpu_model(), "family": args.family, "budget_s": args.budget, **run_family(args.family, args.budget, only, args.machines)}
     if args.ross_python:
         out["ross"] = ross_comparison(args.ross_python)
     if args.json:
@@ -200,7 +287,14 @@ def main() -> int:
     if out["over_budget"]:
         print("over budget (left out on larger machines): " + ", ".join(out["over_budget"]))
     if "ross" in out:
-        print("ROSS on the bladeless rig, side by side: " + json.dumps(out["ross"]))
+        ross = out["ross"]
+        if "error" in ross:
+            print("ROSS comparison failed: " + ross["error"])
+        else:
+            print(f"bladeless rig, side by side with ROSS {ross['ross_version']} (CPU seconds of each run, best compared):")
+            for k, ratio in ross["speedup"].items():
+                print(f"  {k:<16} ROSS {', '.join(f'{t:.3f}' for t in ross['ross_s'][k.split('_')[0]])}  "
+                      f"bladerub {', '.join(f'{t:.3f}' for t in ross['bladerub_s'][k])}  ROSS / bladerub {ratio:.1f}x")
     return 0
 
 
