@@ -13,7 +13,9 @@ issue's two-stage machine). For each, in one process with one BLAS thread, the C
 - ``campbell``: a 30-speed Campbell diagram, 0 to 12,000 rev/min, 20 modes;
 - ``unbalance``: a 60-speed unbalance response at 2 nodes, 1,000 to 12,000 rev/min;
 - ``steady``: one harmonic-balance steady state of the first stage rubbing at 10,000 rev/min;
-- ``steps``: 1,000 compiled time steps of that rubbing case (after a warm-up run that compiles).
+- ``steps``: 1,000 compiled time steps of that rubbing case (after a warm-up run that compiles), the whole
+  ``simulate``: on the bladed machines its result's natural modes (``modes_reaching``) cost far more than
+  the step loop (docs/performance.md).
 
 Every analysis is first run once, untimed, on the smallest machine (what a first call compiles is not
 charged to the first row). An analysis is stopped once it has used ``--budget`` CPU seconds on a machine
