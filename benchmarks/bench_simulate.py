@@ -65,7 +65,7 @@ from bladerub.solvers.timestep.newmark import initial_state  # noqa: E402
 from bladerub.solvers.timestep.step_cost import step_cost  # noqa: E402
 from bladerub.model.case import BUILTIN_CASES, RunOptions, load_case  # noqa: E402
 from bladerub.contact.rubbing_rotor import RubbingRotor  # noqa: E402
-from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded  # noqa: E402
+from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded, recording_start  # noqa: E402
 from bladerub.studies.result import recorded_channels  # noqa: E402
 
 RECORD_EVERY = 5
@@ -174,9 +174,11 @@ def compiled_run(rotor: RubbingRotor, dt: float, n_steps: int):
     state = initial_state(rotor, 0.0, *rotor.static_state())
     q, v, a = state.q.copy(), state.v.copy(), state.a.copy()
     clock, step = np.array([0.0]), np.array([0], dtype=np.int64)
+    pending = recording_start(rotor, recording, state)
     start = time.process_time()
     while step[0] < n_steps:
-        status = stepper.advance(q, v, a, clock, step, min(CHUNK_STEPS, n_steps - int(step[0])), recording, rows)
+        status = stepper.advance(q, v, a, clock, step, min(CHUNK_STEPS, n_steps - int(step[0])), recording, rows,
+                                 pending=pending)
         if status != 0:
             raise SystemExit(f"the compiled run stopped at step {int(step[0])} (status {status})")
     return time.process_time() - start, rows, stepper

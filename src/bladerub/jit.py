@@ -42,6 +42,7 @@ def njit(*args, **options):
 KERNEL_MODULES = ("jit.py", "contact/law.py", "solvers/dense_kernels.py", "solvers/timestep/hub_solve.py",
                   "solvers/timestep/contact_solve.py", "solvers/timestep/contact_newton.py", "solvers/timestep/harmonic_residual.py",
                   "solvers/timestep/leaf_residual.py", "solvers/timestep/core_residual.py", "solvers/timestep/fast_newmark.py",
+                  "solvers/timestep/decimation.py",
                   "solvers/modal/ldl_kernels.py", "solvers/modal/follow_kernels.py")
 
 

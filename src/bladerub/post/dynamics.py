@@ -16,6 +16,7 @@ import numpy as np
 import xarray as xr
 
 from .signals import signal as named_signal
+from .signals import signal_source
 
 # samples repeat when they agree to this share of the signal's peak-to-peak range
 REPEAT_TOLERANCE = 1e-3
@@ -74,6 +75,19 @@ def poincare_samples(t: np.ndarray, x: np.ndarray, f_r: float, angle_deg: float 
     return times, (spline.derivative(derivative) if derivative else spline)(times)
 
 
+def revolution_samples(ds: xr.Dataset, name: str, angle_deg: float = 0.0,
+                       derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A named signal of a constant-speed result once per revolution: (times, values).
+
+    At θ = 0 the result's own unfiltered samples there (``poincare_<signal>``, taken at the step rate),
+    where it holds them; elsewhere, or for a derivative, :func:`poincare_samples` of the band-limited record.
+    """
+    stored = f"poincare_{signal_source(name)[0]}"
+    if derivative == 0 and angle_deg % 360.0 == 0.0 and stored in ds and "revolution_time" in ds:
+        return ds.revolution_time.values, named_signal(ds, name, prefix="poincare_")
+    return poincare_samples(ds.time.values, named_signal(ds, name), float(ds.attrs["f_r_hz"]), angle_deg, derivative)
+
+
 def poincare_section(ds: xr.Dataset, x: str = "rotor_x", y: str = "rotor_y", angle_deg: float = 0.0,
                      skip_revolutions: int = 0) -> xr.Dataset:
     """The Poincaré section of a signal pair of a constant-speed result, one point per revolution.
@@ -82,12 +96,11 @@ def poincare_section(ds: xr.Dataset, x: str = "rotor_x", y: str = "rotor_y", ang
     ending in ``_velocity`` is the time derivative of the signal before it (``rotor_x_velocity``),
     so that X against Ẋ is ``x="rotor_x", y="rotor_x_velocity"``.
     """
-    t = ds.time.values
     f_r = float(ds.attrs["f_r_hz"])
     out, units = {}, {}
     for axis, name in (("x", x), ("y", y)):
         base, derivative = (name[:-len("_velocity")], 1) if name.endswith("_velocity") else (name, 0)
-        times, values = poincare_samples(t, named_signal(ds, base), f_r, angle_deg, derivative)
+        times, values = revolution_samples(ds, base, angle_deg, derivative)
         out[axis] = values[skip_revolutions:]
         var = "blade_bending" if base.startswith("blade") else base
         u = ds[var].attrs.get("units", "")
@@ -200,5 +213,5 @@ def classify_result(ds: xr.Dataset, signals=("rotor_x", "rotor_y"), tolerance: f
     """:func:`classify_response` of a constant-speed result, from the Poincaré samples of ``signals``."""
     t = ds.time.values
     f_r = float(ds.attrs["f_r_hz"])
-    samples = np.column_stack([poincare_samples(t, named_signal(ds, s), f_r)[1] for s in signals])
+    samples = np.column_stack([revolution_samples(ds, s)[1] for s in signals])
     return classify_response(samples, named_signal(ds, signals[0]), float(t[1] - t[0]), f_r, tolerance, max_period)

@@ -12,7 +12,7 @@ import numpy as np
 import xarray as xr
 
 from .dynamics import classify_result, full_harmonics
-from .signals import FEATURE_SIGNALS, harmonic_phasors, outstanding_harmonics, signal
+from .signals import FEATURE_SIGNALS, contact_share, harmonic_phasors, largest, outstanding_harmonics, signal
 
 
 def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
@@ -53,11 +53,13 @@ def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
                          "harmonics": [float(a) for a in amps],
                          "phases_deg": [float(p) for p in np.degrees(np.angle(phasors))], "peaks": peaks}
     blades = []
+    # the peaks and the contact from the steps themselves (the band-limited force rings around each impulse);
+    # the mean from the band-limited force, whose filter keeps it
     for b in (ds.blade.values if "normal_force" in ds else ()):
-        fn = ds.normal_force.sel(blade=b).values
-        blades.append({"blade": int(b), "peak_normal_force_n": float(fn.max()), "mean_normal_force_n": float(fn.mean()),
-                       "contact_fraction": float(np.mean(fn > 0.0)),
-                       "peak_penetration_um": float(ds.penetration.sel(blade=b).values.max() * 1e6)})
+        blades.append({"blade": int(b), "peak_normal_force_n": float(largest(ds, "normal_force").sel(blade=b).max()),
+                       "mean_normal_force_n": float(ds.normal_force.sel(blade=b).values.mean()),
+                       "contact_fraction": float(contact_share(ds).sel(blade=b).mean()),
+                       "peak_penetration_um": float(largest(ds, "penetration").sel(blade=b).max() * 1e6)})
     forward, backward = full_harmonics(ds.rotor_x.values, ds.rotor_y.values, dt, revolutions, n_max)
     response = classify_result(ds)
     node_orbits = {}

@@ -33,12 +33,30 @@ def amplitude_spectrum(x: np.ndarray, dt: float, window: str = "hann") -> tuple[
     return np.fft.rfftfreq(len(x), dt), spectrum
 
 
-def signal(ds: xr.Dataset, name: str) -> np.ndarray:
+def signal_source(name: str) -> tuple[str, int | None]:
+    """The variable and blade (None: no blade) a signal name reads: ``rotor_x``, ``blade2_bending`` ..."""
     var, blade = FEATURE_SIGNALS.get(name, (name, None))
     if name not in FEATURE_SIGNALS and name.startswith("blade") and name.endswith("_bending"):
         var, blade = "blade_bending", int(name[5:-8])
-    da = ds[var]
+    return var, blade
+
+
+def signal(ds: xr.Dataset, name: str, prefix: str = "") -> np.ndarray:
+    """A named signal's values; ``prefix`` = "poincare_": its once-per-revolution samples."""
+    var, blade = signal_source(name)
+    da = ds[prefix + var]
     return (da.sel(blade=blade) if blade is not None else da).values
+
+
+def largest(ds: xr.Dataset, name: str) -> xr.DataArray:
+    """A rub signal's (``normal_force``, ``penetration`` ...) largest values over each recorded interval, taken
+    at the step rate (``<name>_max``); a result without them (an older file) gives the samples themselves."""
+    return ds[f"{name}_max"] if f"{name}_max" in ds else ds[name]
+
+
+def contact_share(ds: xr.Dataset) -> xr.DataArray:
+    """Each blade's share of the steps in contact, over each recorded interval (an older file: of the samples)."""
+    return ds.contact_share if "contact_share" in ds else (ds.normal_force > 0.0).astype(float)
 
 
 def harmonic_phasors(x: np.ndarray, dt: float, revolutions: int, n_max: int, t0: float = 0.0) -> np.ndarray:

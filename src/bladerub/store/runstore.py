@@ -3,7 +3,8 @@
 In the run's folder:
 
 - ``rows.f64``: the recorded rows, float64, appended as they come and fsynced at each checkpoint;
-- ``checkpoint.npz``: the history of checkpoints, each with its state (step, t, q, v, a), how many
+- ``checkpoint.npz``: the history of checkpoints, each with its state (step, t, q, v, a, and the
+  recording filter's rows in the making, ``pending``), how many
   rows were safely in ``rows.f64`` then and the SHA-256 of the rows added since the one before (a
   block), plus the hash of the inputs that made them and a SHA-256 of all of it; replaced
   atomically, the one before kept as ``checkpoint-previous.npz``;
@@ -78,6 +79,7 @@ class Checkpoint:
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
+    pending: np.ndarray  # the recording filter's state (rows in the making)
     rows: int          # rows safely in rows.f64 at this checkpoint
     block_sha256: str  # of the rows since the checkpoint before
 
@@ -98,7 +100,8 @@ def _checkpoint_arrays(history: list[Checkpoint], digest: str) -> dict:
     arrays = {"step": np.array([c.step for c in history], dtype=np.int64),
               "t": np.array([c.t for c in history]), "rows": np.array([c.rows for c in history], dtype=np.int64),
               "q": np.array([c.q for c in history]), "v": np.array([c.v for c in history]),
-              "a": np.array([c.a for c in history]), "block_sha256": np.array([c.block_sha256 for c in history]),
+              "a": np.array([c.a for c in history]), "pending": np.array([c.pending for c in history]),
+              "block_sha256": np.array([c.block_sha256 for c in history]),
               "inputs_sha256": np.array(digest)}
     arrays["sha256"] = np.array(_content_hash(arrays))
     return arrays
@@ -112,9 +115,9 @@ def read_checkpoint(path: Path) -> tuple[str, list[Checkpoint]]:
         stored = str(arrays.pop("sha256"))
         if stored != _content_hash(arrays):
             raise Damaged(f"{path.name} does not match its checksum")
-        history = [Checkpoint(int(s), float(t), q, v, a, int(r), str(b)) for s, t, q, v, a, r, b in
-                   zip(arrays["step"], arrays["t"], arrays["q"], arrays["v"], arrays["a"], arrays["rows"],
-                       arrays["block_sha256"])]
+        history = [Checkpoint(int(s), float(t), q, v, a, p, int(r), str(b)) for s, t, q, v, a, p, r, b in
+                   zip(arrays["step"], arrays["t"], arrays["q"], arrays["v"], arrays["a"], arrays["pending"],
+                       arrays["rows"], arrays["block_sha256"])]
         if not history:
             raise Damaged(f"{path.name} holds no checkpoint")
         return str(arrays["inputs_sha256"]), history
@@ -243,14 +246,15 @@ class RunStore:
         return (f"; the checkpoint at t = {self.history[-1].t:.6g} s and its rows are intact: "
                 "free some space and add --resume")
 
-    def checkpoint(self, step: int, t: float, q, v, a) -> None:
+    def checkpoint(self, step: int, t: float, q, v, a, pending) -> None:
         """fsync the rows appended so far and save the state with their block's checksum."""
         try:
             with open(self.folder / ROWS, "ab") as f:
                 os.fsync(f.fileno())
         except OSError as exc:
             raise storage_error(self.folder / ROWS, exc, kept=self._kept()) from None
-        entry = Checkpoint(step, t, np.array(q), np.array(v), np.array(a), self.rows_saved, self._block.hexdigest())
+        entry = Checkpoint(step, t, np.array(q), np.array(v), np.array(a), np.array(pending), self.rows_saved,
+                           self._block.hexdigest())
         arrays = _checkpoint_arrays(self.history + [entry], self.digest)
         tmp = self.checkpoint_path.with_name(CHECKPOINT + ".part")
         try:

@@ -13,8 +13,10 @@ must resolve, with STEPS_PER_PERIOD steps each:
   duration comes from a short pilot run on a fine step (the pulse shape is set by the blade's and
   the casing's stiffness against the rub law, so it cannot be read off the inputs alone).
 
-The recording must sample the top order at RECORD_MARGIN times its frequency (2 is Nyquist's bare
-limit: orders above it fold onto others and are silently wrong).
+The recording must sample the top order at RECORD_MARGIN times its frequency: its anti-alias filter
+(:mod:`bladerub.solvers.timestep.decimation`) keeps the gain flat up to a quarter of the recording
+rate, and attenuates the orders above (beyond half of it, Nyquist's bare limit, they are lost or fold
+onto others).
 
 A step over the bound is warned about; one over REFUSE_FACTOR times it, or a recording that
 aliases the top order, is refused unless the user insists. Each message gives the step that would do.
@@ -39,7 +41,7 @@ TOP_ORDER = 40
 STEPS_PER_PERIOD = 20
 STEPS_PER_CONTACT = 20
 NATURAL_REACH = 1.5
-RECORD_MARGIN = 2.5
+RECORD_MARGIN = 4.0
 REFUSE_FACTOR = 2.0
 PILOT_DT = 2.0e-5
 PILOT_REVOLUTIONS = 4
@@ -75,7 +77,7 @@ def contact_duration(case: Case, rotor: RubbingRotor | None = None) -> float | N
                            channels.recording(0, 1), rows)
     except IntegrationError:
         return None              # the run itself will fail and say why
-    force = rows[:, len(channels.names):].reshape(n, 3, n_b)[:, NORMAL, :]
+    force = rows[:, len(channels.names):channels.unfiltered_width].reshape(n, 3, n_b)[:, NORMAL, :]   # every step
     durations = []
     for b in range(n_b):
         touching = np.concatenate([[False], force[:, b] > 0, [False]]).astype(np.int8)

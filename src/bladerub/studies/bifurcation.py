@@ -25,8 +25,8 @@ import xarray as xr
 
 from ..errors import ConfigError, IntegrationError
 from ..model.case import Case, RunOptions, checked_delta0_um
-from ..post.dynamics import MAX_PERIOD, REPEAT_TOLERANCE, classify_result, poincare_samples
-from ..post.signals import signal as named_signal
+from ..post.dynamics import MAX_PERIOD, REPEAT_TOLERANCE, classify_result, revolution_samples
+from ..post.signals import largest
 from ..store.runstore import inputs_hash, replace_atomically
 from .simulate import run_inputs, simulate
 from .sweep import point_path, run_points
@@ -164,14 +164,13 @@ def combine(files: dict[str, list[Path]], base: Case, study: BifurcationStudy, r
             if ds.attrs.get("status", "complete") != "complete":
                 kind[b, i] = "diverged"
                 continue
-            t, f_r = ds.time.values, float(ds.attrs["f_r_hz"])
             for s, name in enumerate(SECTION_SIGNALS):
-                values = poincare_samples(t, named_signal(ds, name), f_r)[1][-n_rev:]
+                values = revolution_samples(ds, name)[1][-n_rev:]
                 samples[b, i, s, n_rev - len(values):] = values
             got = classify_result(ds, SECTION_SIGNALS, tolerance, max_period)
             kind[b, i], period[b, i] = got["kind"], got["period"]
             frequency[b, i], k_test[b, i] = got["frequency_hz"], got["zero_one_k"]
-            peak_force[b, i] = float(ds.normal_force.values.max()) if ds.sizes["blade"] else 0.0
+            peak_force[b, i] = float(largest(ds, "normal_force").values.max()) if ds.sizes["blade"] else 0.0
     dims = ("branch", study.parameter)
     first = xr.open_dataset(files[branches[0]][0], engine="h5netcdf")
     units = first.rotor_x.attrs.get("units", "")

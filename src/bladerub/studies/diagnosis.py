@@ -10,6 +10,7 @@ from ..contact.law import BENDING_STIFFNESS, LENGTH
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.case import RunOptions
 from ..model.kinematics import CONST
+from ..post.signals import largest
 from ..solvers.modal.eigen import state_matrix
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError
 
@@ -24,8 +25,8 @@ def divergence_cause(rotor: RubbingRotor, run: RunOptions, error: IntegrationErr
         real = rotor.geometry.blade_real
         # a cantilever's Euler load π² EI / (4 L²): the rub force compresses the blade along its length
         euler = np.pi**2 * real[:, BENDING_STIFFNESS] / (4 * real[:, LENGTH] ** 2)
-        recent = recorded.normal_force.values[:, -20:].max(axis=1)
-        reach = recorded.penetration.values[:, -20:].max(axis=1)
+        recent = largest(recorded, "normal_force").values[:, -20:].max(axis=1)
+        reach = largest(recorded, "penetration").values[:, -20:].max(axis=1)
         for b in np.flatnonzero(rotor.geometry.rubbing):
             limit = rotor.law_limit(b, rotor.speed_at(error.t))
             if reach[b] > 0.5 * limit:

@@ -26,12 +26,25 @@ NODE_SIGNALS = (("node_x", X, "m", "X"), ("node_y", Y, "m", "Y"), ("node_z", Z, 
 BEARING_DIRECTIONS = (("x", X), ("y", Y), ("z", Z))
 
 
+# the extremes kept at the step rate over each recorded interval: (variable, source, kind, units, what)
+EXTREMES = (("penetration_max", "penetration", "max", "m", "largest blade tip penetration δ"),
+            ("normal_force_max", "normal_force", "max", "N", "largest normal rub force F_n"),
+            ("tangential_force_max", "tangential_force", "max", "N", "largest tangential rub force F_t"),
+            ("blade_bending_max", "blade_bending", "max", "m", "largest blade tip bending v(L)"),
+            ("blade_bending_min", "blade_bending", "min", "m", "smallest blade tip bending v(L)"),
+            ("contact_share", "normal_force", "share", "1", "share of the steps with F_n > 0"))
+DIAGNOSTICS = {"penetration": PENETRATION, "normal_force": NORMAL, "tangential_force": TANGENTIAL}
+
+
 @dataclass(frozen=True)
 class Channels:
     """The recorded outputs that are linear in the state: channel c = on_q[c]·q + on_v[c]·v + on_acc[c]·a.
 
     ``names`` holds one name per channel; a signal with several channels (one per node, stage,
-    bearing or blade) repeats its name. Each recorded row holds these, then the rub diagnostics.
+    bearing or blade) repeats its name. A step's unfiltered row holds these, then the rub
+    diagnostics (penetration, F_n, F_t of every blade); a recorded row holds that row band-limited,
+    then the EXTREMES over its interval, then the unfiltered row at its own step
+    (:class:`~bladerub.solvers.timestep.fast_newmark.Recording`).
     """
 
     names: tuple[str, ...]
@@ -41,11 +54,48 @@ class Channels:
     n_blades: int
 
     @property
-    def row_width(self) -> int:
+    def unfiltered_width(self) -> int:
         return len(self.names) + 3 * self.n_blades
 
+    def _source(self, name: str) -> np.ndarray:
+        """The unfiltered row's entries of a blade signal (one per blade)."""
+        if name in DIAGNOSTICS:
+            return len(self.names) + DIAGNOSTICS[name] * self.n_blades + np.arange(self.n_blades)
+        return np.array([i for i, n in enumerate(self.names) if n == name], dtype=np.int64).reshape(-1)
+
+    def _extremes(self, kind: str) -> np.ndarray:
+        picked = [self._source(source) for _, source, k, _, _ in EXTREMES if k == kind]
+        return np.concatenate(picked).astype(np.int64) if picked else np.zeros(0, dtype=np.int64)
+
     def recording(self, first_step: int, every: int) -> Recording:
-        return Recording(first_step, every, self.on_q, self.on_v, self.on_acc)
+        return Recording(first_step, every, self.on_q, self.on_v, self.on_acc, maxima=self._extremes("max"),
+                         minima=self._extremes("min"), positive=self._extremes("share"))
+
+    @property
+    def row_width(self) -> int:
+        return self.recording(0, 1).row_width(self.unfiltered_width)
+
+    def point_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Recorded rows of exact samples (channels, then diagnostics) of a signal with no order at half the
+        sampling rate or above (a harmonic-balance synthesis): nothing to fold, so the samples stand for the
+        band-limited rows and for the unfiltered ones, each its own interval's extremes (seen at one point)."""
+        return np.hstack([rows, rows[:, self._extremes("max")], rows[:, self._extremes("min")],
+                          (rows[:, self._extremes("share")] > 0.0).astype(float), rows])
+
+    def extremes(self, rows) -> dict:
+        """The EXTREMES' columns of recorded rows, each (n_rows, n_blades), by variable name."""
+        at, out = self.unfiltered_width, {}
+        for kind in ("max", "min", "share"):
+            for name, source, k, _, _ in EXTREMES:
+                if k == kind:
+                    n = self._source(source).size
+                    out[name] = rows[:, at:at + n]
+                    at += n
+        return out
+
+    def unfiltered(self, rows):
+        """The unfiltered rows at the recorded rows' own steps."""
+        return rows[:, self.row_width - self.unfiltered_width:]
 
 
 def recorded_channels(rotor: RubbingRotor) -> Channels:
@@ -96,63 +146,97 @@ def recorded_channels(rotor: RubbingRotor) -> Channels:
     return Channels(tuple(names), on_q, on_v, on_acc, len(rotor.blade_slices))
 
 
-def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Dataset:
+def signal_variables(case, system, rotor, channels: Channels, rows, dim: str = "time") -> dict:
+    """The recorded signals of unfiltered rows (channels, then diagnostics) along ``dim``, as Dataset variables."""
     n_b = len(rotor.blade_slices)
-    n_lin = len(names)
+    n_lin = len(channels.names)
     column = {}
-    for i, name in enumerate(names):
+    for i, name in enumerate(channels.names):
         column.setdefault(name, []).append(rows[:, i])
-    diag = rows[:, n_lin:].reshape(rows.shape[0], 3, n_b)
-    n_t = len(times)
+    diag = rows[:, n_lin:n_lin + 3 * n_b].reshape(rows.shape[0], 3, n_b)
+    n_t = rows.shape[0]
     signal = {name: np.stack(cols).reshape(len(cols), n_t) for name, cols in column.items()}  # np.stack keeps dask rows lazy
 
-    def channels(name, count):
+    def recorded(name, count):
         return signal[name] if name in signal else np.zeros((count, n_t))
 
-    text = system_text(case.system)
-    modes = natural_modes(rotor.model, case.speed_rpm, count=24)
     main = rotor.output_nodes.index(rotor.main_node)
     n_stages = len(rotor.stage_disk_nodes)
     n_bearings = len(system.bearings)
-    stage_of_blade = np.array(rotor.blade_stage, dtype=int)
     data = {}
     for name, _, units, what in NODE_SIGNALS:
-        data[name] = (("node", "time"), channels(name, len(rotor.output_nodes)),
+        data[name] = (("node", dim), recorded(name, len(rotor.output_nodes)),
                       {"units": units, "long_name": f"rotor {what} at each recorded node"})
     for name, _, units, what in NODE_SIGNALS[:2] + NODE_SIGNALS[5:]:
         short = {"node_x": "rotor_x", "node_y": "rotor_y", "node_theta_z": "rotor_theta_z"}[name]
-        data[short] = ("time", data[name][1][main],
+        data[short] = (dim, data[name][1][main],
                        {"units": units, "long_name": f"rotor {what} at node {rotor.main_node}"})
     for name, what in (("disk_x", "X"), ("disk_y", "Y")):
-        data[name] = (("stage", "time"), channels(name, n_stages),
+        data[name] = (("stage", dim), recorded(name, n_stages),
                       {"units": "m", "long_name": f"bladed disk {what} (its orbit), per stage"})
     for name, units, what in (("stage_casing_x", "m", "X displacement"), ("stage_casing_y", "m", "Y displacement"),
                               ("stage_casing_x_acc", "m/s^2", "X acceleration")):
-        data[name] = (("stage", "time"), channels(name, n_stages),
+        data[name] = (("stage", dim), recorded(name, n_stages),
                       {"units": units, "long_name": f"casing {what}, per stage"})
     # the casing of the first stage that may rub (stage 1 where none may), under the names the
     # features, plots and sweeps read
     shown = casing_stage(case, system)
     for name, what in (("casing_x", "X displacement"), ("casing_y", "Y displacement"), ("casing_x_acc", "X acceleration")):
         stage = data[f"stage_{name}"]
-        data[name] = ("time", stage[1][shown - 1] if n_stages else np.zeros(n_t),
+        data[name] = (dim, stage[1][shown - 1] if n_stages else np.zeros(n_t),
                       {"units": stage[2]["units"], "long_name": f"casing {what} (stage {shown})"})
     for direction, _ in BEARING_DIRECTIONS:
         name = f"bearing_reaction_{direction}"
-        data[name] = (("bearing", "time"), channels(name, n_bearings),
+        data[name] = (("bearing", dim), recorded(name, n_bearings),
                       {"units": "N", "long_name": f"force of the bearing on the shaft, {direction.upper()} "
                                                   "(spring, damper and the Rayleigh damping of the spring)"})
     data.update({
-        "blade_bending": (("blade", "time"), channels("blade_bending", n_b),
+        "blade_bending": (("blade", dim), recorded("blade_bending", n_b),
                           {"units": "m", "long_name": "blade tip bending v(L)"}),
-        "blade_elongation": (("blade", "time"), channels("blade_elongation", n_b),
+        "blade_elongation": (("blade", dim), recorded("blade_elongation", n_b),
                              {"units": "m", "long_name": "blade tip longitudinal u(L)"}),
-        "penetration": (("blade", "time"), diag[:, PENETRATION].T,
+        "penetration": (("blade", dim), diag[:, PENETRATION].T,
                         {"units": "m", "long_name": "blade tip penetration δ into the casing"}),
-        "normal_force": (("blade", "time"), diag[:, NORMAL].T,
+        "normal_force": (("blade", dim), diag[:, NORMAL].T,
                          {"units": "N", "long_name": "normal rub force F_n on the blade tip"}),
-        "tangential_force": (("blade", "time"), diag[:, TANGENTIAL].T,
+        "tangential_force": (("blade", dim), diag[:, TANGENTIAL].T,
                              {"units": "N", "long_name": "tangential (friction) rub force F_t on the blade tip"}),
+    })
+    if all(c is None for c in rotor.stage_casings):   # a plain rotor: no casing, and nothing rubs
+        for name in ("casing_x", "casing_y", "casing_x_acc", "penetration", "normal_force", "tangential_force"):
+            del data[name]
+    return data
+
+
+def result_dataset(case, run, system, rotor, channels: Channels, rows, times, n_rev,
+                   per_revolution: int | None = None) -> xr.Dataset:
+    """The labelled result of recorded rows (``channels``' layout) at ``times``.
+
+    The signals are the band-limited ones, with the extremes of each interval beside them; with
+    ``per_revolution`` (rows a revolution, the last of each at θ = 0), every signal's unfiltered value once
+    a revolution too, as ``poincare_<signal>`` on ``revolution``."""
+    n_b = len(rotor.blade_slices)
+    width = channels.unfiltered_width
+    data = signal_variables(case, system, rotor, channels, rows[:, :width])
+    sources = {name: (source, units, what) for name, source, _, units, what in EXTREMES}
+    for name, values in channels.extremes(rows).items():
+        source, units, what = sources[name]
+        if source in data:      # a plain rotor has no rub
+            data[name] = (("blade", "time"), values.T, {"units": units, "long_name": f"{what} over the steps since "
+                                                                                     "the sample before (unfiltered)"})
+    if per_revolution:
+        picked = channels.unfiltered(rows)[per_revolution - 1::per_revolution]
+        for name, (dims, values, attrs) in signal_variables(case, system, rotor, channels, picked, "revolution").items():
+            data[f"poincare_{name}"] = (dims, values, {"units": attrs["units"], "long_name": f"{attrs['long_name']}, "
+                                                       "once per revolution at θ = 0 (unfiltered)"})
+        data["revolution_time"] = ("revolution", times[per_revolution - 1::per_revolution], {"units": "s"})
+    text = system_text(case.system)
+    modes = natural_modes(rotor.model, case.speed_rpm, count=24)
+    n_stages = len(rotor.stage_disk_nodes)
+    n_bearings = len(system.bearings)
+    stage_of_blade = np.array(rotor.blade_stage, dtype=int)
+    shown = casing_stage(case, system)
+    data.update({
         "natural_frequency_hz": ("mode", modes.frequency_hz.values,
                                  {"units": "Hz", "long_name": "rotor-blade natural frequencies at this speed"}),
         "natural_family": ("mode", modes.family.values),
@@ -183,9 +267,6 @@ def result_dataset(case, run, system, rotor, names, rows, times, n_rev) -> xr.Da
     }
     mu = [np.nan if c is None else c.friction_coefficient if case.friction_coefficient is None
           else case.friction_coefficient for c in rotor.stage_casings]
-    if all(c is None for c in rotor.stage_casings):   # a plain rotor: no casing, and nothing rubs
-        for name in ("casing_x", "casing_y", "casing_x_acc", "penetration", "normal_force", "tangential_force"):
-            del data[name]
     ds = xr.Dataset(data, coords=coords, attrs={
         "case": case.name, "speed_rpm": case.speed_rpm, "f_r_hz": case.speed_rpm / 60.0,
         "delta0_um": case.delta0_um, "rubbing_blades": json.dumps(list(case.rubbing_blades)),

@@ -138,9 +138,9 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
     system = load_system(case.system)
     rotor = RunUpRotor(system, case, ramp)
     n_out = int(round(ramp.duration / run.dt / run.output_every))
-    n_steps = n_out * run.output_every
     channels = recorded_channels(rotor)
-    names = channels.names
+    recording = channels.recording(0, run.output_every)
+    n_steps = n_out * run.output_every + recording.delay     # the last row's filter reads past it
     rows = np.zeros((n_out, channels.row_width))
     times = run.dt * run.output_every * np.arange(1, n_out + 1)
     state = initial_state(rotor, 0.0, *rotor.static_state())
@@ -154,11 +154,11 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
         return max(1, int(ramp.angle(times[n_rows - 1]) / (2 * np.pi))) if n_rows else 1
 
     try:
-        integrate_recorded(rotor, run, state, n_steps, channels.recording(0, run.output_every), rows,
+        integrate_recorded(rotor, run, state, n_steps, recording, rows,
                            on_chunk=(lambda s, done: bar.update(done)) if bar is not None else None)
     except IntegrationError as exc:
-        n_rows = max(0, (exc.step - 1) // run.output_every)
-        exc.dataset = result_dataset(speed_case, run, system, rotor, names, rows[:n_rows], times[:n_rows],
+        n_rows = min(recording.rows_reached(exc.step - 1), n_out)
+        exc.dataset = result_dataset(speed_case, run, system, rotor, channels, rows[:n_rows], times[:n_rows],
                                       revolutions(n_rows))
         exc.dataset["speed_rpm"] = ("time", ramp.speed(times[:n_rows]) / RPM, {"units": "rev/min"})
         exc.dataset.attrs["status"] = f"failed: {exc}"
@@ -167,7 +167,7 @@ def run_up(case: Case, ramp: SpeedRamp, run: RunOptions | None = None, progress:
     finally:
         if bar is not None:
             bar.close()
-    ds = result_dataset(speed_case, run, system, rotor, names, rows, times, revolutions(n_out))
+    ds = result_dataset(speed_case, run, system, rotor, channels, rows, times, revolutions(n_out))
     speed_rpm = ramp.speed(times) / RPM
     theta = ramp.angle(times)
     ds["speed_rpm"] = ("time", speed_rpm, {"units": "rev/min", "long_name": "rotating speed"})

@@ -1,8 +1,13 @@
 """Time response of the rotor-blade-casing system with blade-tip rubbing.
 
 Integrates a case's equations (:class:`~bladerub.contact.rubbing_rotor.RubbingRotor`) with
-Newmark past a transient and records the signals at a decimated rate, checkpointing a long run
-into its folder so that a killed run can be resumed.
+Newmark past a transient and records the signals band-limited at a decimated rate
+(:mod:`bladerub.solvers.timestep.decimation`), checkpointing a long run (the integrator's state and
+the filter's) into its folder so that a killed run can be resumed.
+
+A recorded row's filter reads the steps up to D after its own: the run goes on D steps past the
+record's end (the filter's tail), and its final state (``final_q``, ``final_v``) is the one at the
+record's end, at θ = 0, where a run continued from it starts.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from ..model.case import Case, RunOptions, recording_steps
 from ..model.system import system_text
 from ..model.system import System, load_system
 from ..post.dynamics import poincare_variables
+from ..solvers.timestep.decimation import prime, record_step
 from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from ..store.lock import folder_lock
@@ -140,17 +146,18 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     dt, every, n_transient = recording_steps(run, case.speed_rpm)
     run = replace(run, dt=dt, output_every=every)    # the steps taken, as the result records them
     n_out = int(round(n_rev / f_r / run.dt / run.output_every))
-    n_steps = n_transient + n_out * run.output_every
     channels = recorded_channels(rotor)
+    recording = channels.recording(n_transient, run.output_every)
+    record_end = n_transient + n_out * run.output_every
+    n_steps = record_end + recording.delay
     n_columns = channels.row_width
     chunk = min(CHUNK_STEPS, run.checkpoint_every)
-    # with a folder the rows go to disk chunk by chunk; only one chunk's rows are held
-    rows = np.zeros((n_out if folder is None else chunk // run.output_every + 1, n_columns))
+    # with a folder the rows go to disk chunk by chunk; only one chunk's rows are held (and those in the making
+    # at its start, which a failure writes out unfinished)
+    pending_rows = recording.pending(channels.unfiltered_width).shape[0]
+    rows = np.zeros((n_out if folder is None else chunk // run.output_every + 1 + pending_rows, n_columns))
     times = run.dt * (n_transient + run.output_every * np.arange(1, n_out + 1))
-    recording = channels.recording(n_transient, run.output_every)
-
-    def rows_done(step: int) -> int:
-        return int(np.clip((step - n_transient) // run.output_every, 0, n_out))
+    per_revolution = run.samples_per_revolution or None
 
     store = RunStore(folder, digest, n_columns) if folder is not None else None
     state = None
@@ -162,6 +169,7 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
             warnings.warn(f"resume: {store.notice}", ResumeWarning, stacklevel=2)
         if saved is not None:
             state = NewmarkState(saved.step, saved.t, saved.q.copy(), saved.v.copy(), saved.a.copy())
+            pending = saved.pending.copy()
     elif store is not None:
         if store.has_checkpoint() and not overwrite:
             raise ConfigError("--out", str(folder), "a folder without an unfinished run; it holds the checkpoint "
@@ -170,23 +178,30 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     if state is None:
         state = initial_state(rotor, 0.0, *(rotor.static_state() if initial is None
                                             else (np.asarray(initial[0], float), np.asarray(initial[1], float))))
-    last = {"state": state, "checkpoint_step": state.step}
+        pending = recording_start(rotor, recording, state)
+    last = {"state": state, "checkpoint_step": state.step, "final": state if state.step == record_end else None}
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=n_steps, initial=state.step, unit="step", unit_scale=True, desc=case.name, mininterval=0.5)
 
     def save_checkpoint(s: NewmarkState) -> None:
-        store.checkpoint(s.step, s.t, s.q, s.v, s.a)
+        store.checkpoint(s.step, s.t, s.q, s.v, s.a, pending)
         last["checkpoint_step"] = s.step
 
     stop: dict = {}
 
     def on_chunk(s: NewmarkState, done: int) -> None:
+        if s.step > record_end:     # the filter's tail: its few steps are taken again from the record's end
+            return
         last["state"] = s
         if bar is not None:
             bar.update(done)
-        if store is not None and s.step - last["checkpoint_step"] >= run.checkpoint_every and s.step < n_steps:
+        if s.step == record_end:
+            last["final"] = s
+        # at the record's end always: a result.nc that cannot be written is made again from there
+        if store is not None and s.step > last["checkpoint_step"] and (
+                s.step - last["checkpoint_step"] >= run.checkpoint_every or s.step == record_end):
             save_checkpoint(s)
         if stop.get("signum") is not None:
             if store is not None and s.step > last["checkpoint_step"]:
@@ -195,18 +210,18 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
 
     def dataset(n_rows: int, status: str) -> xr.Dataset:
         recorded = rows[:n_rows] if store is None else store.saved_rows(n_rows)
-        ds = result_dataset(case, run, system, rotor, channels.names, recorded, times[:n_rows], n_rev)
+        ds = result_dataset(case, run, system, rotor, channels, recorded, times[:n_rows], n_rev, per_revolution)
         ds.attrs.update(status=status, inputs=json.dumps(inputs), inputs_sha256=digest)
         return ds
 
     try:
         with _signals_deferred(stop):
-            final = integrate_recorded(rotor, run, state, n_steps, recording, rows, on_chunk=on_chunk, chunk=chunk,
-                                       on_rows=None if store is None else lambda block, first: store.append(block))
-            if store is not None and last["state"].step > last["checkpoint_step"]:
-                save_checkpoint(last["state"])    # a result.nc that cannot be written is made again from here
+            integrate_recorded(rotor, run, state, n_steps, recording, rows, on_chunk=on_chunk, chunk=chunk,
+                               on_rows=None if store is None else lambda block, first: store.append(block),
+                               pending=pending, pause_at=record_end)
+            final = last["final"]
     except IntegrationError as exc:
-        exc.dataset = dataset(rows_done(exc.step - 1), f"failed: {exc}")
+        exc.dataset = dataset(min(recording.rows_reached(exc.step - 1), n_out), f"failed: {exc}")
         if store is not None:
             exc.saved_to = store.finish(exc.dataset)
             exc.dataset = xr.open_dataset(exc.saved_to, engine="h5netcdf", cache=False)
@@ -216,7 +231,8 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
         if bar is not None:
             bar.close()
     ds = dataset(n_out, "complete")
-    ds = ds.assign(poincare_variables(ds))
+    if per_revolution is None:      # θ = 0 falls between steps: the band-limited record's spline there
+        ds = ds.assign(poincare_variables(ds))
     ds["final_q"] = ("dof", final.q, {"long_name": "the state at the record's end: displacements (m, rad)"})
     ds["final_v"] = ("dof", final.v, {"long_name": "the state at the record's end: velocities (m/s, rad/s)"})
     if store is None:
@@ -227,15 +243,20 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
 
 def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState, n_steps: int,
                        recording: Recording, rows: np.ndarray, on_chunk=None, chunk: int = CHUNK_STEPS,
-                       on_rows=None) -> NewmarkState:
+                       on_rows=None, pending: np.ndarray | None = None, pause_at: int | None = None) -> NewmarkState:
     """Integrate up to step ``n_steps`` from ``state``, recording into ``rows``; returns the last state.
 
-    ``on_chunk(state, steps_done)`` is called after each chunk of steps. With ``on_rows``, ``rows``
-    is a buffer for one chunk's rows, handed over after each chunk as ``on_rows(block, first_row)``
-    (also the rows recorded before a failure, which is then raised). ``run.integrator`` picks the
-    compiled loop or the plain reference (dense matrices, dense solve every step); both record the
-    same rows.
+    ``on_chunk(state, steps_done)`` is called after each chunk of steps (and at step ``pause_at``, where a
+    chunk ends). With ``on_rows``, ``rows`` is a buffer for one chunk's rows, handed over after each chunk as
+    ``on_rows(block, first_row)`` (also the rows recorded before a failure, which is then raised; those whose
+    filter the failure cut short with their filtered values NaN: :meth:`Recording.write_unfinished`).
+    ``pending`` is the recording's filter state (:func:`recording_start`'s, kept by a caller that
+    checkpoints it; None: a fresh one from ``state``). A row is complete
+    ``recording.delay`` steps after its own. ``run.integrator`` picks the compiled loop or the plain
+    reference (dense matrices, dense solve every step); both record the same rows.
     """
+    if pending is None:
+        pending = recording_start(rotor, recording, state)
     if run.integrator == "reference":
         advance = _reference_advance(rotor, run)
     else:
@@ -243,23 +264,40 @@ def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState
         if not rotor.constant_speed:
             chunk = min(chunk, REFREEZE_STEPS)
 
-    def rows_before(step: int) -> int:
-        return max(0, (step - recording.first_step) // recording.every)
-
     while state.step < n_steps:
         before = state.step
-        first_row = rows_before(before) if on_rows is not None else 0
-        # the recording shifted so that this chunk's first row lands in rows[0]
-        shifted = replace(recording, first_step=recording.first_step + first_row * recording.every)
-        state, error = advance(state, min(chunk, n_steps - before), shifted, rows)
+        first_row = recording.rows_by(before) if on_rows is not None else 0
+        n = min(chunk, n_steps - before)
+        if pause_at is not None and before < pause_at:
+            n = min(n, pause_at - before)
+        state, error = advance(state, n, recording, rows, first_row, pending)
+        if error is not None:
+            recording.write_unfinished(pending, rows, first_row, error.step - 1)
         if on_rows is not None:
-            valid = rows_before(error.step - 1 if error is not None else state.step)
+            valid = (recording.rows_reached(error.step - 1) if error is not None else recording.rows_by(state.step))
             on_rows(rows[:valid - first_row], first_row)
         if error is not None:
             raise error
         if on_chunk is not None:
             on_chunk(state, state.step - before)
     return state
+
+
+def recording_start(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
+    """The recording filter's state for a run from ``state``: no rows in the making, and from step 0 the steps
+    before it that the first rows' windows reach filled with the initial state held."""
+    pending = recording.pending(recording.on_q.shape[0] + 3 * len(rotor.blade_slices))
+    if state.step == 0:
+        prime(unfiltered_row(rotor, recording, state), pending, recording.first_step, recording.every,
+              recording.taps, recording.maxima, recording.minima, recording.positive)
+    return pending
+
+
+def unfiltered_row(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
+    """The recording's channels and the rub diagnostics at a state, unfiltered (dense products)."""
+    linear = recording.on_q @ state.q + recording.on_v @ state.v + recording.on_acc @ state.a
+    rotor.contact_force(state.t, state.q, state.v)
+    return np.concatenate([linear, rotor.last_contact.ravel()])
 
 
 def compiled_stepper(rotor: RubbingRotor, run: RunOptions, dt: float | None = None) -> CompiledNewmark:
@@ -276,11 +314,12 @@ def _compiled_advance(rotor: RubbingRotor, run: RunOptions, state: NewmarkState)
     q, v, a = state.q.copy(), state.v.copy(), state.a.copy()
     clock, step = np.array([state.t]), np.array([state.step], dtype=np.int64)
 
-    def advance(state: NewmarkState, n: int, recording: Recording, rows: np.ndarray):
+    def advance(state: NewmarkState, n: int, recording: Recording, rows: np.ndarray, first_row: int,
+                pending: np.ndarray):
         if not rotor.constant_speed:
             middle = clock[0] + 0.5 * n * run.dt
             stepper.freeze(rotor.speed_at(middle), rotor.angular_acceleration(middle))
-        status = stepper.advance(q, v, a, clock, step, n, recording, rows)
+        status = stepper.advance(q, v, a, clock, step, n, recording, rows, first_row, pending)
         error = None
         if status == CONTACT_NOT_CONVERGED:
             error = ContactIterationError(f"the contact force did not converge at t = {clock[0]:.6g} s "
@@ -304,16 +343,12 @@ def divergence(rotor: RubbingRotor, q: np.ndarray, v: np.ndarray, limit: float, 
 
 
 def _reference_advance(rotor: RubbingRotor, run: RunOptions):
-    def advance(state: NewmarkState, n: int, recording: Recording, rows: np.ndarray):
-        n_lin = recording.on_q.shape[0]
-
+    def advance(state: NewmarkState, n: int, recording: Recording, rows: np.ndarray, first_row: int,
+                pending: np.ndarray):
         def record(s: NewmarkState) -> None:
-            k = s.step - recording.first_step
-            if k > 0 and k % recording.every == 0 and k // recording.every <= rows.shape[0]:
-                row = rows[k // recording.every - 1]
-                row[:n_lin] = recording.on_q @ s.q + recording.on_v @ s.v + recording.on_acc @ s.a
-                rotor.contact_force(s.t, s.q, s.v)
-                row[n_lin:] = rotor.last_contact.ravel()
+            if s.step >= recording.first_filtered_step:
+                record_step(s.step, unfiltered_row(rotor, recording, s), pending, rows, first_row, recording.first_step,
+                            recording.every, recording.taps, recording.maxima, recording.minima, recording.positive)
 
         try:
             return integrate(rotor, state, run.dt, n, on_step=record, gamma=run.gamma, beta=run.beta,

@@ -232,7 +232,9 @@ def steady_state(case: Case, n_harmonics: int = DEFAULT_HARMONICS, n_samples: in
     reach, dof = largest_coordinate(q_coef, n_harmonics)
     if reach > run.divergence_limit:
         warnings.warn(beyond_model_message(reach, problem.rotor.dof_name(dof), run.divergence_limit), stacklevel=2)
-    ds = result_dataset(case, run, problem.system, problem.rotor, names, rows, times, n_rev)
+    channels = recorded_channels(problem.rotor)
+    ds = result_dataset(case, run, problem.system, problem.rotor, channels, channels.point_rows(rows), times, n_rev,
+                        run.samples_per_revolution or None)
     ds.attrs.update(status="complete", method="harmonic balance", harmonics=n_harmonics,
                     time_samples=problem.n_samples, newton_iterations=iterations, top_energy_fraction=top,
                     largest_coordinate=reach)

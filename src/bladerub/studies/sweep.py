@@ -22,7 +22,7 @@ import xarray as xr
 from ..errors import ConfigError
 from ..model.case import Case, RunOptions, casing_stage, checked_delta0_um, recording_steps
 from ..model.system import load_system
-from ..post.signals import amplitude_spectrum, harmonic_amplitudes, signal
+from ..post.signals import amplitude_spectrum, contact_share, harmonic_amplitudes, largest, signal
 from ..store.runstore import inputs_hash, replace_atomically
 from .campbell import campbell
 from .simulate import run_inputs, simulate
@@ -293,10 +293,9 @@ def combine(folder: str | Path, base: Case, grid: SweepGrid, run: RunOptions, n_
             spectrum[index + (s,)] = _binned_max(freq, amp, edges)
             held = harmonic_amplitudes(x, dt, int(ds.attrs["revolutions"]), n_orders)
             orders[index + (s,)][:len(held)] = held
-        fn = ds.normal_force.values
-        peak_force[index] = fn.max(axis=1)
-        contact[index] = (fn > 0).mean(axis=1)
-        peak_penetration[index] = ds.penetration.values.max(axis=1)
+        peak_force[index] = largest(ds, "normal_force").values.max(axis=1)
+        contact[index] = contact_share(ds).values.mean(axis=1)
+        peak_penetration[index] = largest(ds, "penetration").values.max(axis=1)
     if bad:
         raise ConfigError("sweep", str(folder), f"point files that verify; these do not (run the sweep again to "
                                                 f"recompute them): {', '.join(bad[:5])}{' ...' if len(bad) > 5 else ''}")

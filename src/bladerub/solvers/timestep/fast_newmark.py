@@ -12,11 +12,11 @@ that make it fast and leave its results equal to round-off:
   (:mod:`bladerub.solvers.timestep.contact_solve`), the settled force taking one solve on every DOF from base⁻¹'s
   columns of those DOFs;
 - the whole loop, the rub forces (:func:`bladerub.contact.law.rub_forces`) and the recording of the
-  outputs at the decimated rate run compiled, in chunks of steps between which the caller
-  reports progress, checks and checkpoints.
+  outputs, band-limited and decimated (:mod:`bladerub.solvers.timestep.decimation`), run compiled, in
+  chunks of steps between which the caller reports progress, checks and checkpoints.
 
 :class:`Recording` describes outputs as rows applied to q, the velocity and the acceleration; the
-rub diagnostics (penetration, F_n, F_t of every blade) follow them in each recorded row.
+rub diagnostics (penetration, F_n, F_t of every blade) follow them in each step's unfiltered row.
 
 Why one module: the loop, its workspace layout and the recording rows are one compiled unit whose
 status codes and counters the callers read; split, every part would have to agree on the same
@@ -25,7 +25,8 @@ array layouts across files without gaining a piece that stands alone.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse
@@ -40,6 +41,7 @@ from .core_residual import CoreResidual, solve_from_residual
 from ...contact.law import rub_forces, rub_forces_bounded, stays_clear
 from .contact_solve import contact_set, contact_workspace, solve_on_contact, solve_settled
 from .contact_newton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
+from .decimation import decimation_taps, pending_rows, record_step
 
 OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 # what advance counts into its ``stats``: steps, steps with contact, contact iterations, full solves,
@@ -62,15 +64,68 @@ def ramp_state(profile, t):
     return theta, omega0 + alpha * tau, acceleration
 
 
+def _no_indices() -> np.ndarray:
+    return np.zeros(0, dtype=np.int64)
+
+
 @dataclass(frozen=True)
 class Recording:
-    """What to record every ``every`` steps after ``first_step``: channel c = on_q[c]·q + on_v[c]·v + on_acc[c]·a."""
+    """What to record: rows k = 1, 2, ... centred on the steps first_step + k·every, of channel
+    c = on_q[c]·q + on_v[c]·v + on_acc[c]·a and the rub diagnostics, band-limited
+    (:mod:`~bladerub.solvers.timestep.decimation`). Each row then holds, over the steps since the row before,
+    the largest values of the unfiltered row's entries ``maxima``, the smallest of ``minima`` and the share of
+    the steps with ``positive`` > 0, and last the unfiltered row at its own step."""
 
     first_step: int
     every: int
     on_q: np.ndarray   # (n_channels, n)
     on_v: np.ndarray   # (n_channels, n)
     on_acc: np.ndarray  # (n_channels, n)
+    maxima: np.ndarray = field(default_factory=_no_indices)
+    minima: np.ndarray = field(default_factory=_no_indices)
+    positive: np.ndarray = field(default_factory=_no_indices)
+
+    @cached_property
+    def taps(self) -> np.ndarray:
+        return decimation_taps(self.every)
+
+    @property
+    def delay(self) -> int:
+        """Steps from a row's own step to the last its filter reads (and where it is written)."""
+        return (self.taps.size - 1) // 2
+
+    @property
+    def first_filtered_step(self) -> int:
+        """The first step that a row's window holds: the recording's work starts there."""
+        return self.first_step + self.every - self.delay
+
+    def rows_by(self, step: int) -> int:
+        """How many rows are complete once ``step`` is taken."""
+        return max(0, (step - self.delay - self.first_step) // self.every)
+
+    def rows_reached(self, step: int) -> int:
+        """How many rows have their own step at ``step`` or before."""
+        return max(0, (step - self.first_step) // self.every)
+
+    def write_unfinished(self, pending: np.ndarray, out: np.ndarray, first_row: int, last_step: int) -> None:
+        """Into out[k − 1 − first_row], the rows that ``last_step`` reached but their filter did not (a run that
+        failed after it): their extremes and unfiltered values are whole, their filtered ones NaN."""
+        unfiltered = (pending.shape[1] - self.maxima.size - self.minima.size - self.positive.size) // 2
+        share = unfiltered + self.maxima.size + self.minima.size
+        for k in range(self.rows_by(last_step) + 1, self.rows_reached(last_step) + 1):
+            row = k - 1 - first_row
+            if 0 <= row < out.shape[0]:
+                out[row] = pending[k % pending.shape[0]]
+                out[row, :unfiltered] = np.nan
+                out[row, share:share + self.positive.size] /= self.every
+
+    def row_width(self, unfiltered: int) -> int:
+        """A recorded row's width, for an unfiltered row (channels and diagnostics) of ``unfiltered`` entries."""
+        return 2 * unfiltered + self.maxima.size + self.minima.size + self.positive.size
+
+    def pending(self, unfiltered: int) -> np.ndarray:
+        """The filter's state at a run's start: the rows in the making (see decimation.record_step)."""
+        return np.zeros((pending_rows(self.taps.size, self.every), self.row_width(unfiltered)))
 
     def sparse_rows(self) -> tuple:
         """The rows side by side on (q, v, a) as CSR arrays (indptr, indices, data): most hold one entry."""
@@ -270,7 +325,8 @@ def step_workspace(n: int, n_blades: int) -> tuple:
 
 @njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
 def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, leaf_residual, core_residual,
-            correction, solver, work, geometry, n_blades, contact, contact_work, newton, first_step, every, channels, out, stats, scratch):
+            correction, solver, work, geometry, n_blades, contact, contact_work, newton, recording, channels, out, stats,
+            scratch):
     """Take up to n_steps Newmark steps in place on (q, v, a, clock[0] = t, step[0]); returns a status.
 
     params = (dt, γ, β, tol, max_iter, limit, contraction) (contraction: see _iterate_contact); the
@@ -281,7 +337,9 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     is not finite or some |q_i| exceeds ``limit``. The right-hand side's leaves' rows come already through A_LL⁻¹
     from ``leaf_residual`` (:mod:`bladerub.solvers.timestep.leaf_residual`), its core's through base⁻¹ from ``core_residual``
     where that is fused (:mod:`bladerub.solvers.timestep.core_residual`), else from ``residual``. ``stats`` (int64, N_STATS entries) counts the work done;
-    ``scratch``: :func:`step_workspace`'s arrays.
+    ``scratch``: :func:`step_workspace`'s arrays. ``recording`` = (first step, every, first row of ``out``, the
+    pending rows, the taps, maxima, minima, positive, an unfiltered row's scratch): from the first step a row's
+    window holds on, each step's unfiltered row goes to :func:`bladerub.solvers.timestep.decimation.record_step`.
 
     Compiled without numba's reference counting (``jit.NO_REFCOUNT``), as are the kernels it calls: they allocate
     nothing, and the caller holds every array for the call, so the counts, two atomic operations per array taken
@@ -298,6 +356,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     varying = correction[1].size + correction[8][1].size > 0
     contact_dofs = contact[0]
     fused_core = core_residual[0].size > 0
+    first_step, every, first_row, pending, taps, maxima, minima, positive, raw = recording
+    record_from = first_step + every - (taps.size - 1) // 2
     for _ in range(n_steps):
         t = clock[0] + dt
         theta, omega, omega_dot = ramp_state(profile, t)
@@ -378,11 +438,11 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
         step[0] += 1
         if not (np.isfinite(total) and beyond == 0.0):
             return DIVERGED
-        k = step[0] - first_step
-        if k > 0 and k % every == 0 and k // every - 1 < out.shape[0]:
+        if step[0] >= record_from:
             if n_blades > 0:
                 rub_forces(theta, omega, q, geometry, g_new, diagnostics)
-            _record(out[k // every - 1], q, v, a, channels, diagnostics)
+            _record(raw, q, v, a, channels, diagnostics)
+            record_step(step[0], raw, pending, out, first_row, first_step, every, taps, maxima, minima, positive)
     return OK
 
 
@@ -446,9 +506,20 @@ class CompiledNewmark:
         self.frozen = np.array([speed, acceleration])
         self.scratch = step_workspace(self.mass_h.shape[1], self.n_blades)
 
-    def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray) -> int:
+    def advance(self, q, v, a, clock, step, n_steps: int, recording: Recording, out: np.ndarray, first_row: int = 0,
+                pending: np.ndarray | None = None) -> int:
+        """Up to n_steps steps (see :func:`advance`), the rows recorded into out[k − 1 − first_row]; ``pending``,
+        the filter's state (:meth:`Recording.pending`), is carried from one call to the next by the caller."""
+        unfiltered = recording.on_q.shape[0] + 3 * self.n_blades
+        if pending is None:
+            pending = recording.pending(unfiltered)
+        elif pending.shape[1] != recording.row_width(unfiltered):
+            raise ValueError(f"pending rows of {pending.shape[1]} entries for rows of {recording.row_width(unfiltered)}")
+        if out.shape[0] and out.shape[1] != pending.shape[1]:
+            raise ValueError(f"rows of {out.shape[1]} entries for a recording of {pending.shape[1]}")
+        record = (recording.first_step, recording.every, first_row, pending, recording.taps, recording.maxima,
+                  recording.minima, recording.positive, np.zeros(unfiltered))
         return advance(q, v, a, clock, step, n_steps, self.params, self.profile, self.frozen, self.residual.arrays(),
                        self.leaf_residual.arrays(), self.core_residual.arrays(), self.correction.arrays(),
                        self.solver.arrays(), self.work, self.geometry, self.n_blades, self.contact.arrays(),
-                       self.contact_work, self.newton, recording.first_step, recording.every, recording.sparse_rows(),
-                       out, self.stats, self.scratch)
+                       self.contact_work, self.newton, record, recording.sparse_rows(), out, self.stats, self.scratch)

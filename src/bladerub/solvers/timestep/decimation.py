@@ -1,0 +1,142 @@
+"""The recording's anti-alias filter: every channel band-limited before it is decimated, as a data-acquisition
+system records it.
+
+A run records one row every M steps (M = ``Recording.every``). Taken bare, each value would fold whatever
+lies above half the recording rate onto the orders below: under rub impulses the casing's acceleration
+has lines at 255× and 257× a third as strong as its 1× (case 3), which read into 1× at 256 samples a
+revolution as a 3.6 % error. Each recorded value is instead a low-pass FIR over the step-rate values,
+centred on its own step:
+
+    y_k = Σ_j h_j x(s_k − D + j),  j = 0 … 2D,
+
+with h symmetric (linear phase), so that its constant delay D is taken out by the centring and the phase
+is zero at every frequency. h is a Kaiser-windowed sinc (``scipy.signal.kaiserord`` and ``firwin``) with
+its gain flat to PASSBAND_RIPPLE up to a quarter of the recording rate (order S/4 at S samples a
+revolution) and ATTENUATION_DB down from three quarters of it on, the band that folds onto that quarter:
+what a row holds up to order S/4 is the step-rate signal's, to 1e-4. (Orders S/4 to S/2 lie in the
+filter's transition and are not to be read.) Its length grows with M (43 taps at M = 4), its cost per
+step does not: about 11 products of a row.
+
+The filter runs inside the step loop, as a streaming decimator over the step-rate rows: step s adds
+h_j times its row to each of the at most ⌊2D/M⌋ + 1 rows whose window holds it (``record_step``), and a
+row is complete, and written out, D steps after its own. Those pending rows (``Recording.pending``) are
+the filter's whole state: checkpointed with the integrator's, a resumed run goes on bit for bit. Each
+pending row also keeps, over the steps since the row before (s_{k−1}, s_k], the largest and the
+smallest value of chosen channels and the share of those steps on which others are positive (the
+extremes that stay unfiltered: peak rub force, peak penetration, largest tip bending, contact), and the
+unfiltered row of its own step (the Poincaré samples).
+
+Steps before the first (s ≤ 0) are the initial state held (:func:`prime`): a run's transient, discarded
+anyway, normally holds the windows of its first rows. At M = 1 the filter is the identity (h = [1]).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import scipy.signal
+
+from ...jit import NO_REFCOUNT, njit
+
+PASSBAND = 0.25        # of the recording rate: the band the filter keeps flat (order S/4)
+STOPBAND = 0.75        # of the recording rate: from here on, what would fold onto the passband, attenuated
+ATTENUATION_DB = 80.0  # there; the Kaiser window's passband ripple is the same 1e-4
+PASSBAND_RIPPLE = 1e-3  # the specification its gain meets up to PASSBAND (0.1 %)
+
+
+@functools.lru_cache(maxsize=64)
+def _taps(every: int) -> tuple:
+    if every == 1:
+        return (1.0,)
+    # the transition's width in units of the step rate's Nyquist frequency
+    numtaps, beta = scipy.signal.kaiserord(ATTENUATION_DB, 2.0 * (STOPBAND - PASSBAND) / every)
+    numtaps |= 1        # odd: a centre tap on the sample's own step
+    taps = scipy.signal.firwin(numtaps, 0.5 * (PASSBAND + STOPBAND) / every, window=("kaiser", beta), fs=1.0)
+    # a row's interval (s_k − M, s_k], where its extremes are taken, lies inside its window
+    assert (numtaps - 1) // 2 >= every - 1, (numtaps, every)
+    return tuple(taps)
+
+
+def decimation_taps(every: int) -> np.ndarray:
+    """The symmetric FIR taps (odd in number, centred) that band-limit the step-rate values of a recording of
+    one row every ``every`` steps."""
+    if every < 1:
+        raise ValueError(f"every = {every}: a recording takes one row every 1 or more steps")
+    return np.array(_taps(int(every)))
+
+
+def pending_rows(taps_size: int, every: int) -> int:
+    """How many rows are in the making at once: the filter's window, 2D + 1 steps, spans ⌊2D/M⌋ + 1 of them."""
+    return (taps_size - 1) // every + 1
+
+
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def _start_row(slot, width, n_max, n_min, n_pos):
+    for c in range(width):
+        slot[c] = 0.0
+    for c in range(width, width + n_max):
+        slot[c] = -np.inf
+    for c in range(width + n_max, width + n_max + n_min):
+        slot[c] = np.inf
+    for c in range(width + n_max + n_min, width + n_max + n_min + n_pos):
+        slot[c] = 0.0
+
+
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def _add_weighted(slot, weight, raw, width):
+    for c in range(width):
+        slot[c] += weight * raw[c]
+
+
+@njit(cache=True, inline="always", **NO_REFCOUNT)
+def record_step(s, raw, pending, out, first_row, first_step, every, taps, maxima, minima, positive):
+    """Step s's unfiltered row ``raw`` into the rows whose window holds it; a row complete at s goes to
+    out[k − 1 − first_row] (where that is inside ``out``).
+
+    A written row holds the filtered channels (raw's width), the maxima over the row's interval of
+    raw[maxima], the minima of raw[minima], the share of its steps with raw[positive] > 0, and raw at its
+    own step s_k. (Inlined into the step loop; the reference integrator calls it from Python.)"""
+    width = raw.size
+    n_max, n_min, n_pos = maxima.size, minima.size, positive.size
+    extremes = width + n_max + n_min + n_pos
+    delay = (taps.size - 1) // 2
+    n_pending = pending.shape[0]
+    # the rows k ≥ 1 (centred on s_k = first_step + k·every) whose window [s_k − D, s_k + D] holds s
+    k_low = max(1, -((first_step + delay - s) // every))
+    k_high = (s + delay - first_step) // every
+    for k in range(k_low, k_high + 1):
+        centre = first_step + k * every
+        slot = pending[k % n_pending]
+        j = s - centre + delay
+        if j == 0:
+            _start_row(slot, width, n_max, n_min, n_pos)
+        _add_weighted(slot, taps[j], raw, width)
+        if centre - every < s <= centre:
+            for i in range(n_max):
+                slot[width + i] = max(slot[width + i], raw[maxima[i]])
+            for i in range(n_min):
+                slot[width + n_max + i] = min(slot[width + n_max + i], raw[minima[i]])
+            for i in range(n_pos):
+                if raw[positive[i]] > 0.0:
+                    slot[width + n_max + n_min + i] += 1.0
+        if s == centre:
+            for c in range(width):
+                slot[extremes + c] = raw[c]
+        if j == taps.size - 1:
+            row = k - 1 - first_row
+            if 0 <= row < out.shape[0]:
+                target = out[row]
+                for c in range(slot.size):
+                    target[c] = slot[c]
+                for i in range(n_pos):
+                    target[width + n_max + n_min + i] = slot[width + n_max + n_min + i] / every
+
+
+@njit(cache=True)
+def prime(raw, pending, first_step, every, taps, maxima, minima, positive):
+    """The steps before step 1 that the first rows' windows reach, as ``raw`` (the initial state held)."""
+    delay = (taps.size - 1) // 2
+    no_rows = np.zeros((0, pending.shape[1]))
+    for s in range(first_step + every - delay, 1):
+        record_step(s, raw, pending, no_rows, 0, first_step, every, taps, maxima, minima, positive)
