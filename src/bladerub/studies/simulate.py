@@ -249,7 +249,7 @@ def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState
     ``on_chunk(state, steps_done)`` is called after each chunk of steps (and at step ``pause_at``, where a
     chunk ends). With ``on_rows``, ``rows`` is a buffer for one chunk's rows, handed over after each chunk as
     ``on_rows(block, first_row)`` (also the rows recorded before a failure, which is then raised; those whose
-    filter the failure cut short with their filtered values NaN: :meth:`Recording.write_unfinished`).
+    filter the failure cut short unfiltered: :meth:`Recording.write_unfinished`).
     ``pending`` is the recording's filter state (:func:`recording_start`'s, kept by a caller that
     checkpoints it; None: a fresh one from ``state``). A row is complete
     ``recording.delay`` steps after its own. ``run.integrator`` picks the compiled loop or the plain

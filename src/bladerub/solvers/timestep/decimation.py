@@ -49,10 +49,21 @@ PASSBAND_RIPPLE = 1e-3  # the specification its gain meets up to PASSBAND (0.1 %
 def _taps(every: int) -> tuple:
     if every == 1:
         return (1.0,)
-    # the transition's width in units of the step rate's Nyquist frequency
-    numtaps, beta = scipy.signal.kaiserord(ATTENUATION_DB, 2.0 * (STOPBAND - PASSBAND) / every)
+    # the transition's width in units of the step rate's Nyquist frequency; Kaiser's formulas are estimates
+    # (at 80 dB, 79 dB were reached at M = 3): designed for 2 dB more, and lengthened until the response
+    # meets the specification (the shortest so found at M = 2 … 41)
+    numtaps, beta = scipy.signal.kaiserord(ATTENUATION_DB + 2.0, 2.0 * (STOPBAND - PASSBAND) / every)
     numtaps |= 1        # odd: a centre tap on the sample's own step
-    taps = scipy.signal.firwin(numtaps, 0.5 * (PASSBAND + STOPBAND) / every, window=("kaiser", beta), fs=1.0)
+    passband = np.linspace(0.0, PASSBAND / every, 512)     # in cycles a step
+    stopband = np.linspace(STOPBAND / every, 0.5, 512)
+    while True:
+        taps = scipy.signal.firwin(numtaps, 0.5 * (PASSBAND + STOPBAND) / every, window=("kaiser", beta), fs=1.0)
+        gain_pass = np.abs(scipy.signal.freqz(taps, worN=passband, fs=1.0)[1])
+        gain_stop = np.abs(scipy.signal.freqz(taps, worN=stopband, fs=1.0)[1])
+        # (a margin of 10 % for the lobes' peaks between the grid's points)
+        if np.abs(gain_pass - 1.0).max() < PASSBAND_RIPPLE and gain_stop.max() <= 0.9 * 10 ** (-ATTENUATION_DB / 20):
+            break
+        numtaps += 2
     # a row's interval (s_k − M, s_k], where its extremes are taken, lies inside its window
     assert (numtaps - 1) // 2 >= every - 1, (numtaps, every)
     return tuple(taps)

@@ -109,14 +109,15 @@ class Recording:
 
     def write_unfinished(self, pending: np.ndarray, out: np.ndarray, first_row: int, last_step: int) -> None:
         """Into out[k − 1 − first_row], the rows that ``last_step`` reached but their filter did not (a run that
-        failed after it): their extremes and unfiltered values are whole, their filtered ones NaN."""
+        failed after it): their extremes and unfiltered values are whole; in place of the filtered values, whose
+        window reaches steps never taken, they hold the unfiltered ones of their own step."""
         unfiltered = (pending.shape[1] - self.maxima.size - self.minima.size - self.positive.size) // 2
         share = unfiltered + self.maxima.size + self.minima.size
         for k in range(self.rows_by(last_step) + 1, self.rows_reached(last_step) + 1):
             row = k - 1 - first_row
             if 0 <= row < out.shape[0]:
                 out[row] = pending[k % pending.shape[0]]
-                out[row, :unfiltered] = np.nan
+                out[row, :unfiltered] = out[row, -unfiltered:]
                 out[row, share:share + self.positive.size] /= self.every
 
     def row_width(self, unfiltered: int) -> int:
