@@ -13,7 +13,9 @@ hubs in the compiled solver), case 4 against a stiff contact (``stiff_contact``:
 contact_stiffness 1000 times its mount's, at dt = 4e-5 s, where the contact iteration needs
 Newton's step), and case 4 on the rig with its shaft cut into 10, 20 and 40 elements
 (each element split in equal parts, the parts on the same nodes as before), to show how the cost
-grows with the shaft. Both integrators start from the same static state and record every 5th step.
+grows with the shaft. Both integrators start from the same static state and record every 5th step,
+band-limited (each step's row through the recording's filter from the first step on, as a run's
+record after its transient; the ceiling counts that work too).
 
 Speeds are CPU time (``time.process_time``, one BLAS thread, kernels compiled or loaded first) of
 ``--pairs`` alternating pairs of runs, compiled then reference, each from the start: ``steps_per_s``
@@ -181,7 +183,7 @@ def compiled_run(rotor: RubbingRotor, dt: float, n_steps: int):
                                  pending=pending)
         if status != 0:
             raise SystemExit(f"the compiled run stopped at step {int(step[0])} (status {status})")
-    return time.process_time() - start, rows, stepper
+    return time.process_time() - start, rows, stepper, recording
 
 
 def reference_run(rotor: RubbingRotor, dt: float, n_steps: int) -> tuple[float, np.ndarray]:
@@ -199,15 +201,15 @@ def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, p
     compiled_run(rotor, dt, 1000)            # compile (or load the cache) first
     fast, slow, chained, chained_best = [], [], None, np.inf
     for _ in range(pairs):
-        fast_s, fast_rows, stepper = compiled_run(rotor, dt, steps)
+        fast_s, fast_rows, stepper, recording = compiled_run(rotor, dt, steps)
         ref_s, ref_rows = reference_run(rotor, dt, reference_steps)
         fast.append(fast_s / steps)
         slow.append(ref_s / reference_steps)
         # a round of the chained step after each pair and more after the last, the best kept: the rounds
         # spread over the run, so that one slow spell of the machine does not set it
-        chained = chained or chained_step(step_cost(stepper, stepper.stats)["lengths"])
+        chained = chained or chained_step(step_cost(stepper, stepper.stats, recording)["lengths"])
         chained_best = min(chained_best, chained())
-    cost = step_cost(stepper, stepper.stats)
+    cost = step_cost(stepper, stepper.stats, recording)
     steps_per_s = 1.0 / float(np.median(fast))
     lengths = cost.pop("lengths")
     ceiling = 1.0 / ceiling_seconds(lengths)

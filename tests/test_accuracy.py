@@ -40,8 +40,9 @@ def test_a_coarse_step_is_refused_naming_the_step_that_would_do_and_that_step_is
     fine = simulate(CASE4, RunOptions(dt=suggested / 8, output_every=40, samples_per_revolution=0, **run))
     at_suggested = simulate(CASE4, RunOptions(dt=suggested, output_every=5, samples_per_revolution=0, **run))
     wrong = simulate(CASE4, RunOptions(dt=1e-3, output_every=1, samples_per_revolution=0, **run))  # taken as given
-    peak = {name: float(ds.normal_force.max()) for name, ds in (("fine", fine), ("ok", at_suggested),
-                                                                 ("coarse", wrong))}
+    # the peak over every step (the recorded normal_force is band-limited: its peak is the filter's, not the step's)
+    peak = {name: float(ds.normal_force_max.max()) for name, ds in (("fine", fine), ("ok", at_suggested),
+                                                                     ("coarse", wrong))}
     assert abs(peak["ok"] / peak["fine"] - 1) < 0.02, peak
     assert abs(peak["coarse"] / peak["fine"] - 1) > 0.1, peak
 

@@ -33,7 +33,8 @@ def test_two_worker_dask_sweep_equals_each_point_run_alone(tmp_path):
         alone = simulate(case)
         for name in SIGNALS:
             assert np.array_equal(saved[name].values, alone[name].values), (case.name, name)
-        assert ds.peak_normal_force.values[index].tolist() == alone.normal_force.values.max(axis=1).tolist()
+        # the peak over every step (the recorded normal_force is band-limited)
+        assert ds.peak_normal_force.values[index].tolist() == alone.normal_force_max.values.max(axis=1).tolist()
     # friction matters, and penetration: the grid is not one point repeated
     assert ds.peak_normal_force.sel(delta0_um=60.0).max() > ds.peak_normal_force.sel(delta0_um=30.0).max()
     assert not np.array_equal(ds.order_amplitude.isel(mu=0).values, ds.order_amplitude.isel(mu=1).values)

@@ -183,7 +183,8 @@ def _simulate(case, run, progress, folder, resume, from_verified, overwrite, ini
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n_steps, initial=state.step, unit="step", unit_scale=True, desc=case.name, mininterval=0.5)
+        bar = tqdm(total=record_end, initial=min(state.step, record_end), unit="step", unit_scale=True, desc=case.name,
+                   mininterval=0.5)
 
     def save_checkpoint(s: NewmarkState) -> None:
         store.checkpoint(s.step, s.t, s.q, s.v, s.a, pending)

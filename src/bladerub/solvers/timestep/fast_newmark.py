@@ -47,10 +47,11 @@ OK, DIVERGED, CONTACT_NOT_CONVERGED = range(3)
 # what advance counts into its ``stats``: steps, steps with contact, contact iterations, full solves,
 # rub force evaluations, blades found touching over those evaluations, solves restricted to the contact
 # (Z's included), steps that switched to Newton's step on the penetrations and the iterations that took it,
-# and which of the full solves were the settled force's (contact_solve.solve_settled)
+# which of the full solves were the settled force's (contact_solve.solve_settled), and the steps recorded (whose
+# unfiltered row went through the recording's filter)
 (STEPS, CONTACT_STEPS, ITERATIONS, SOLVES, RUB_CALLS, TOUCHING_BLADES, CONTACT_SOLVES, NEWTON_STEPS,
- NEWTON_ITERATIONS, SETTLED_SOLVES) = range(10)
-N_STATS = 10
+ NEWTON_ITERATIONS, SETTLED_SOLVES, RECORDED_STEPS) = range(11)
+N_STATS = 11
 
 
 @njit(cache=True)
@@ -444,6 +445,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
                 rub_forces(theta, omega, q, geometry, g_new, diagnostics)
             _record(raw, q, v, a, channels, diagnostics)
             record_step(step[0], raw, pending, out, first_row, first_step, every, taps, maxima, minima, positive)
+            stats[RECORDED_STEPS] += 1
     return OK
 
 

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fast_newmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RUB_CALLS,
-                          SETTLED_SOLVES, SOLVES, STEPS, TOUCHING_BLADES)
+from .decimation import pending_rows
+from .fast_newmark import (CONTACT_SOLVES, CONTACT_STEPS, ITERATIONS, NEWTON_ITERATIONS, NEWTON_STEPS, RECORDED_STEPS,
+                          RUB_CALLS, SETTLED_SOLVES, SOLVES, STEPS, TOUCHING_BLADES)
 
 
 @dataclass(frozen=True)
@@ -234,9 +235,20 @@ def newton_cost(stepper, setups: float, iterations: float) -> Cost:
     return setups * setup + iterations * iteration
 
 
-def step_cost(stepper, stats: np.ndarray) -> dict:
-    """Flops and bytes per step, by part, over the steps that ``stats`` counted; ``lengths``: (flops,
-    inner loop length) pairs of the whole step."""
+def recording_cost(stepper, recording, touching: float) -> Cost:
+    """A recorded step: the exact rub diagnostics, the channels' sparse rows, and its unfiltered row added with
+    its tap to each row in the making (their extremes and own-step values, a few loads and compares, left out)."""
+    indptr = recording.sparse_rows()[0]
+    nonzeros, channels = float(indptr[-1]), max(indptr.size - 1, 1)
+    width = channels + 3 * stepper.n_blades
+    rows = pending_rows(recording.taps.size, recording.every)
+    return (rub_cost(stepper.geometry, touching) + Cost.of(2.0 * nonzeros, 16.0 * nonzeros, nonzeros / channels)
+            + Cost.of(2.0 * width * recording.taps.size / recording.every, 8.0 * rows, width))
+
+
+def step_cost(stepper, stats: np.ndarray, recording=None) -> dict:
+    """Flops and bytes per step, by part, over the steps that ``stats`` counted (with the ``recording`` the loop
+    ran, its share); ``lengths``: (flops, inner loop length) pairs of the whole step."""
     steps = max(int(stats[STEPS]), 1)
     n = stepper.mass_h.shape[1]
     solver, residual = stepper.solver, stepper.residual
@@ -267,6 +279,8 @@ def step_cost(stepper, stats: np.ndarray) -> dict:
         "updates": Cost.of(7.0 * n + 6.0 * n, 0.0, n) + Cost.of(iterations * 6.0 * stepper.contact.dofs.size, 0.0,
                                                                 max(stepper.contact.dofs.size, 1)),
     }
+    if recording is not None:
+        parts["recording"] = (stats[RECORDED_STEPS] / steps) * recording_cost(stepper, recording, touching)
     total = sum(parts.values(), Cost(0.0, 0.0))
     return {
         "flops_per_step": total.flops,
