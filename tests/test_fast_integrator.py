@@ -18,7 +18,10 @@ from bladerub.contact.rubbing_rotor import RubbingRotor
 from bladerub.studies.simulate import compiled_stepper, simulate
 
 SIGNALS = ("rotor_x", "rotor_y", "rotor_theta_z", "casing_x", "casing_y", "casing_x_acc", "blade_bending",
-           "blade_elongation", "penetration", "normal_force", "tangential_force")
+           "blade_elongation", "penetration", "normal_force", "tangential_force",
+           # the step-rate extremes and the unfiltered samples at θ = 0 beside the band-limited signals
+           "normal_force_max", "penetration_max", "blade_bending_max", "blade_bending_min", "contact_share",
+           "poincare_rotor_x", "poincare_blade_bending")
 
 
 pytestmark = pytest.mark.slow   # whole cases or studies: left out of `make test-fast`
