@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from bladerub.model.case import BUILTIN_CASES, RunOptions
+from bladerub.model.case import BUILTIN_CASES
 from bladerub.post.signals import harmonic_phasors, signal
 from bladerub.solvers.timestep.decimation import (ATTENUATION_DB, PASSBAND, PASSBAND_RIPPLE, STOPBAND,
                                                   decimation_taps, prime, record_step)
@@ -142,7 +142,7 @@ def test_case3_harmonics_up_to_a_quarter_of_the_recording_rate_agree_with_every_
 def test_case3_extremes_and_poincare_samples_are_the_steps_own(case3_runs):
     low, high = case3_runs[256], case3_runs[1024]
     # each sample's interval's extremes from every step: the record's largest the same whatever the recording rate
-    for name in ("normal_force_max", "penetration_max", "tangential_force_max", "blade_bending_max"):
+    for name in ("normal_force_max", "penetration_max", "blade_bending_max"):
         assert np.array_equal(low[name].max("time").values, high[name].max("time").values), name
     assert np.array_equal(low.blade_bending_min.min("time").values, high.blade_bending_min.min("time").values)
     np.testing.assert_allclose(low.contact_share.mean("time"), high.contact_share.mean("time"), rtol=0, atol=1e-12)

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from bladerub.model.system import load_system
-from bladerub.contact.law import PENETRATION, RubLaw, normal_force, rub_forces, rub_forces_bounded, stays_clear
+from bladerub.contact.law import (CASING_STIFFNESS, PENETRATION, SMALL_TWIST, RubLaw, normal_force, rub_diagnostics, rub_forces,
+                                 rub_forces_bounded, stays_clear)
 from bladerub.model.case import BUILTIN_CASES
 from bladerub.contact.rubbing_rotor import RubbingRotor
 
@@ -102,3 +103,27 @@ def test_the_bounded_rub_law_gives_the_exact_force_and_penetrations_that_bound_t
         skipped += differ.sum()
         touched += touching
     assert touched > 0 and skipped > 400       # both kinds met; most blades face away from the casing's near side
+
+
+def test_the_recordings_rub_diagnostics_are_the_rub_laws_to_rounding():
+    # rub_diagnostics takes e(θ + α + θZ) by the angles' addition and θZ's series (a twist below SMALL_TWIST) instead of
+    # a sine and cosine per blade: its penetrations and forces against rub_forces', a twist beyond the series too
+    rotor = RubbingRotor(load_system(BUILTIN_CASES["case4"].system), BUILTIN_CASES["case4"])
+    geometry, n = rotor.geometry.arrays(), rotor.mass_h.shape[1]
+    twists = sorted({d for d in geometry[0][:, 2] if d >= 0})
+    rng = np.random.default_rng(12)
+    q0 = rotor.static_state()[0]
+    exact, at_exact, recorded = np.zeros(n), np.zeros((3, 4)), np.zeros((3, 4))
+    touched = 0
+    for i in range(400):
+        q = q0 + rng.standard_normal(n) * 10.0 ** rng.uniform(-6, -4)
+        q[twists] = rng.choice([1e-7, 0.5 * SMALL_TWIST, 3 * SMALL_TWIST]) * rng.standard_normal(len(twists))
+        theta = rng.uniform(0.0, 2 * np.pi) + (2 * np.pi * rng.integers(1, 10**5) if i % 2 else 0.0)
+        touched += rub_forces(theta, 100.0, q, geometry, exact, at_exact)
+        rub_diagnostics(theta, np.cos(theta), np.sin(theta), 100.0, q, geometry, recorded)
+        # rub_forces rounds the angle θ + α + θZ (by up to 1.1e-16 |θ|, θ up to 6e5 rad here) before its sine and
+        # cosine, on offsets of a few mm: that, and 1e-17 m, is the difference allowed; the forces' k_c times it
+        allowed = 1.2e-16 * (abs(theta) + 10.0) * 5e-3 + 1e-17
+        np.testing.assert_allclose(recorded[PENETRATION], at_exact[PENETRATION], rtol=0, atol=allowed)
+        np.testing.assert_allclose(recorded[1:], at_exact[1:], rtol=1e-12, atol=2 * geometry[4][:, CASING_STIFFNESS].max() * allowed)
+    assert touched > 0

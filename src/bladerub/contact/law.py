@@ -178,6 +178,41 @@ def rub_forces_bounded(theta: float, cos_theta: float, sin_theta: float, speed: 
     return _rub_forces(theta, cos_theta, sin_theta, True, speed, q, geometry, force, diagnostics)
 
 
+# below this |θZ| (rad) rub_diagnostics takes the twist's cosine and sine from their series to θZ⁴ (the next
+# terms, θZ⁶/720 and θZ⁷/5040, below 1e-20), above it the angle's own
+SMALL_TWIST = 1e-3
+
+
+@njit(cache=True, **NO_REFCOUNT)
+def rub_diagnostics(theta: float, cos_theta: float, sin_theta: float, speed: float, q: np.ndarray, geometry: tuple,
+                    diagnostics: np.ndarray) -> None:
+    """Each blade's penetration, F_n and F_t at q into ``diagnostics``, as :func:`rub_forces` gives them, without
+    the force vector and, where the twist θZ is small (SMALL_TWIST), without a sine and cosine per blade:
+    e(θ + α + θZ) by the addition of the angles, from cos θ, sin θ (``cos_theta``, ``sin_theta``), α's (the
+    geometry's) and θZ's series. Equal to rub_forces' to rounding (a few 1e-16 of the offsets): what the
+    recording takes at every step, where the sines and cosines cost as much as the rest of it."""
+    blade_dofs, blade_start, blade_modes, rubbing, real, tip, k_axial_force, ecc = geometry
+    diagnostics[:, :] = 0.0
+    for b in range(blade_start.size):
+        dofs = blade_dofs[b]
+        if dofs[3] < 0:   # a stage without a casing: nothing to touch
+            continue
+        twist, rel_x, rel_y, u_tip = _tip_offsets(q, dofs, ecc[b], blade_start[b], blade_modes[b], tip[b])
+        if abs(twist) < SMALL_TWIST:
+            ca, sa = real[b, COS_ANGLE], real[b, SIN_ANGLE]
+            c0, s0 = cos_theta * ca - sin_theta * sa, sin_theta * ca + cos_theta * sa
+            t2 = twist * twist
+            ct, st = 1.0 - 0.5 * t2 * (1.0 - t2 / 12.0), twist * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0))
+            delta = rel_x * (c0 * ct - s0 * st) + rel_y * (s0 * ct + c0 * st) + u_tip - real[b, GAP]
+        else:
+            delta = _penetration_at(theta, twist, rel_x, rel_y, u_tip, real[b])[2]
+        diagnostics[PENETRATION, b] = delta
+        if rubbing[b] != 0 and delta > 0.0:
+            fn = normal_force_scalar(delta, real[b, LENGTH], real[b, ROOT_RADIUS], real[b, BENDING_STIFFNESS],
+                                     real[b, MASS_PER_LENGTH], real[b, CASING_STIFFNESS], real[b, FRICTION], speed)
+            diagnostics[NORMAL, b], diagnostics[TANGENTIAL, b] = fn, real[b, FRICTION] * fn
+
+
 @njit(cache=True, inline="always", **NO_REFCOUNT)
 def _rub_forces(theta, cos_theta, sin_theta, bounded, speed, q, geometry, force, diagnostics):
     """rub_forces' loop (inlined into both kernels, which are compiled with the same flags: the same arithmetic)."""

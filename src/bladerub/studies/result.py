@@ -26,10 +26,10 @@ NODE_SIGNALS = (("node_x", X, "m", "X"), ("node_y", Y, "m", "Y"), ("node_z", Z, 
 BEARING_DIRECTIONS = (("x", X), ("y", Y), ("z", Z))
 
 
-# the extremes kept at the step rate over each recorded interval: (variable, source, kind, units, what)
+# the extremes kept at the step rate over each recorded interval: (variable, source, kind, units, what); the
+# largest F_t is μ times the largest F_n
 EXTREMES = (("penetration_max", "penetration", "max", "m", "largest blade tip penetration δ"),
             ("normal_force_max", "normal_force", "max", "N", "largest normal rub force F_n"),
-            ("tangential_force_max", "tangential_force", "max", "N", "largest tangential rub force F_t"),
             ("blade_bending_max", "blade_bending", "max", "m", "largest blade tip bending v(L)"),
             ("blade_bending_min", "blade_bending", "min", "m", "smallest blade tip bending v(L)"),
             ("contact_share", "normal_force", "share", "1", "share of the steps with F_n > 0"))

@@ -25,6 +25,7 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
+from ..contact.law import rub_diagnostics
 from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
 from ..model.assembly import RotorModel, build_model
@@ -295,10 +296,14 @@ def recording_start(rotor: RubbingRotor, recording: Recording, state: NewmarkSta
 
 
 def unfiltered_row(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
-    """The recording's channels and the rub diagnostics at a state, unfiltered (dense products)."""
+    """The recording's channels (dense products) and the rub diagnostics at a state, unfiltered."""
     linear = recording.on_q @ state.q + recording.on_v @ state.v + recording.on_acc @ state.a
-    rotor.contact_force(state.t, state.q, state.v)
-    return np.concatenate([linear, rotor.last_contact.ravel()])
+    diagnostics = np.zeros((3, len(rotor.blade_slices)))
+    if rotor.geometry.blade_start.size:
+        theta = rotor.theta(state.t)
+        rub_diagnostics(theta, np.cos(theta), np.sin(theta), rotor.speed_at(state.t), state.q, rotor.geometry.arrays(),
+                        diagnostics)
+    return np.concatenate([linear, diagnostics.ravel()])
 
 
 def compiled_stepper(rotor: RubbingRotor, run: RunOptions, dt: float | None = None) -> CompiledNewmark:

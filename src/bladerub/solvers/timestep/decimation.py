@@ -107,41 +107,50 @@ def record_step(s, raw, pending, out, first_row, first_step, every, taps, maxima
 
     A written row holds the filtered channels (raw's width), the maxima over the row's interval of
     raw[maxima], the minima of raw[minima], the share of its steps with raw[positive] > 0, and raw at its
-    own step s_k. (Inlined into the step loop; the reference integrator calls it from Python.)"""
+    own step s_k. (Inlined into the recording's call in the step loop; the reference integrator calls it
+    from Python.)"""
     width = raw.size
     n_max, n_min, n_pos = maxima.size, minima.size, positive.size
-    extremes = width + n_max + n_min + n_pos
+    shares = width + n_max + n_min
     delay = (taps.size - 1) // 2
     n_pending = pending.shape[0]
-    # the rows k ≥ 1 (centred on s_k = first_step + k·every) whose window [s_k − D, s_k + D] holds s
-    k_low = max(1, -((first_step + delay - s) // every))
-    k_high = (s + delay - first_step) // every
-    for k in range(k_low, k_high + 1):
-        centre = first_step + k * every
+    # the rows k ≥ 1, centred on s_k = first_step + k·every, whose window [s_k − D, s_k + D] holds s, from the
+    # latest (k, s at its tap j = s − s_k + D) down. The products alone in their loop: with the rows' other
+    # work in it, it ran at half the speed (it was no longer vectorised)
+    offset = s + delay - first_step
+    k = offset // every
+    j = offset - k * every
+    if j == 0:
+        _start_row(pending[k % n_pending], width, n_max, n_min, n_pos)
+    index = k % n_pending
+    while j < taps.size and k >= 1:
+        _add_weighted(pending[index], taps[j], raw, width)
+        k -= 1
+        j += every
+        index = index - 1 if index > 0 else n_pending - 1
+    # the row whose interval (s_k − every, s_k] holds s: its extremes, and its own step's values
+    k = -((first_step - s) // every)
+    if k >= 1:
         slot = pending[k % n_pending]
-        j = s - centre + delay
-        if j == 0:
-            _start_row(slot, width, n_max, n_min, n_pos)
-        _add_weighted(slot, taps[j], raw, width)
-        if centre - every < s <= centre:
-            for i in range(n_max):
-                slot[width + i] = max(slot[width + i], raw[maxima[i]])
-            for i in range(n_min):
-                slot[width + n_max + i] = min(slot[width + n_max + i], raw[minima[i]])
-            for i in range(n_pos):
-                if raw[positive[i]] > 0.0:
-                    slot[width + n_max + n_min + i] += 1.0
-        if s == centre:
+        for i in range(n_max):
+            slot[width + i] = max(slot[width + i], raw[maxima[i]])
+        for i in range(n_min):
+            slot[width + n_max + i] = min(slot[width + n_max + i], raw[minima[i]])
+        for i in range(n_pos):
+            if raw[positive[i]] > 0.0:
+                slot[shares + i] += 1.0
+        if s == first_step + k * every:
             for c in range(width):
-                slot[extremes + c] = raw[c]
-        if j == taps.size - 1:
-            row = k - 1 - first_row
-            if 0 <= row < out.shape[0]:
-                target = out[row]
-                for c in range(slot.size):
-                    target[c] = slot[c]
-                for i in range(n_pos):
-                    target[width + n_max + n_min + i] = slot[width + n_max + n_min + i] / every
+                slot[shares + n_pos + c] = raw[c]
+    # the row complete at s
+    k = (s - delay - first_step) // every
+    row = k - 1 - first_row
+    if k >= 1 and s == first_step + k * every + delay and 0 <= row < out.shape[0]:
+        slot, target = pending[k % n_pending], out[row]
+        for c in range(slot.size):
+            target[c] = slot[c]
+        for i in range(n_pos):
+            target[shares + i] = slot[shares + i] / every
 
 
 @njit(cache=True)

@@ -38,7 +38,7 @@ from ..dense_kernels import FAST
 from .hub_solve import factor_at, harmonic_basis_into, hub_leaf_solver, solve, solve_from_leaves, workspace
 from .leaf_residual import LeafResidual, core_terms, leaf_residual_into
 from .core_residual import CoreResidual, solve_from_residual
-from ...contact.law import rub_forces, rub_forces_bounded, stays_clear
+from ...contact.law import rub_diagnostics, rub_forces, rub_forces_bounded, stays_clear
 from .contact_solve import contact_set, contact_workspace, solve_on_contact, solve_settled
 from .contact_newton import CONTRACTION, STALLED, newton_setup, newton_update, newton_workspace
 from .decimation import decimation_taps, pending_rows, record_step
@@ -130,27 +130,46 @@ class Recording:
         return np.zeros((pending_rows(self.taps.size, self.every), self.row_width(unfiltered)))
 
     def sparse_rows(self) -> tuple:
-        """The rows side by side on (q, v, a) as CSR arrays (indptr, indices, data): most hold one entry."""
-        rows = scipy.sparse.csr_matrix(np.hstack([self.on_q, self.on_v, self.on_acc]))
-        return rows.indptr.astype(np.int64), rows.indices.astype(np.int64), rows.data.astype(float)
+        """on_q, on_v and on_acc each as its entries (channel, index, weight), by channel and index: most channels
+        read one entry of one of them."""
+        out = []
+        for rows in (self.on_q, self.on_v, self.on_acc):
+            entries = scipy.sparse.csr_matrix(rows).tocoo()
+            out.append((entries.row.astype(np.int64), entries.col.astype(np.int64), entries.data.astype(float)))
+        return tuple(out)
 
 
-@njit(cache=True, fastmath=FAST, **NO_REFCOUNT)
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
 def _record(row, q, v, a, channels, diagnostics):
-    indptr, indices, data = channels
-    n = q.size
-    for c in range(indptr.size - 1):
-        acc = 0.0
-        for p in range(indptr[c], indptr[c + 1]):
-            j = indices[p]
-            x = q[j] if j < n else (v[j - n] if j < 2 * n else a[j - 2 * n])
-            acc += data[p] * x
-        row[c] = acc
-    k = indptr.size - 1
+    """The channels at (q, v, a), then the diagnostics, into ``row`` (each channel's sum in the order of its
+    entries on q, then v, then a)."""
+    (on_q, at_q, w_q), (on_v, at_v, w_v), (on_a, at_a, w_a) = channels
+    n_channels = row.size - diagnostics.size
+    for c in range(n_channels):
+        row[c] = 0.0
+    for p in range(on_q.size):
+        row[on_q[p]] += w_q[p] * q[at_q[p]]
+    for p in range(on_v.size):
+        row[on_v[p]] += w_v[p] * v[at_v[p]]
+    for p in range(on_a.size):
+        row[on_a[p]] += w_a[p] * a[at_a[p]]
+    k = n_channels
     for r in range(diagnostics.shape[0]):
         for b in range(diagnostics.shape[1]):
             row[k] = diagnostics[r, b]
             k += 1
+
+
+@njit(cache=True, fastmath=FAST, inline="always", **NO_REFCOUNT)
+def _record_at(s, theta, cos_theta, sin_theta, omega, q, v, a, geometry, n_blades, diagnostics, channels, recording,
+               out):
+    """Step s's unfiltered row (the channels and the rub diagnostics at the step's end) into the recording
+    (inlined: as a call, handing over its twenty arrays cost 0.3 µs a step)."""
+    first_step, every, first_row, pending, taps, maxima, minima, positive, raw = recording
+    if n_blades > 0:
+        rub_diagnostics(theta, cos_theta, sin_theta, omega, q, geometry, diagnostics)
+    _record(raw, q, v, a, channels, diagnostics)
+    record_step(s, raw, pending, out, first_row, first_step, every, taps, maxima, minima, positive)
 
 
 @njit(cache=True, inline="always")
@@ -358,8 +377,7 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     varying = correction[1].size + correction[8][1].size > 0
     contact_dofs = contact[0]
     fused_core = core_residual[0].size > 0
-    first_step, every, first_row, pending, taps, maxima, minima, positive, raw = recording
-    record_from = first_step + every - (taps.size - 1) // 2
+    record_from = recording[0] + recording[1] - (recording[4].size - 1) // 2
     for _ in range(n_steps):
         t = clock[0] + dt
         theta, omega, omega_dot = ramp_state(profile, t)
@@ -441,10 +459,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
         if not (np.isfinite(total) and beyond == 0.0):
             return DIVERGED
         if step[0] >= record_from:
-            if n_blades > 0:
-                rub_forces(theta, omega, q, geometry, g_new, diagnostics)
-            _record(raw, q, v, a, channels, diagnostics)
-            record_step(step[0], raw, pending, out, first_row, first_step, every, taps, maxima, minima, positive)
+            _record_at(step[0], theta, basis[1], basis[2], omega, q, v, a, geometry, n_blades, diagnostics, channels,
+                       recording, out)
             stats[RECORDED_STEPS] += 1
     return OK
 

@@ -238,9 +238,9 @@ def newton_cost(stepper, setups: float, iterations: float) -> Cost:
 def recording_cost(stepper, recording, touching: float) -> Cost:
     """A recorded step: the exact rub diagnostics, the channels' sparse rows, and its unfiltered row added with
     its tap to each row in the making (their extremes and own-step values, a few loads and compares, left out)."""
-    indptr = recording.sparse_rows()[0]
-    nonzeros, channels = float(indptr[-1]), max(indptr.size - 1, 1)
-    width = channels + 3 * stepper.n_blades
+    nonzeros = float(sum(weights.size for _, _, weights in recording.sparse_rows()))
+    channels = max(recording.on_q.shape[0], 1)
+    width = recording.on_q.shape[0] + 3 * stepper.n_blades
     rows = pending_rows(recording.taps.size, recording.every)
     return (rub_cost(stepper.geometry, touching) + Cost.of(2.0 * nonzeros, 16.0 * nonzeros, nonzeros / channels)
             + Cost.of(2.0 * width * recording.taps.size / recording.every, 8.0 * rows, width))
