@@ -16,12 +16,17 @@ import xarray as xr
 
 from ..errors import ConfigError
 from .dynamics import classify_result, full_harmonics
-from .signals import FEATURE_SIGNALS, harmonic_phasors, outstanding_harmonics, signal
+from .signals import (FEATURE_SIGNALS, contact_share, harmonic_phasors, largest, outstanding_harmonics, signal,
+                      smallest)
 
 # the variables the table reads, by their dimensions (the first four always, the others where present)
 READ = {"rotor_x": ("time",), "rotor_y": ("time",), "rotor_theta_z": ("time",), "natural_frequency_hz": None,
         "casing_x_acc": ("time",), "blade_bending": ("blade", "time"), "normal_force": ("blade", "time"),
-        "penetration": ("blade", "time"), "node_x": ("node", "time"), "node_y": ("node", "time")}
+        "penetration": ("blade", "time"), "node_x": ("node", "time"), "node_y": ("node", "time"),
+        # the step-rate extremes and the unfiltered samples at θ = 0 (post.signals.largest, dynamics.revolution_samples)
+        "normal_force_max": ("blade", "time"), "penetration_max": ("blade", "time"), "contact_share": ("blade", "time"),
+        "blade_bending_max": ("blade", "time"), "blade_bending_min": ("blade", "time"),
+        "poincare_rotor_x": ("revolution",), "poincare_rotor_y": ("revolution",), "revolution_time": ("revolution",)}
 REQUIRED = ("rotor_x", "rotor_y", "rotor_theta_z", "natural_frequency_hz")
 # read where present, NaN allowed (a stage without a casing, a mode a frame cannot show)
 FREQUENCIES = ("casing_frequency_hz", "natural_stationary_hz", "natural_rotating_hz")
@@ -66,7 +71,7 @@ def _stages(ds: xr.Dataset, passing: list[int]) -> list[dict]:
             entry["delta0_um"] = delta0 if np.isfinite(delta0) else None
             entry["casing_offset_um"] = float(ds.casing_offset.sel(stage=k)) * 1e6
         if "normal_force" in ds and blades:
-            entry["peak_normal_force_n"] = float(ds.normal_force.sel(blade=blades).values.max())
+            entry["peak_normal_force_n"] = float(largest(ds, "normal_force").sel(blade=blades).values.max())
         out.append(entry)
     return out
 
@@ -218,12 +223,14 @@ def fault_features(ds: xr.Dataset, n_max: int = 40) -> dict:
         elif name.startswith("casing"):
             signals[name] = {"stage": casing_stage, **signals[name]}
     blades = []
+    # the peaks and the contact from the steps themselves (the band-limited force rings around each impulse);
+    # the mean from the band-limited force, whose filter keeps it
     for b in (ds.blade.values if "normal_force" in ds else ()):
-        fn = ds.normal_force.sel(blade=b).values
         blades.append({"blade": int(b), **_blade_place(ds, int(b)),
-                       "peak_normal_force_n": float(fn.max()), "mean_normal_force_n": float(fn.mean()),
-                       "contact_fraction": float(np.mean(fn > 0.0)),
-                       "peak_penetration_um": float(ds.penetration.sel(blade=b).values.max() * 1e6)})
+                       "peak_normal_force_n": float(largest(ds, "normal_force").sel(blade=b).max()),
+                       "mean_normal_force_n": float(ds.normal_force.sel(blade=b).values.mean()),
+                       "contact_fraction": float(contact_share(ds).sel(blade=b).mean()),
+                       "peak_penetration_um": float(largest(ds, "penetration").sel(blade=b).max() * 1e6)})
     forward, backward = full_harmonics(ds.rotor_x.values, ds.rotor_y.values, dt, revolutions, n_max)
     response = classify_result(ds)
     node_orbits = {}
@@ -257,9 +264,11 @@ def model_range_check(ds: xr.Dataset) -> dict | None:
         return None
     limits = json.loads(ds.attrs["model_range"])
     length = ds.blade_length.values
-    deflection = np.abs(ds.blade_bending.values).max(axis=1)
+    # the extremes at the step rate where the result holds them (the band-limited samples ring about a peak)
+    deflection = np.maximum(largest(ds, "blade_bending").values.max(axis=1),
+                            -smallest(ds, "blade_bending").values.min(axis=1))
     rotation = np.abs(ds.blade_rotation.values).max(axis=1)
-    force = ds.normal_force.values.max(axis=1) if "normal_force" in ds else np.zeros(len(length))
+    force = largest(ds, "normal_force").values.max(axis=1) if "normal_force" in ds else np.zeros(len(length))
     euler = ds.blade_euler_load.values
     blades, warnings = [], []
     for b, name in enumerate(ds.blade.values):

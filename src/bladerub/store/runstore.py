@@ -3,7 +3,8 @@
 In the run's folder:
 
 - ``rows.f64``: the recorded rows, float64, appended as they come and fsynced at each checkpoint;
-- ``checkpoint.npz``: the history of checkpoints, each with its state (step, t, q, v, a), how many
+- ``checkpoint.npz``: the history of checkpoints, each with its state (step, t, q, v, a, and the
+  recording filter's rows in the making, ``pending``), how many
   rows were safely in ``rows.f64`` then and the SHA-256 of the rows added since the one before (a
   block), plus the hash of the inputs that made them and a SHA-256 of all of it; replaced
   atomically, the one before kept as ``checkpoint-previous.npz``;
@@ -86,6 +87,7 @@ class Checkpoint:
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
+    pending: np.ndarray  # the recording filter's state (rows in the making)
     rows: int          # rows safely in rows.f64 at this checkpoint
     block_sha256: str  # of the rows since the checkpoint before
 
@@ -96,23 +98,30 @@ class Damaged(Exception):
 
 @dataclass(frozen=True)
 class RunLayout:
-    """What a checkpoint of one run must hold: states of ``n_dof`` entries, steps up to ``n_steps``, and at
-    each step the rows recorded by then (one each ``every`` steps after the first ``first_step``, ``n_rows`` in all)."""
+    """What a checkpoint of one run must hold: states of ``n_dof`` entries, steps up to ``n_steps``, at
+    each step the rows recorded by then (one each ``every`` steps after the first ``first_step``, ``n_rows`` in all,
+    each complete ``delay`` steps after its own: the recording filter's) and the filter's rows in the making,
+    of shape ``pending_shape``."""
 
     n_dof: int
     n_steps: int
     first_step: int
     every: int
     n_rows: int
+    delay: int
+    pending_shape: tuple[int, int]
 
     def rows_at(self, step: int) -> int:
-        return min(self.n_rows, max(0, (step - self.first_step) // self.every))
+        return min(self.n_rows, max(0, (step - self.delay - self.first_step) // self.every))
 
     def check(self, name: str, history: list[Checkpoint]) -> None:
         """Damaged unless every checkpoint is a state this run passes through, in order."""
         n_dof = history[0].q.shape[0]
         if n_dof != self.n_dof:
             raise Damaged(f"{name} holds states of {n_dof} DOFs; the model has {self.n_dof}")
+        if history[0].pending.shape != self.pending_shape:
+            raise Damaged(f"{name} holds the recording filter's rows as {history[0].pending.shape}; this run's "
+                          f"are {self.pending_shape}")
         before = -1
         for c in history:
             if not before < c.step <= self.n_steps:
@@ -121,14 +130,16 @@ class RunLayout:
                 raise Damaged(f"{name} vouches for {c.rows} rows at step {c.step}; the run has recorded "
                               f"{self.rows_at(c.step)} by then")
             if not (np.isfinite(c.t) and np.all(np.isfinite(c.q)) and np.all(np.isfinite(c.v))
-                    and np.all(np.isfinite(c.a))):
+                    and np.all(np.isfinite(c.a)) and not np.any(np.isnan(c.pending))):
                 raise Damaged(f"{name} holds a state that is not finite at step {c.step}")
             before = c.step
 
 
-# each array of a checkpoint file: its dtype's kind and its shape, N checkpoints of n DOFs
+# each array of a checkpoint file: its dtype's kind and its shape, N checkpoints of n DOFs, the recording
+# filter's p rows in the making of w columns each
 _CHECKPOINT_LAYOUT = {"step": ("i", ("N",)), "t": ("f", ("N",)), "rows": ("i", ("N",)), "q": ("f", ("N", "n")),
-                      "v": ("f", ("N", "n")), "a": ("f", ("N", "n")), "block_sha256": ("U", ("N",)),
+                      "v": ("f", ("N", "n")), "a": ("f", ("N", "n")), "pending": ("f", ("N", "p", "w")),
+                      "block_sha256": ("U", ("N",)),
                       "inputs_sha256": ("U", ())}
 
 
@@ -157,7 +168,8 @@ def _checkpoint_arrays(history: list[Checkpoint], digest: str) -> dict:
     arrays = {"step": np.array([c.step for c in history], dtype=np.int64),
               "t": np.array([c.t for c in history]), "rows": np.array([c.rows for c in history], dtype=np.int64),
               "q": np.array([c.q for c in history]), "v": np.array([c.v for c in history]),
-              "a": np.array([c.a for c in history]), "block_sha256": np.array([c.block_sha256 for c in history]),
+              "a": np.array([c.a for c in history]), "pending": np.array([c.pending for c in history]),
+              "block_sha256": np.array([c.block_sha256 for c in history]),
               "inputs_sha256": np.array(digest)}
     arrays["sha256"] = np.array(_content_hash(arrays))
     return arrays
@@ -172,9 +184,9 @@ def read_checkpoint(path: Path) -> tuple[str, list[Checkpoint]]:
         if stored != _content_hash(arrays):
             raise Damaged(f"{path.name} does not match its checksum")
         _check_arrays(path.name, arrays)
-        history = [Checkpoint(int(s), float(t), q, v, a, int(r), str(b)) for s, t, q, v, a, r, b in
-                   zip(arrays["step"], arrays["t"], arrays["q"], arrays["v"], arrays["a"], arrays["rows"],
-                       arrays["block_sha256"])]
+        history = [Checkpoint(int(s), float(t), q, v, a, p, int(r), str(b)) for s, t, q, v, a, p, r, b in
+                   zip(arrays["step"], arrays["t"], arrays["q"], arrays["v"], arrays["a"], arrays["pending"],
+                       arrays["rows"], arrays["block_sha256"])]
         if not history:
             raise Damaged(f"{path.name} holds no checkpoint")
         return str(arrays["inputs_sha256"]), history
@@ -308,14 +320,15 @@ class RunStore:
         return (f"; the checkpoint at t = {self.history[-1].t:.6g} s and its rows are intact: "
                 "free some space and add --resume")
 
-    def checkpoint(self, step: int, t: float, q, v, a) -> None:
+    def checkpoint(self, step: int, t: float, q, v, a, pending) -> None:
         """fsync the rows appended so far and save the state with their block's checksum."""
         try:
             with open(self.folder / ROWS, "ab") as f:
                 os.fsync(f.fileno())
         except OSError as exc:
             raise storage_error(self.folder / ROWS, exc, kept=self._kept()) from None
-        entry = Checkpoint(step, t, np.array(q), np.array(v), np.array(a), self.rows_saved, self._block.hexdigest())
+        entry = Checkpoint(step, t, np.array(q), np.array(v), np.array(a), np.array(pending), self.rows_saved,
+                           self._block.hexdigest())
         arrays = _checkpoint_arrays(self.history + [entry], self.digest)
         tmp = self.checkpoint_path.with_name(CHECKPOINT + ".part")
         try:

@@ -25,8 +25,8 @@ import xarray as xr
 
 from ..errors import ConfigError, IntegrationError, StorageError
 from ..model.case import Case, RunOptions, checked_delta0_um
-from ..post.dynamics import MAX_PERIOD, REPEAT_TOLERANCE, classify_result, poincare_samples
-from ..post.signals import signal as named_signal
+from ..post.dynamics import MAX_PERIOD, REPEAT_TOLERANCE, classify_result, revolution_samples
+from ..post.signals import largest
 from ..store.lock import holding_folder
 from ..store.runstore import inputs_hash, replace_atomically
 from .simulate import inputs_digest, run_inputs, simulate
@@ -189,15 +189,14 @@ def combine(files: dict[str, list[tuple[Path, str]]], base: Case, study: Bifurca
             if ds.attrs["status"] != "complete":
                 kind[b, i] = "diverged"
                 continue
-            t, f_r = ds.time.values, float(ds.attrs["f_r_hz"])
             for s, name in enumerate(SECTION_SIGNALS):
-                values = poincare_samples(t, named_signal(ds, name), f_r)[1][-n_rev:]
+                values = revolution_samples(ds, name)[1][-n_rev:]
                 samples[b, i, s, n_rev - len(values):] = values
             got = classify_result(ds, SECTION_SIGNALS, tolerance, max_period)
             kind[b, i], period[b, i] = got["kind"], got["period"]
             frequency[b, i], k_test[b, i] = got["frequency_hz"], got["zero_one_k"]
             needed[b, i], decay[b, i] = got["revolutions_needed"], got["decay_rate_per_s"]
-            peak_force[b, i] = float(ds.normal_force.values.max()) if ds.sizes["blade"] else 0.0
+            peak_force[b, i] = float(largest(ds, "normal_force").values.max()) if ds.sizes["blade"] else 0.0
     if bad:
         raise ConfigError("bifurcation", str(files[branches[0]][0][0].parent),
                           f"point files that verify; these do not (run the study again to recompute them): "
