@@ -67,8 +67,8 @@ from bladerub.solvers.timestep.newmark import initial_state  # noqa: E402
 from bladerub.solvers.timestep.step_cost import step_cost  # noqa: E402
 from bladerub.model.case import BUILTIN_CASES, RunOptions, load_case  # noqa: E402
 from bladerub.contact.rubbing_rotor import RubbingRotor  # noqa: E402
-from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded, recording_start  # noqa: E402
-from bladerub.studies.result import recorded_channels  # noqa: E402
+from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded  # noqa: E402
+from bladerub.studies.result import recorded_channels, recording_start  # noqa: E402
 
 RECORD_EVERY = 5
 # case 4 against a casing whose contact is this many times its mount's stiffness, at the case's own

@@ -9,7 +9,7 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
-from ..contact.law import GAP, NORMAL, PENETRATION, TANGENTIAL
+from ..contact.law import GAP, NORMAL, PENETRATION, TANGENTIAL, rub_diagnostics
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.assembly import node_dofs
 from ..model.bearing import bearing_matrices
@@ -17,7 +17,9 @@ from ..model.blade import euler_load
 from ..model.case import casing_stage, delta0_attribute
 from ..model.kinematics import TX, TY, TZ, X, Y, Z
 from ..model.system import system_text
+from ..solvers.timestep.decimation import prime
 from ..solvers.timestep.fast_newmark import Recording
+from ..solvers.timestep.newmark import NewmarkState
 from .modes import ModeSet, modes_reaching
 
 # the recorded shaft-node signals: name, DOF, units, what it is
@@ -313,3 +315,24 @@ def result_dataset(case, run, system, rotor, channels: Channels, rows, times, n_
         "model_range": json.dumps(asdict(run.model_range)),
     })
     return ds
+
+
+def recording_start(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
+    """The recording filter's state for a run from ``state``: no rows in the making, and from step 0 the steps
+    before it that the first rows' windows reach filled with the initial state held."""
+    pending = recording.pending(recording.on_q.shape[0] + 3 * len(rotor.blade_slices))
+    if state.step == 0:
+        prime(unfiltered_row(rotor, recording, state), pending, recording.first_step, recording.every,
+              recording.taps, recording.maxima, recording.minima, recording.positive)
+    return pending
+
+
+def unfiltered_row(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
+    """The recording's channels (dense products) and the rub diagnostics at a state, unfiltered."""
+    linear = recording.on_q @ state.q + recording.on_v @ state.v + recording.on_acc @ state.a
+    diagnostics = np.zeros((3, len(rotor.blade_slices)))
+    if rotor.geometry.blade_start.size:
+        theta = rotor.theta(state.t)
+        rub_diagnostics(theta, np.cos(theta), np.sin(theta), rotor.speed_at(state.t), state.q, rotor.geometry.arrays(),
+                        diagnostics)
+    return np.concatenate([linear, diagnostics.ravel()])

@@ -26,7 +26,6 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
-from ..contact.law import rub_diagnostics
 from ..contact.rubbing_rotor import RubbingRotor
 from ..errors import ConfigError
 from ..model.assembly import RotorModel, build_model
@@ -35,13 +34,13 @@ from ..model.serialise import system_toml
 from ..model.system import System, load_system
 from ..post.dynamics import poincare_variables
 from ..post.features import model_range_check
-from ..solvers.timestep.decimation import prime, record_step
+from ..solvers.timestep.decimation import record_step
 from ..solvers.timestep.fast_newmark import CONTACT_NOT_CONVERGED, DIVERGED, CompiledNewmark, Recording
 from ..solvers.timestep.newmark import ContactIterationError, Diverged, IntegrationError, NewmarkState, initial_state, integrate
 from ..store.lock import folder_lock
 from ..store.runstore import RunLayout, RunStore, inputs_hash
 from .diagnosis import divergence_cause
-from .result import recorded_channels, result_dataset, result_modes
+from .result import recorded_channels, recording_start, result_dataset, result_modes, unfiltered_row
 from .settling import resolved_run
 
 
@@ -309,9 +308,9 @@ def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState
     chunk ends). With ``on_rows``, ``rows`` is a buffer for one chunk's rows, handed over after each chunk as
     ``on_rows(block, first_row)`` (also the rows recorded before a failure, which is then raised; those whose
     filter the failure cut short unfiltered: :meth:`Recording.write_unfinished`).
-    ``pending`` is the recording's filter state (:func:`recording_start`'s, kept by a caller that
-    checkpoints it; None: a fresh one from ``state``). A row is complete
-    ``recording.delay`` steps after its own. ``run.integrator`` picks the compiled loop or the plain
+    ``pending`` is the recording's filter state (:func:`~bladerub.studies.result.recording_start`'s, kept by a
+    caller that checkpoints it; None: a fresh one from ``state``). A row is complete ``recording.delay`` steps
+    after its own. ``run.integrator`` picks the compiled loop or the plain
     reference (dense matrices, dense solve every step); both record the same rows.
     """
     if pending is None:
@@ -340,27 +339,6 @@ def integrate_recorded(rotor: RubbingRotor, run: RunOptions, state: NewmarkState
         if on_chunk is not None:
             on_chunk(state, state.step - before)
     return state
-
-
-def recording_start(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
-    """The recording filter's state for a run from ``state``: no rows in the making, and from step 0 the steps
-    before it that the first rows' windows reach filled with the initial state held."""
-    pending = recording.pending(recording.on_q.shape[0] + 3 * len(rotor.blade_slices))
-    if state.step == 0:
-        prime(unfiltered_row(rotor, recording, state), pending, recording.first_step, recording.every,
-              recording.taps, recording.maxima, recording.minima, recording.positive)
-    return pending
-
-
-def unfiltered_row(rotor: RubbingRotor, recording: Recording, state: NewmarkState) -> np.ndarray:
-    """The recording's channels (dense products) and the rub diagnostics at a state, unfiltered."""
-    linear = recording.on_q @ state.q + recording.on_v @ state.v + recording.on_acc @ state.a
-    diagnostics = np.zeros((3, len(rotor.blade_slices)))
-    if rotor.geometry.blade_start.size:
-        theta = rotor.theta(state.t)
-        rub_diagnostics(theta, np.cos(theta), np.sin(theta), rotor.speed_at(state.t), state.q, rotor.geometry.arrays(),
-                        diagnostics)
-    return np.concatenate([linear, diagnostics.ravel()])
 
 
 def compiled_stepper(rotor: RubbingRotor, run: RunOptions, dt: float | None = None) -> CompiledNewmark:
