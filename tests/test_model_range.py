@@ -74,9 +74,10 @@ def test_a_run_inside_the_range_is_quiet_and_one_past_each_limit_is_warned_about
     past, said = run(1000.0)
     check = model_range_check(past)
     for b, entry in enumerate(check["blades"]):
-        v = np.abs(past.blade_bending.values[b]).max()
+        # the largest |v(L)| and F_n over every step (the recorded blade_bending and normal_force are band-limited)
+        v = max(past.blade_bending_max.values[b].max(), -past.blade_bending_min.values[b].min())
         assert entry["tip_deflection_share"] == pytest.approx(v / 0.122) and entry["tip_deflection_share"] > 0.05
-        assert entry["euler_load_share"] == pytest.approx(past.normal_force.values[b].max() / HAND_EULER_N)
+        assert entry["euler_load_share"] == pytest.approx(past.normal_force_max.values[b].max() / HAND_EULER_N)
         assert entry["euler_load_share"] > 0.25 and entry["section_rotation_rad"] > 0.1
         # the section rotation of a tip-loaded cantilever: 1.5 v(L)/L
         assert entry["section_rotation_rad"] == pytest.approx(1.5 * v / 0.122, rel=0.05)

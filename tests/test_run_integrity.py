@@ -310,6 +310,9 @@ FORGERIES = {   # each with a right checksum; the first crashed the compiled int
     "rows of another step": (_set("rows", lambda r: r + 7), "rows at step"),
     "not finite": (_set("q", lambda q: np.where(np.arange(q.shape[1]) == 3, np.nan, q)), "not finite at step"),
     "an array short": (lambda arrays: arrays.pop("a"), "not a checkpoint's"),
+    # the recording filter's rows in the making, which the compiled loop writes into as it steps
+    "filter rows of another width": (_set("pending", lambda p: p[:, :, :-3].copy()), "the recording filter's rows as"),
+    "filter rows NaN": (_set("pending", lambda p: np.where(np.arange(p.shape[2]) == 1, np.nan, p)), "not finite at step"),
 }
 
 
