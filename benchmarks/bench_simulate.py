@@ -187,13 +187,15 @@ def compiled_run(rotor: RubbingRotor, dt: float, n_steps: int):
 
 
 def reference_run(rotor: RubbingRotor, dt: float, n_steps: int) -> tuple[float, np.ndarray]:
+    """CPU seconds and the rows complete after n_steps reference steps (the last ones' filter reads past the end)."""
     run = RunOptions(dt=dt, integrator="reference")
     channels = recorded_channels(rotor)
     rows = np.zeros((n_steps // RECORD_EVERY, channels.row_width))
+    recording = channels.recording(0, RECORD_EVERY)
     state = initial_state(rotor, 0.0, *rotor.static_state())
     start = time.process_time()
-    integrate_recorded(rotor, run, state, n_steps, channels.recording(0, RECORD_EVERY), rows)
-    return time.process_time() - start, rows
+    integrate_recorded(rotor, run, state, n_steps, recording, rows)
+    return time.process_time() - start, rows[:recording.rows_by(n_steps)]
 
 
 def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, pairs: int) -> dict:
