@@ -145,13 +145,8 @@ class Condensed:
 
     receptance: np.ndarray  # R = C A⁻¹ Cᵀ, (2H+1) n_z square
     z_linear: np.ndarray    # (2H+1) n_z
-    solve: Callable         # (2H+1, n) ↦ A⁻¹ of it
+    full_response: Callable  # Φ (2H+1, n_z) ↦ Q (2H+1, n) = A⁻¹ (F + Cᵀ Φ)
     coupling: np.ndarray    # C
-    forcing: np.ndarray     # F, (2H+1, n)
-
-    def full_response(self, phi: np.ndarray) -> np.ndarray:
-        """Q (2H+1, n) = A⁻¹ (F + Cᵀ Φ), Φ of shape (2H+1, n_z)."""
-        return self.solve(self.forcing + phi @ self.coupling)
 
     @cached_property
     def by_coordinate(self) -> np.ndarray:
@@ -227,8 +222,7 @@ def _condense_whole(operator, forcing, coupling) -> Condensed:
     def solve(rhs):
         return lu.solve(np.ascontiguousarray(rhs).ravel()).reshape(rhs.shape)
 
-    z_lin = (solve(forcing) @ coupling.T).ravel()
-    return Condensed(receptance, z_lin, solve, coupling, forcing)
+    return _condensed(receptance, solve, coupling, forcing)
 
 
 def _condense_on_hub(a: sp.csr_matrix, forcing, coupling, hub) -> Condensed:
@@ -292,8 +286,13 @@ def _condense_on_hub(a: sp.csr_matrix, forcing, coupling, hub) -> Condensed:
         q[d_index] = q_d
         return q.reshape(np.shape(rhs))
 
-    z_lin = (solve(forcing) @ coupling.T).ravel()
-    return Condensed(receptance, z_lin, solve, coupling, forcing)
+    return _condensed(receptance, solve, coupling, forcing)
+
+
+def _condensed(receptance, solve, coupling, forcing) -> Condensed:
+    """Condensed from A⁻¹ (``solve``: (2H+1, n) ↦ A⁻¹ of it) and the forcing F."""
+    return Condensed(receptance, (solve(forcing) @ coupling.T).ravel(),
+                     lambda phi: solve(forcing + phi @ coupling), coupling)
 
 
 class HarmonicBalance:
@@ -350,8 +349,8 @@ class HarmonicBalance:
             return g, None
         return g, ContactJacobian(self.condensed.by_coordinate, contact_factors(dphi_t, self.basis), self.weight)
 
-    def solve(self, z0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 60) -> tuple[np.ndarray, int]:
-        """Newton with backtracking on |G|; returns (Z, iterations). Converged: |G| ≤ tol × max|Z_lin| × √n.
+    def solve(self, z0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 60, on_step=lambda it, norm, goal: None) -> tuple[np.ndarray, int]:
+        """Newton with backtracking on |G| (on_step after each step); returns (Z, iterations). Converged: |G| ≤ tol × max|Z_lin| × √n.
 
         Each step solves the exact Jacobian's system by Woodbury in the space of the contact samples
         (:mod:`bladerub.solvers.periodic.contact_jacobian`), recomputed at every iterate, so samples entering or
@@ -377,6 +376,7 @@ class HarmonicBalance:
             z = trial
             g, dphi_t = self._residual_samples(z)
             norm = np.linalg.norm(g)
+            on_step(it, norm, limit)
         if norm <= limit:
             return z, max_iter
         raise NewtonFailed(f"harmonic balance: |G| = {norm:.3g} after {max_iter} Newton steps (goal {limit:.3g})")
