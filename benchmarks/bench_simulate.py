@@ -13,7 +13,9 @@ hubs in the compiled solver), case 4 against a stiff contact (``stiff_contact``:
 contact_stiffness 1000 times its mount's, at dt = 4e-5 s, where the contact iteration needs
 Newton's step), and case 4 on the rig with its shaft cut into 10, 20 and 40 elements
 (each element split in equal parts, the parts on the same nodes as before), to show how the cost
-grows with the shaft. Both integrators start from the same static state and record every 5th step.
+grows with the shaft. Both integrators start from the same static state and record every 5th step,
+band-limited (each step's row through the recording's filter from the first step on, as a run's
+record after its transient; the ceiling counts that work too).
 
 Speeds are CPU time (``time.process_time``, one BLAS thread, kernels compiled or loaded first) of
 ``--pairs`` alternating pairs of runs, compiled then reference, each from the start: ``steps_per_s``
@@ -67,7 +69,7 @@ from bladerub.solvers.timestep.step_cost import step_cost  # noqa: E402
 from bladerub.model.case import BUILTIN_CASES, RunOptions, load_case  # noqa: E402
 from bladerub.contact.rubbing_rotor import RubbingRotor  # noqa: E402
 from bladerub.studies.simulate import CHUNK_STEPS, compiled_stepper, integrate_recorded  # noqa: E402
-from bladerub.studies.result import recorded_channels  # noqa: E402
+from bladerub.studies.result import recorded_channels, recording_start  # noqa: E402
 from machine import cpu_model  # noqa: E402
 
 RECORD_EVERY = 5
@@ -176,22 +178,26 @@ def compiled_run(rotor: RubbingRotor, dt: float, n_steps: int):
     state = initial_state(rotor, 0.0, *rotor.static_state())
     q, v, a = state.q.copy(), state.v.copy(), state.a.copy()
     clock, step = np.array([0.0]), np.array([0], dtype=np.int64)
+    pending = recording_start(rotor, recording, state)
     start = time.process_time()
     while step[0] < n_steps:
-        status = stepper.advance(q, v, a, clock, step, min(CHUNK_STEPS, n_steps - int(step[0])), recording, rows)
+        status = stepper.advance(q, v, a, clock, step, min(CHUNK_STEPS, n_steps - int(step[0])), recording, rows,
+                                 pending=pending)
         if status != 0:
             raise SystemExit(f"the compiled run stopped at step {int(step[0])} (status {status})")
-    return time.process_time() - start, rows, stepper
+    return time.process_time() - start, rows, stepper, recording
 
 
 def reference_run(rotor: RubbingRotor, dt: float, n_steps: int) -> tuple[float, np.ndarray]:
+    """CPU seconds and the rows complete after n_steps reference steps (the last ones' filter reads past the end)."""
     run = RunOptions(dt=dt, integrator="reference")
     channels = recorded_channels(rotor)
     rows = np.zeros((n_steps // RECORD_EVERY, channels.row_width))
+    recording = channels.recording(0, RECORD_EVERY)
     state = initial_state(rotor, 0.0, *rotor.static_state())
     start = time.process_time()
-    integrate_recorded(rotor, run, state, n_steps, channels.recording(0, RECORD_EVERY), rows)
-    return time.process_time() - start, rows
+    integrate_recorded(rotor, run, state, n_steps, recording, rows)
+    return time.process_time() - start, rows[:recording.rows_by(n_steps)]
 
 
 def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, pairs: int) -> dict:
@@ -199,15 +205,15 @@ def measured(rotor: RubbingRotor, dt: float, steps: int, reference_steps: int, p
     compiled_run(rotor, dt, 1000)            # compile (or load the cache) first
     fast, slow, chained, chained_best = [], [], None, np.inf
     for _ in range(pairs):
-        fast_s, fast_rows, stepper = compiled_run(rotor, dt, steps)
+        fast_s, fast_rows, stepper, recording = compiled_run(rotor, dt, steps)
         ref_s, ref_rows = reference_run(rotor, dt, reference_steps)
         fast.append(fast_s / steps)
         slow.append(ref_s / reference_steps)
         # a round of the chained step after each pair and more after the last, the best kept: the rounds
         # spread over the run, so that one slow spell of the machine does not set it
-        chained = chained or chained_step(step_cost(stepper, stepper.stats)["lengths"])
+        chained = chained or chained_step(step_cost(stepper, stepper.stats, recording)["lengths"])
         chained_best = min(chained_best, chained())
-    cost = step_cost(stepper, stepper.stats)
+    cost = step_cost(stepper, stepper.stats, recording)
     steps_per_s = 1.0 / float(np.median(fast))
     lengths = cost.pop("lengths")
     ceiling = 1.0 / ceiling_seconds(lengths)
