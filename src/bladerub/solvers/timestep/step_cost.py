@@ -151,7 +151,7 @@ def condensed_solve_cost(solver, core_fused: bool = False) -> Cost:
     (:func:`bladerub.solvers.timestep.core_residual.solve_from_residual`), the core's inverse was applied with the residual and
     base⁻¹E u joins the correction, which Eᵀbase⁻¹E u on the hub costs."""
     groups, leaves = _hub_sizes(solver)
-    n_h, n_c = solver.hub.size, solver.core.size
+    n_h = solver.hub.size
     rows_of = np.repeat(np.arange(groups.size), groups)
     coupling = float(np.sum(solver.coupled * leaves[rows_of])) if groups.size else 0.0
     square = float(np.sum(groups * groups))
