@@ -91,12 +91,12 @@ def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
         raise ValueError(f"steps ({steps}) must be a multiple of samples ({samples}), samples of blocks ({blocks})")
     h = period / steps
     per_sample, per_block = steps // samples, steps // blocks
-    phi = np.eye(size, dtype=complex)
-    maps = np.empty((blocks, size, size), dtype=complex)
-    at_samples = np.empty((samples, size, size), dtype=complex)
+    dtype = np.result_type(state_at(0.0), float)   # real where A(t) is
+    maps = np.empty((blocks, size, size), dtype=dtype)
+    at_samples = np.empty((samples, size, size), dtype=dtype)
     for step in range(steps):
         if step % per_block == 0:
-            phi = np.eye(size, dtype=complex)
+            phi = np.eye(size, dtype=dtype)
         if step % per_sample == 0:
             at_samples[step // per_sample] = phi
         a1, a2 = (state_at((step + c) * h) for c in _GAUSS)
@@ -104,6 +104,31 @@ def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
         if (step + 1) % per_block == 0:
             maps[step // per_block] = phi
     return maps, at_samples
+
+
+def conjugate_pairs_to_real(eigenvalues: np.ndarray) -> np.ndarray:
+    """The unitary U (r × r) that turns the columns of a basis closed under conjugation, in which each pair
+    (v, v̄) sits as a real root's eigenvalue does, λ with Im λ > 0 then λ̄ next to it (as LAPACK returns a real
+    matrix's), into real ones: V U has √2 Re v, √2 Im v in the pair's place, a real root's v as it is."""
+    r = eigenvalues.size
+    turn = np.eye(r, dtype=complex)
+    j = 0
+    while j < r:
+        if eigenvalues[j].imag == 0.0:
+            j += 1
+            continue
+        if j + 1 == r or eigenvalues[j].imag < 0.0 or eigenvalues[j + 1] != np.conj(eigenvalues[j]):
+            raise ValueError("the basis is not closed under conjugation in pairs (λ, λ̄)")
+        turn[j:j + 2, j:j + 2] = np.array([[1.0, -1.0j], [1.0, 1.0j]]) / np.sqrt(2.0)
+        j += 2
+    return turn
+
+
+def real_columns(columns: np.ndarray) -> np.ndarray:
+    """The real part of columns that conjugate_pairs_to_real made real up to round-off."""
+    if np.abs(columns.imag).max(initial=0.0) > 1e-10 * np.abs(columns).max(initial=0.0):
+        raise ValueError("the basis's pairs are not each other's conjugates")
+    return np.ascontiguousarray(columns.real)
 
 
 # multipliers (per block of the period) below this are left out: their exponents drown in round-off
@@ -128,9 +153,12 @@ def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasi
     """
     n = mass_h.shape[1]
     e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
-    w_h = np.conj(basis.left.T)
-    e_r = np.matmul(w_h, np.matmul(e, basis.right))
-    f_r = np.matmul(w_h, np.matmul(f, basis.right))
+    # the reduced system in the real basis spanning the same modes: real propagators and a real
+    # eigenproblem, about four times cheaper than complex ones, and similar to them exactly
+    turn = conjugate_pairs_to_real(basis.eigenvalues)
+    right, left = real_columns(basis.right @ turn), real_columns(basis.left @ turn)
+    e_r = np.matmul(left.T, np.matmul(e, right))
+    f_r = np.matmul(left.T, np.matmul(f, right))
     order = period_order(mass_h, damping_h, stiffness_h)
     period = 2.0 * np.pi / (order * speed)
     if np.any(e_r[1:]):
@@ -150,7 +178,7 @@ def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasi
         blocks *= 2
     maps, at_samples = monodromy(state_at, e_r.shape[1], period, steps, per_period, blocks)
     r = e_r.shape[1]
-    cyclic = np.zeros((blocks * r, blocks * r), dtype=complex)
+    cyclic = np.zeros((blocks * r, blocks * r))
     for j in range(blocks):
         nxt = (j + 1) % blocks
         cyclic[nxt * r:(nxt + 1) * r, j * r:(j + 1) * r] = maps[j]
@@ -165,9 +193,9 @@ def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasi
     start_vectors = vectors.reshape(blocks, r, -1)[block_start]               # (sample, r, mode)
     states = np.matmul(at_samples, start_vectors).transpose(2, 0, 1)          # (mode, sample, r)
     since_start = times - times[block_start * per_block]
-    periodic = (states @ basis.right[:n].T) * np.exp(-np.outer(lam, since_start))[:, :, None]
+    periodic = (states @ right[:n].T) * np.exp(-np.outer(lam, since_start))[:, :, None]
     periodic = np.tile(periodic, (1, order, 1))  # P repeats every 2π/order
     periodic /= np.linalg.norm(periodic[:, 0, :], axis=1)[:, None, None]
-    dominant = basis.eigenvalues[np.argmax(np.abs(vectors[:r]), axis=0)]
+    dominant = basis.eigenvalues[np.argmax(np.abs(turn @ vectors[:r]), axis=0)]   # on the mean system's modes
     near = np.rint((dominant.imag - lam.imag) / speed).astype(int)
     return resolve_aliases(PeriodicModes(lam, periodic, speed), mass_h[0], near)
