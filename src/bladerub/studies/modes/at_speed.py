@@ -22,6 +22,8 @@ from ...units import RPM
 from .mode_set import MARGINAL_GROWTH, ModeSet, describe_cyclic, describe_modes, with_rigid_body
 from .solve import Equations, choose_method, model_at_speed, periodic_modes
 
+# the methods whose modes come (in part) from Floquet's monodromy, whose blocks resolve_hz sizes
+FLOQUET_METHODS = ("floquet", "cyclic-floquet")
 ANALYSIS_TEXT = {
     "frozen": "frozen blade angle theta=%g rad; parametric terms dropped",
     "rotating-frame": "exact: constant equations in the frame spinning with the disk",
@@ -34,7 +36,8 @@ ANALYSIS_TEXT = {
 
 
 def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float = 0.0, theta: float = 0.0,
-             count: int | None = None, method: str = "auto", solver: str = "dense", basis=None) -> ModeSet:
+             count: int | None = None, method: str = "auto", solver: str = "dense", basis=None,
+             resolve_hz: float | None = None) -> ModeSet:
     """The modes of the system at this speed, described once (the entry point every analysis asks).
 
     ``system_or_model``: a System, a preset name or path, or an assembled model (rebuilt with the
@@ -44,13 +47,15 @@ def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float
     or ``frozen`` (the blade angle frozen at ``theta``, parametric terms dropped): see solve.py.
     ``solver`` (solvers/modal/eigen.SOLVERS): ``dense`` (the whole eigenproblem, the reference,
     repeatable to the last digit), ``sparse`` (only the ``count`` lowest modes: the same frequencies to
-    1e-8), ``reduced`` on ``basis`` (campbell.reduction_basis) where its check passes.
+    1e-8), ``reduced`` on ``basis`` (campbell.reduction_basis) where its check passes. ``resolve_hz``: Floquet
+    sized to resolve the modes up to this frequency only (solve.periodic_modes; None: all ``count``).
 
     A rigid-body motion (a free twist: ω at or below RIGID_BODY_RATIO of the stiffness/mass scale,
     model.assembly.rigid_body_limit) is the same mode for every method and solver: first, λ = 0, its family
     "rigid twist" (ModeSet.rigid), counted in ``count``; the solvers' round-off roots of it are left out.
     """
-    model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis)
+    model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis,
+                                                   resolve_hz)
     frozen_mass = model.mass(theta) if chosen == "frozen" else None
     if isinstance(modes, CyclicModes):
         found = describe_cyclic(model, modes, mass_harmonics, chosen)
@@ -67,11 +72,25 @@ def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm:
     motion (a free twist's 0 Hz, ModeSet.rigid) is left out.
 
     Only as many modes are solved as the frozen undamped frequencies say reach 1.25 (top_hz + 2 f_r): a mode's
-    frequency differs between the frames by the running speed at most, as the shaft sees it."""
+    frequency differs between the frames by the running speed at most, as the shaft sees it. By Floquet, the
+    period's blocks are sized for the modes up to top_hz + 6 f_r only (the heavily damped modes above, which
+    need the most blocks, may come out less exact or be left out): a mode kept lies within 2 f_r of top_hz, the
+    lowest above it in a frame within 4 f_r, and one above top_hz + 6 f_r is seen above top_hz + 4 f_r. Where a
+    mode kept lies higher than top_hz + 2 f_r, the modes are solved again with every one resolved."""
     model = model_at_speed(system_or_model, speed_rpm)
+    f_r = speed_rpm / 60.0
     frozen = undamped_frequencies(model.mass(0.0), model.stiffness(speed_rpm * RPM))
-    count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * speed_rpm / 60.0))) + 4
-    modes = modes_at(model, speed_rpm, count=None if count >= len(frozen) else count, method=method)
+    count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * f_r))) + 4
+    count = None if count >= len(frozen) else count
+    modes = modes_at(model, speed_rpm, count=count, method=method, resolve_hz=top_hz + 6.0 * f_r)
+    reaching = _reaching(modes, top_hz)
+    if modes.method in FLOQUET_METHODS and reaching.frequency_hz.max(initial=0.0) > top_hz + 2.0 * f_r:
+        reaching = _reaching(modes_at(model, speed_rpm, count=count, method=method), top_hz)
+    return reaching
+
+
+def _reaching(modes: ModeSet, top_hz: float) -> ModeSet:
+    """Of these modes, those modes_reaching keeps."""
     modes = modes.take(np.flatnonzero(~modes.rigid))   # a rigid-body motion (0 Hz) is no resonance to lie near
     seen = [modes.frequency_hz[:, None], modes.rotating_hz[:, None],
             np.atleast_2d(modes.stationary_hz)]           # NaN where the shaft sees nothing of a mode
@@ -84,14 +103,15 @@ def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm:
     return modes.take(np.flatnonzero(keep))
 
 
-def _solved(system_or_model, speed_rpm: float, theta: float, count: int | None, method: str, solver: str, basis=None):
+def _solved(system_or_model, speed_rpm: float, theta: float, count: int | None, method: str, solver: str, basis=None,
+            resolve_hz: float | None = None):
     """(the model at the speed, M's θ-harmonics, the method resolved, the ``count`` lowest PeriodicModes, or
     CyclicModes for the cyclic methods)."""
     model = model_at_speed(system_or_model, speed_rpm)
     speed = speed_rpm * RPM
     equations = Equations(model, speed)
     choice = choose_method(model, speed, method, equations)
-    modes = periodic_modes(model, speed, choice, theta, count, equations, solver, basis)
+    modes = periodic_modes(model, speed, choice, theta, count, equations, solver, basis, resolve_hz)
     if choice.split is not None:
         return model, equations.csr[0], choice.method, modes
     if count is not None:

@@ -172,20 +172,23 @@ def choose_method(model: RotorModel, speed: float, method: str, equations: Equat
 
 
 def periodic_modes(model: RotorModel, speed: float, choice: Choice, theta: float, count: int | None,
-                   equations: Equations, solver: str = "dense", basis=None) -> PeriodicModes | CyclicModes:
+                   equations: Equations, solver: str = "dense", basis=None,
+                   resolve_hz: float | None = None) -> PeriodicModes | CyclicModes:
     """The modes by the chosen (resolved) method, one of each conjugate pair, by ascending |λ|.
 
     ``solver`` (modal.SOLVERS): ``sparse`` computes only the modes asked for (``count``; every
     one where count is None), ``dense`` solves the whole eigenproblem (the reference), ``reduced``
     solves on ``basis`` (modal.ModalBasis, with ``count``) where its check passes, the sparse way
     otherwise. Floquet's basis is solved densely either way, and so are the cyclic method's small
-    problems (whose modes come with their nodal diameters: CyclicModes).
+    problems (whose modes come with their nodal diameters: CyclicModes). ``resolve_hz``: Floquet's blocks
+    (floquet.floquet_modes) sized for the modes up to this frequency only (None: 1.25 times the count-th's
+    frozen estimate); a more heavily damped mode above it may come out less exact or be left out.
     """
     method = choice.method
     limit = model.rigid_body_limit
     if choice.split is not None:
-        return cyclic_modes(choice.split, elastic_modes(_hub_modes(choice, speed, theta, count, _rigid_limit(model)),
-                                                       limit), count)
+        return cyclic_modes(choice.split, elastic_modes(_hub_modes(choice, speed, theta, count, _rigid_limit(model),
+                                                                   resolve_hz), limit), count)
     pairs = lateral_pairs(model)
     if method == "frozen":
         mass = model.mass(theta)
@@ -204,7 +207,7 @@ def periodic_modes(model: RotorModel, speed: float, choice: Choice, theta: float
         largest = 2 * np.pi * (1.5 * wanted) + 2 * speed
         return elastic_modes(vibrating_modes(rotating_frame_modes(*harmonics, speed, pairs, CONSTANT_SAMPLES,
                                                                   largest=largest)), limit)
-    return elastic_modes(vibrating_modes(_floquet(harmonics, speed, wanted, _rigid_limit(model))), limit)
+    return elastic_modes(vibrating_modes(_floquet(harmonics, speed, wanted, _rigid_limit(model), resolve_hz)), limit)
 
 
 def elastic_modes(modes: PeriodicModes, limit: float) -> PeriodicModes:
@@ -219,11 +222,13 @@ def elastic_modes(modes: PeriodicModes, limit: float) -> PeriodicModes:
     return PeriodicModes(modes.exponent[keep], modes.periodic[keep], modes.speed)
 
 
-def _floquet(harmonics, speed: float, wanted_hz: float, rigid_limit: float = 0.0) -> PeriodicModes:
+def _floquet(harmonics, speed: float, wanted_hz: float, rigid_limit: float = 0.0,
+             resolve_hz: float | None = None) -> PeriodicModes:
     """Floquet's modes on the mean system's basis up to FLOQUET_CUTOFF_FACTOR times the highest frequency wanted
-    (with a rigid-body motion's roots where ``rigid_limit`` > 0: floquet.state_basis)."""
+    (with a rigid-body motion's roots where ``rigid_limit`` > 0: floquet.state_basis), the blocks sized for
+    the modes up to ``resolve_hz`` (None: 1.25 times the highest wanted)."""
     basis = state_basis(*harmonics, max(FLOQUET_CUTOFF_FACTOR * wanted_hz, FLOQUET_MIN_CUTOFF_HZ), rigid_limit)
-    return floquet_modes(*harmonics, speed, basis, resolve_hz=1.25 * wanted_hz)
+    return floquet_modes(*harmonics, speed, basis, resolve_hz=1.25 * wanted_hz if resolve_hz is None else resolve_hz)
 
 
 def _rigid_limit(model: RotorModel) -> float:
@@ -231,7 +236,8 @@ def _rigid_limit(model: RotorModel) -> float:
     return model.rigid_body_limit if model.rigid_body_shapes.shape[1] else 0.0
 
 
-def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None, rigid_limit: float = 0.0) -> PeriodicModes:
+def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None, rigid_limit: float = 0.0,
+               resolve_hz: float | None = None) -> PeriodicModes:
     """The cyclic split's hub problem's vibrating modes, all of them (it is small), by the frame that makes it
     constant, frozen at rest where none does, or by Floquet up to the ``count``-th frequency of the whole."""
     harmonics = choice.split.hub_harmonics
@@ -253,6 +259,6 @@ def _hub_modes(choice: Choice, speed: float, theta: float, count: int | None, ri
     # mass): Floquet's reduction to the mean system's modes neglects far less there
     turned = turned_harmonics(*harmonics, speed, choice.split.coleman_pairs)
     if turned is None:
-        return vibrating_modes(_floquet(harmonics, speed, wanted, rigid_limit))
-    return vibrating_modes(to_fixed_frame(_floquet(turned, speed, wanted, rigid_limit), choice.split.coleman_pairs,
+        return vibrating_modes(_floquet(harmonics, speed, wanted, rigid_limit, resolve_hz))
+    return vibrating_modes(to_fixed_frame(_floquet(turned, speed, wanted, rigid_limit, resolve_hz), choice.split.coleman_pairs,
                                           harmonics[0][0]))
