@@ -17,14 +17,15 @@ import dataclasses
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from bladerub.model.assembly import build_model
 from bladerub.model.system import load_system
-from bladerub.solvers.modal.periodic_modes import growth_rate, onset_speed, vibrating_modes
+from bladerub.solvers.modal.periodic_modes import growth_rate, matrices_at, onset_speed, vibrating_modes
 from bladerub.solvers.modal.rotating_frame import (TurnedPattern, rotating_frame_matrices, rotating_frame_modes,
                                                    rotating_frame_variation, rotating_frame_variation_entries,
                                                    to_fixed_frame)
-from bladerub.solvers.modal.floquet import floquet_modes, state_basis
+from bladerub.solvers.modal.floquet import STEPS_PER_PERIOD, floquet_modes, state_basis
 from bladerub.studies.modes.solve import lateral_pairs
 from bladerub.units import RPM
 
@@ -154,3 +155,37 @@ def test_rig_rotating_frame_equals_floquet_of_the_time_varying_equations(rig, rp
     np.testing.assert_allclose(hz(floquet.exponent[:count]), hz(exact.exponent[:count]), rtol=1e-5)
     np.testing.assert_allclose(floquet.exponent.real[:count], exact.exponent.real[:count],
                                atol=1e-5 * np.abs(exact.exponent[:count]).max())
+
+
+def test_rig_floquet_in_the_real_basis_has_the_complex_reduced_systems_multipliers(rig):
+    """floquet_modes propagates the reduced system in the real basis that spans the mean system's complex modes
+    (cheaper, and similar to it exactly); the reduced system on the complex modes themselves, propagated here by
+    the same fourth-order commutator-free Magnus steps written out (Gauss points 1/2 ∓ √3/6, weights
+    (3 ± 2√3)/12), has the same multipliers to round-off."""
+    speed = 3000 * RPM
+    harmonics = rig.equation_harmonics(speed)[:3]
+    basis = state_basis(*harmonics, 5000.0)
+    modes = floquet_modes(*harmonics, speed, basis)
+    n = rig.n_dof
+    e = np.zeros((5, 2 * n, 2 * n))
+    f = np.zeros((5, 2 * n, 2 * n))
+    e[0, :n, :n], f[0, :n, n:] = np.eye(n), np.eye(n)
+    e[:, n:, n:], f[:, n:, :n], f[:, n:, n:] = harmonics[0], -harmonics[2], -harmonics[1]
+    w_h = np.conj(basis.left.T)
+    e_r, f_r = w_h @ e @ basis.right, w_h @ f @ basis.right
+    period, steps = 2 * np.pi / speed, STEPS_PER_PERIOD
+    h = period / steps
+    gauss = (0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6)
+    weight = ((3 + 2 * np.sqrt(3)) / 12, (3 - 2 * np.sqrt(3)) / 12)
+    phi = np.eye(e_r.shape[1], dtype=complex)
+    for step in range(steps):
+        a1, a2 = (np.linalg.solve(matrices_at(e_r, speed * (step + c) * h), matrices_at(f_r, speed * (step + c) * h))
+                  for c in gauss)
+        phi = scipy.linalg.expm(h * (weight[1] * a1 + weight[0] * a2)) @ scipy.linalg.expm(
+            h * (weight[0] * a1 + weight[1] * a2)) @ phi
+    reference = scipy.linalg.eigvals(phi)
+    multipliers = np.exp(modes.exponent * period)
+    resolved = np.abs(multipliers) > 1e-6    # one period's product resolves these well
+    assert resolved.sum() >= 20   # the 12 pairs to about 620 Hz
+    nearest = np.abs(multipliers[resolved, None] - reference[None, :]).min(axis=1)
+    assert np.max(nearest / np.abs(multipliers[resolved])) <= 1e-8

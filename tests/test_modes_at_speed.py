@@ -159,3 +159,37 @@ def test_fault_features_look_up_the_frequencies_each_sensor_sees(rig):
     assert shaft[8] == pytest.approx(forward)
     assert blade[8] == pytest.approx(376.28, abs=0.05)  # the 0-ND blade mode, in the blades' own frame
     assert forward in features["stationary_frequencies_hz"]
+
+
+@pytest.mark.parametrize("top_hz, solves", [(1750.0, 1), (2125.0, 2)])
+def test_modes_reaching_with_floquet_blocks_for_its_modes_only_are_those_with_every_mode_resolved(
+        monkeypatch, top_hz, solves):
+    """A mistuned stage beside a tuned one on anisotropic bearings (cyclic-floquet): modes_reaching sizes Floquet's
+    blocks for the modes up to top + 6 f_r only (fewer blocks, a smaller eigenproblem), and its modes are those
+    that the same selection keeps of the same count of modes with every one resolved (the blocks of modes_at's
+    default): the same count, the frequencies to 1e-8. At 1750 Hz that one solve stands; at 2125 Hz a mode kept
+    lies above top + 2 f_r, and the modes are solved again with every one resolved."""
+    from bladerub.model.generated import generated_machine
+    from bladerub.solvers.modal import floquet
+    from bladerub.studies.modes import at_speed
+
+    rpm = 10500.0
+    model = at_speed.model_at_speed(generated_machine(stages=2, blades=(6, 8), elements=8), rpm)
+    blocks = []
+    propagate = floquet.monodromy
+
+    def counted(state_at, size, period, steps, samples, n_blocks):
+        blocks.append(n_blocks)
+        return propagate(state_at, size, period, steps, samples, n_blocks)
+
+    monkeypatch.setattr(floquet, "monodromy", counted)
+    fast = at_speed.modes_reaching(model, rpm, top_hz)
+    assert fast.method == "cyclic-floquet" and len(blocks) == solves
+    f_r = rpm / 60.0
+    frozen = at_speed.undamped_frequencies(model.mass(0.0), model.stiffness(rpm * RPM))
+    count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * f_r))) + 4
+    resolved = at_speed._reaching(at_speed.modes_at(model, rpm, count=count), top_hz)
+    assert blocks[0] < blocks[-1]     # the first solve's eigenproblem was smaller
+    assert len(fast) == len(resolved)
+    np.testing.assert_allclose(fast.frequency_hz, resolved.frequency_hz, rtol=1e-8)
+    np.testing.assert_allclose(fast.damping_ratio, resolved.damping_ratio, rtol=1e-6, atol=1e-9)

@@ -76,12 +76,16 @@ def modes_reaching(system_or_model: System | RotorModel | str | Path, speed_rpm:
     period's blocks are sized for the modes up to top_hz + 6 f_r only (the heavily damped modes above, which
     need the most blocks, may come out less exact or be left out): a mode kept lies within 2 f_r of top_hz, the
     lowest above it in a frame within 4 f_r, and one above top_hz + 6 f_r is seen above top_hz + 4 f_r. Where a
-    mode kept lies higher than top_hz + 2 f_r, the modes are solved again with every one resolved."""
+    mode kept lies higher than top_hz + 2 f_r, the modes are solved again with every one resolved; where no
+    frozen frequency lies between top_hz and top_hz + 2 f_r (so that one kept likely would), at once."""
     model = model_at_speed(system_or_model, speed_rpm)
     f_r = speed_rpm / 60.0
     frozen = undamped_frequencies(model.mass(0.0), model.stiffness(speed_rpm * RPM))
     count = int(np.searchsorted(frozen, 1.25 * (top_hz + 2.0 * f_r))) + 4
     count = None if count >= len(frozen) else count
+    if not np.any((frozen > top_hz) & (frozen <= top_hz + 2.0 * f_r)):
+        # the lowest mode above top_hz likely lies beyond top_hz + 2 f_r: resolve every mode at once
+        return _reaching(modes_at(model, speed_rpm, count=count, method=method), top_hz)
     modes = modes_at(model, speed_rpm, count=count, method=method, resolve_hz=top_hz + 6.0 * f_r)
     reaching = _reaching(modes, top_hz)
     if modes.method in FLOQUET_METHODS and reaching.frequency_hz.max(initial=0.0) > top_hz + 2.0 * f_r:
