@@ -3,6 +3,7 @@
     python benchmarks/bench_steady.py [--cases case2,case4] [--harmonics 30,40,60] [--json]
     python benchmarks/bench_steady.py --continuation [--harmonics 16]
     python benchmarks/bench_steady.py --compressor [--compressor-harmonics 40] [--compressor-blades "1;1,2,3,25"]
+    python benchmarks/bench_steady.py --whole-compressor [--compressor-harmonics 40]
 
 The accuracy table compares `steady` (H harmonics) with `simulate` on its default transient and
 record: rotor X at 1×, 4×, 8×, 16×, casing X acceleration at 4×…24×, blade 1's 22×, each blade's
@@ -21,6 +22,11 @@ the continuation above, and (``--compressor``, or the default run) one steady st
 preset (567 DOF, 24 + 30 blades) at 10,500 rev/min, δ0 = 50 µm, with each set of rubbing blades of
 ``--compressor-blades`` (sets separated by ";"): the linear part's condensation, Newton's solve, and the
 largest difference of the two states, relative to the state's largest coefficient.
+
+``--whole-compressor``: the whole ``steady_state`` of that case with blade 1 rubbing (from the case to the
+Dataset, warmed up on a small problem first so that no compilation is counted), in CPU seconds, and the
+modes its result carries (``result_modes`` at the speed) timed alone. Run it with another checkout's
+``PYTHONPATH`` for a before/after.
 """
 
 from __future__ import annotations
@@ -165,6 +171,30 @@ def compressor_steady(harmonics: int, blade_sets: list[tuple[int, ...]]) -> list
     return rows
 
 
+def whole_compressor(harmonics: int) -> dict:
+    """CPU seconds of one whole steady_state of the compressor at 10,500 rev/min (blade 1 rubbing), and of the
+    natural modes its result carries, alone."""
+    import bladerub
+    from bladerub.studies.modes.solve import model_at_speed
+    from bladerub.studies.result import result_modes
+    from bladerub.studies.steady import SteadyProblem
+
+    case = Case("compressor", "compressor", 10500.0, 50.0, (1,))
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        SteadyProblem(case, 4).solve()     # compile the rub kernels
+        start = time.process_time()
+        ds = steady_state(case, n_harmonics=harmonics)
+        whole = time.process_time() - start
+    model = model_at_speed("compressor", case.speed_rpm)
+    start = time.process_time()
+    modes = result_modes(model, case.speed_rpm)
+    alone = time.process_time() - start
+    return {"bladerub": bladerub.__file__, "harmonics": harmonics, "steady_cpu_s": whole, "result_modes_cpu_s": alone,
+            "modes": len(modes), "method": modes.method, "highest_mode_hz": float(modes.frequency_hz.max()),
+            "natural_frequency_hz": ds["natural_frequency_hz"].values.tolist()}
+
+
 def print_compressor(rows: list[dict]) -> None:
     for r in rows:
         print(f"\ncompressor at 10,500 rev/min, H = {r['harmonics']}, blades {r['blades']} rubbing "
@@ -190,6 +220,8 @@ def main() -> None:
     p.add_argument("--harmonics", default="30,40,60")
     p.add_argument("--continuation", action="store_true", help="time only the continuation")
     p.add_argument("--compressor", action="store_true", help="time only the compressor's steady states")
+    p.add_argument("--whole-compressor", action="store_true",
+                   help="time only the compressor's whole steady_state and its result's modes")
     p.add_argument("--compressor-harmonics", type=int, default=40)
     p.add_argument("--compressor-blades", default="1;1,2,3,25",
                    help="sets of rubbing blades of the compressor, separated by ';'")
@@ -199,6 +231,16 @@ def main() -> None:
     blade_sets = [tuple(int(b) for b in part.split(",")) for part in args.compressor_blades.split(";")]
     if not args.json:
         print(f"CPU: {cpu_model()}, OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, CPU seconds")
+    if args.whole_compressor:
+        result = {"cpu": cpu_model(), "whole_compressor": whole_compressor(args.compressor_harmonics)}
+        if args.json:
+            print(json.dumps(result, indent=1))
+            return
+        w = result["whole_compressor"]
+        print(f"compressor at 10,500 rev/min, blade 1, H = {w['harmonics']} ({w['bladerub']}): steady_state "
+              f"{w['steady_cpu_s']:.2f} s; its result's modes alone {w['result_modes_cpu_s']:.2f} s "
+              f"({w['modes']} modes, {w['method']}, up to {w['highest_mode_hz']:.1f} Hz)")
+        return
     if args.continuation or args.compressor:
         result = {"cpu": cpu_model()}
         if args.continuation:
