@@ -181,8 +181,9 @@ def periodic_modes(model: RotorModel, speed: float, choice: Choice, theta: float
     solves on ``basis`` (modal.ModalBasis, with ``count``) where its check passes, the sparse way
     otherwise. Floquet's basis is solved densely either way, and so are the cyclic method's small
     problems (whose modes come with their nodal diameters: CyclicModes). ``resolve_hz``: Floquet's blocks
-    (floquet.floquet_modes) sized for the modes up to this frequency only (None: 1.25 times the count-th's
-    frozen estimate); a more heavily damped mode above it may come out less exact or be left out.
+    (floquet.floquet_modes) sized for the modes up to this frequency only, where that is below the default
+    (1.25 times the count-th's frozen estimate); a more heavily damped mode above it may come out less exact
+    or be left out.
     """
     method = choice.method
     limit = model.rigid_body_limit
@@ -226,9 +227,10 @@ def _floquet(harmonics, speed: float, wanted_hz: float, rigid_limit: float = 0.0
              resolve_hz: float | None = None) -> PeriodicModes:
     """Floquet's modes on the mean system's basis up to FLOQUET_CUTOFF_FACTOR times the highest frequency wanted
     (with a rigid-body motion's roots where ``rigid_limit`` > 0: floquet.state_basis), the blocks sized for
-    the modes up to ``resolve_hz`` (None: 1.25 times the highest wanted)."""
+    the modes up to ``resolve_hz`` where that is lower than 1.25 times the highest wanted (the default)."""
     basis = state_basis(*harmonics, max(FLOQUET_CUTOFF_FACTOR * wanted_hz, FLOQUET_MIN_CUTOFF_HZ), rigid_limit)
-    return floquet_modes(*harmonics, speed, basis, resolve_hz=1.25 * wanted_hz if resolve_hz is None else resolve_hz)
+    resolve = 1.25 * wanted_hz if resolve_hz is None else min(resolve_hz, 1.25 * wanted_hz)
+    return floquet_modes(*harmonics, speed, basis, resolve_hz=resolve)
 
 
 def _rigid_limit(model: RotorModel) -> float:
