@@ -4,8 +4,8 @@ Without a torsional restraint K is singular by the rigid twist: every shaft node
 axis, no blade deforming (tests/test_properties.py checks that null vector on random systems). Its λ is 0
 in exact arithmetic; the solvers used to return it as round-off, the sparse and tracked ones as a
 1e-5 Hz "mode", the dense and reduced ones not at all (at 3000 rev/min none of them). Now a mode whose
-ω lies at or below RIGID_BODY_RATIO (1e-7) of the stiffness/mass scale √(max K_ii/M_ii) is a rigid-body
-motion (model.assembly.rigid_body_limit), reported first by every method and solver with λ = 0 and the
+Rayleigh quotient on the Jacobi-scaled stiffness is at round-off is a rigid-body
+motion (model.assembly.rigid_body_split), reported first by every method and solver with λ = 0 and the
 family "rigid twist". References: the rigid twist's shape in closed form, the dense solve for the
 frequencies of the other solvers (to their stated 1e-8) and of Floquet (its 1e-6), and for Eq. (13) a
 Jeffcott rotor whose first two elastic frequencies are closed forms.

@@ -138,14 +138,18 @@ class RotorModel:
         return mass, 0.5 * (stiffness + stiffness.T)
 
     @cached_property
-    def rigid_body_shapes(self) -> np.ndarray:
-        """(n, r): the system's rigid-body motions at rest (a free twist), M-orthonormal (rigid_body_modes)."""
-        return rigid_body_modes(*self._rest_pencil)
+    def _rigid_body(self) -> tuple[np.ndarray, float]:
+        return rigid_body_split(*self._rest_pencil)
 
-    @cached_property
+    @property
+    def rigid_body_shapes(self) -> np.ndarray:
+        """(n, r): the system's rigid-body motions at rest (a free twist), M-orthonormal (rigid_body_split)."""
+        return self._rigid_body[0]
+
+    @property
     def rigid_body_limit(self) -> float:
-        """ω (rad/s) up to which a mode of this system is a rigid-body motion (module function rigid_body_limit)."""
-        return rigid_body_limit(*self._rest_pencil)
+        """ω (rad/s) up to which a mode of this system is a rigid-body motion, 0 where none is (rigid_body_split)."""
+        return self._rigid_body[1]
 
     def _sum_bodies(self, term) -> np.ndarray:
         n = len(self.dofs_full)
@@ -361,46 +365,70 @@ def _sharing(model: RotorModel, cached: dict) -> RotorModel:
 
 # the Rayleigh frequencies of systems up to this size from the whole dense pencil
 DENSE_PENCIL = 200
-# A mode is a rigid-body motion (a free twist: it strains nothing) where its ω lies at or below this share of the
-# pencil's stiffness/mass scale ω_s = √(max_i K_ii/M_ii) (the Rayleigh quotient of a unit vector, so at most
-# the largest ω): double precision resolves an ω² only to about 1e-16 of the largest one, so that a rigid
-# motion's ω comes out near 1e-8 of ω_s, and below 1e-14 of ω_s² (1e-7 in ω) an elastic ω² would hold no more
-# than two digits. Measured: the free-twist test rig's ω_s/2π = 260 kHz, the limit 0.026 Hz, its rigid twist
-# solved at 2e-4 to 4e-4 Hz (7e-10 to 1.5e-9 of ω_s), its lowest elastic mode 78.6 Hz (3e-4); over 300 of
-# tests/test_properties.py's random systems the rigid motions at most 1.8e-8 of ω_s, the softest elastic mode
-# 4.5e-7 (1e-6 called two such modes rigid). One rule for every solver and for Eq. (13).
-RIGID_BODY_RATIO = 1e-7
+# A mode is a rigid-body motion (a free twist: it strains nothing) where the stiffness holds it only at
+# round-off: its Rayleigh quotient on the Jacobi-scaled stiffness D^-1/2 K D^-1/2 (D = diag K; dimensionless,
+# so neither the masses nor the stiffest part of the machine set the scale) at or below RIGID_STRAIN n eps times
+# that matrix's largest eigenvalue (bounded by its largest absolute row sum). This is the count of zero
+# eigenvalues tests/test_properties.py checks on random systems (their elastic motions measured at least 2000
+# times above it), and a quotient is never below the scaled matrix's lowest eigenvalue, so no elastic mode
+# passes. Measured: the free-twist test rig's twist at -1.7e-17 against a limit of 1.1e-11, its lowest elastic
+# mode at 4.6e-5; tests/test_bearings.py's Jeffcott rotor (a stiff shaft on soft bearings) has no rigid motion,
+# its 66 Hz whirl at 6.2e-7 (a rule of 1e-7 of the scale sqrt(max K_ii/M_ii) in ω had called its whirl rigid).
+RIGID_STRAIN = 100.0
 # a rotor free in space has six rigid-body motions
 MOST_RIGID_BODY_MODES = 6
+# the rigid-body limit in ω lies no lower than this share of the lowest elastic ω (the geometric mean of the two)
+RIGID_ROUND_OFF_FLOOR = 1e-6
 
 
-def rigid_body_limit(mass, stiffness) -> float:
-    """ω (rad/s) at and below which a mode of the pencil (dense or sparse) is a rigid-body motion:
-    RIGID_BODY_RATIO of its stiffness/mass scale √(max_i K_ii/M_ii)."""
-    k, m = np.asarray(stiffness.diagonal(), float), np.asarray(mass.diagonal(), float)
-    return RIGID_BODY_RATIO * float(np.sqrt(np.max(np.abs(k[m > 0]) / m[m > 0], initial=0.0)))
+def _strain_shares(stiffness, vectors: np.ndarray) -> np.ndarray:
+    """Each column's Rayleigh quotient on the Jacobi-scaled stiffness over the limit of a zero one (RIGID_STRAIN)."""
+    k = scipy.sparse.csr_matrix(stiffness)
+    d = np.abs(k.diagonal())
+    d = np.where(d > 0.0, d, 1.0)
+    scale = scipy.sparse.diags(1.0 / np.sqrt(d))
+    largest = float(np.max(np.asarray(abs(scale @ k @ scale).sum(axis=1)), initial=0.0))
+    zero = RIGID_STRAIN * k.shape[0] * np.finfo(float).eps * largest
+    quotient = np.einsum("ij,ij->j", vectors, k @ vectors) / np.einsum("ij,ij->j", vectors, d[:, None] * vectors)
+    return quotient / zero
 
 
-def rigid_body_modes(mass, stiffness) -> np.ndarray:
-    """(n, r): the rigid-body motions of a symmetric undamped pencil (sparse), ω at or below rigid_body_limit,
-    M-orthonormal; r = 0 where K holds every motion. Dense up to DENSE_PENCIL DOFs, else shift-and-invert
-    Lanczos below the lowest frequency on the MOST_RIGID_BODY_MODES + 1 lowest modes (more while all are
-    rigid)."""
-    limit = rigid_body_limit(mass, stiffness) ** 2
+def rigid_body_split(mass, stiffness) -> tuple[np.ndarray, float]:
+    """The rigid-body motions of a symmetric undamped pencil (sparse): (n, r) M-orthonormal shapes (r = 0 where K
+    holds every motion; see RIGID_STRAIN) and the ω (rad/s) at and below which a mode of any solver is one of them,
+    the geometric mean of their largest ω (at least RIGID_ROUND_OFF_FLOOR of the next) and the lowest elastic ω,
+    0 where there is none. Dense up to DENSE_PENCIL DOFs, else shift-and-invert Lanczos below the lowest frequency
+    on the MOST_RIGID_BODY_MODES + 1 lowest modes (more while all are rigid)."""
     n = mass.shape[0]
     wanted = MOST_RIGID_BODY_MODES + 1
+    w2 = vectors = None
     while n > DENSE_PENCIL and wanted < n // 2:
         try:
             w2, vectors = scipy.sparse.linalg.eigsh(stiffness, wanted, mass, sigma=-1.0, which="LM", v0=np.ones(n),
                                                     OPinv=_shifted_inverse(mass, stiffness))
         except scipy.sparse.linalg.ArpackNoConvergence:
+            w2 = None
             break
-        rigid = w2 <= limit
-        if not rigid.all():
-            return vectors[:, rigid]
+        order = np.argsort(w2)
+        w2, vectors = w2[order], vectors[:, order]
+        if not (_strain_shares(stiffness, vectors) <= 1.0).all():
+            break
+        w2 = None
         wanted *= 2
-    w2, vectors = scipy.linalg.eigh(*(x.toarray() if scipy.sparse.issparse(x) else x for x in (stiffness, mass)))
-    return vectors[:, w2 <= limit]
+    if w2 is None:
+        w2, vectors = scipy.linalg.eigh(*(x.toarray() if scipy.sparse.issparse(x) else x for x in (stiffness, mass)))
+    rigid = _strain_shares(stiffness, vectors) <= 1.0
+    if not rigid.any() or rigid.all():
+        return vectors[:, rigid], 0.0
+    omega = np.sqrt(np.abs(w2))
+    elastic = float(np.min(omega[~rigid]))
+    return vectors[:, rigid], float(np.sqrt(max(float(np.max(omega[rigid])), RIGID_ROUND_OFF_FLOOR * elastic) * elastic))
+
+
+def rigid_body_limit(mass, stiffness) -> float:
+    """ω (rad/s) at and below which a mode of the pencil (dense or sparse) is a rigid-body motion (rigid_body_split);
+    0 where there is none."""
+    return rigid_body_split(mass, stiffness)[1]
 
 
 def _shifted_inverse(mass, stiffness) -> scipy.sparse.linalg.LinearOperator:

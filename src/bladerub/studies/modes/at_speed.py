@@ -50,8 +50,8 @@ def modes_at(system_or_model: System | RotorModel | str | Path, speed_rpm: float
     1e-8), ``reduced`` on ``basis`` (campbell.reduction_basis) where its check passes. ``resolve_hz``: Floquet
     sized to resolve the modes up to this frequency only (solve.periodic_modes; None: all ``count``).
 
-    A rigid-body motion (a free twist: ω at or below RIGID_BODY_RATIO of the stiffness/mass scale,
-    model.assembly.rigid_body_limit) is the same mode for every method and solver: first, λ = 0, its family
+    A rigid-body motion (a free twist: a mode the stiffness holds only at round-off,
+    model.assembly.rigid_body_split) is the same mode for every method and solver: first, λ = 0, its family
     "rigid twist" (ModeSet.rigid), counted in ``count``; the solvers' round-off roots of it are left out.
     """
     model, mass_harmonics, chosen, modes = _solved(system_or_model, speed_rpm, theta, count, method, solver, basis,

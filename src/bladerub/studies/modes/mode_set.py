@@ -205,8 +205,8 @@ def joined(first: ModeSet, second: ModeSet) -> ModeSet:
 
 
 def rigid_body_set(model: RotorModel, speed: float, method: str) -> ModeSet:
-    """The rigid-body motions of the model (RotorModel.rigid_body_shapes: ω at or below rigid_body_limit,
-    RIGID_BODY_RATIO of the stiffness/mass scale) as modes at ``speed`` (rad/s): λ = 0, damping ratio 0, the
+    """The rigid-body motions of the model (RotorModel.rigid_body_shapes: the modes the
+    stiffness holds only at round-off, model.assembly.rigid_body_split) as modes at ``speed`` (rad/s): λ = 0, damping ratio 0, the
     family "rigid twist" (or "rigid axial", "rigid lateral"), the shape at rest. The same whichever method and
     solver found the others, which leave their round-off roots of these out (solve.elastic_modes)."""
     shapes = model.rigid_body_shapes.astype(complex)
