@@ -166,13 +166,13 @@ TABLES = {"kxx": [1.0e5, 1.4e5, 2.0e5, 2.4e5], "kyy": [1.5e5, 2.0e5, 2.6e5, 3.0e
 POISSON = 0.3
 
 
-def tabled_jeffcott_text() -> str:
-    bearing = "".join(f"{k} = {v}\n" for k, v in TABLES.items())
+def tabled_jeffcott_text(tables=TABLES, table_rpm=TABLE_RPM) -> str:
+    bearing = "".join(f"{k} = {v}\n" for k, v in tables.items())
     # a shaft of 1e-7 of the disk's mass: the closed form's massless shaft
     text = JEFFCOTT.replace("poisson_ratio = 0.3", f"poisson_ratio = {POISSON}").replace("density = 1.0", "density = 1e-4")
     old = f"kx = {KB}\nky = {KB}\nkz = 1.0e7\ncx = {CB}\ncy = {CB}\n"
     assert text.count(old) == 2
-    return text.replace(old, f"speeds_rpm = {TABLE_RPM}\n{bearing}kz = 1.0e7\n")
+    return text.replace(old, f"speeds_rpm = {table_rpm}\n{bearing}kz = 1.0e7\n")
 
 
 def tabled_jeffcott_phasors(speed_rpm: float) -> np.ndarray:
@@ -256,3 +256,42 @@ def test_unbalance_phasors_are_the_dense_hill_solve_of_the_model_built_at_each_s
         got = response.phasors(speed_rpm)
         assert response.methods[speed_rpm] == method
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-8 * np.abs(want).max())
+
+
+# Bearings isotropic at some speeds only: kyy ≠ kxx between 1,000 and 3,000 rev/min, cyy ≠ cxx between 2,000
+# and 4,000, kxy = −kyx (which the rotating frame keeps constant) rising from 3,000 on.
+PART_ISOTROPIC_RPM = [0.0, 1000.0, 2000.0, 3000.0, 4000.0, 5000.0]
+PART_ISOTROPIC = {"kxx": [1.0e5, 1.4e5, 2.0e5, 2.4e5, 2.4e5, 2.4e5], "kyy": [1.0e5, 1.4e5, 2.6e5, 2.4e5, 2.4e5, 2.4e5],
+                  "kxy": [0.0, 0.0, 0.0, 0.0, 6.0e3, 6.0e3], "kyx": [0.0, 0.0, 0.0, 0.0, -6.0e3, -6.0e3],
+                  "cxx": [80.0, 80.0, 80.0, 70.0, 70.0, 70.0], "cyy": [80.0, 80.0, 80.0, 90.0, 70.0, 70.0]}
+
+
+def test_unbalance_path_follows_bearings_isotropic_at_some_speeds_only_against_the_dense_hill_solve(tmp_path):
+    """The rotating frame's check is prepared once per study (the speeds' shared parts) with the bearings
+    taken at each speed: at every speed the path is the one the bearings' coefficients there call for (the
+    rotating frame exactly where kxx = kyy, kxy = −kyx, cxx = cyy, interpolated in the table; the Hill system
+    where only K or only D is anisotropic), and the phasors are the dense Hill solve's of build_model(system,
+    speed). Rayleigh damping makes ζ and η change with the bearings too."""
+    from bladerub.model.assembly import build_model, node_dofs
+    from bladerub.solvers.periodic.forced_response import periodic_response
+    from bladerub.studies.unbalance import LinearUnbalanceResponse
+
+    path = tmp_path / "part-isotropic.toml"
+    path.write_text(tabled_jeffcott_text(PART_ISOTROPIC, PART_ISOTROPIC_RPM).replace(
+        "xi1 = 0.0\nxi2 = 0.0", "xi1 = 0.01\nxi2 = 0.02"))
+    system = load_system(str(path))
+    response = LinearUnbalanceResponse(system, (2,), n_harmonics=3, top_speed_rpm=5000.0)
+    speeds = [500.0, 1000.0, 1500.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0]
+    for speed_rpm in speeds:
+        c = {k: np.interp(speed_rpm, PART_ISOTROPIC_RPM, v) for k, v in PART_ISOTROPIC.items()}
+        isotropic = c["kxx"] == c["kyy"] and c["kxy"] == -c["kyx"] and c["cxx"] == c["cyy"]
+        model = build_model(system, speed_rpm)
+        speed = speed_rpm * np.pi / 30
+        q = periodic_response(*model.equation_harmonics(speed), speed, 3)[1]
+        position = np.full(len(model.dofs_full), -1)
+        position[model.free] = np.arange(model.n_dof)
+        want = q[position[node_dofs(2)][:2]]
+        got = response.phasors(speed_rpm)[0]
+        assert response.methods[speed_rpm] == ("rotating-frame" if isotropic else "hill"), speed_rpm
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-8 * np.abs(want).max())
+    assert [response.methods[s] for s in speeds].count("rotating-frame") == 4     # 500, 1000, 4000, 4500

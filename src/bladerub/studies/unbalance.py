@@ -39,9 +39,10 @@ from scipy.signal import find_peaks
 from ..errors import ConfigError
 from ..model.assembly import build_model, node_dofs
 from ..model.at_speed import RotorAtSpeed
-from ..model.kinematics import X, Y, harmonic_basis
+from ..model.kinematics import CONST, X, Y, harmonic_basis
 from ..model.system import System, load_system
-from ..solvers.modal.rotating_frame import ROTATING_FRAME_TOLERANCE, PatternVariation, TurnedPattern
+from ..solvers.modal.rotating_frame import (ROTATING_FRAME_TOLERANCE, CombinationVariation, PatternVariation,
+                                            TurnedPattern)
 from ..solvers.periodic.forced_response import HubHill
 from ..units import RPM
 from .modes.solve import lateral_pairs
@@ -80,6 +81,7 @@ class LinearUnbalanceResponse:
         layout.sort_indices()
         self.turned_layout = (layout.data.astype(np.int64) - 1, layout.indices, layout.indptr)
         self.variation = PatternVariation(rows, cols, model.n_dof, self.pairs)
+        self._check_once(model, position)
         self.outputs = np.array([position[node_dofs(n)][[X, Y]] for n in self.nodes])   # -1: not a free DOF
         self.methods: dict[float, str] = {}
         self._cache: dict[float, np.ndarray] = {}
@@ -89,26 +91,76 @@ class LinearUnbalanceResponse:
         key = float(speed_rpm)
         if key not in self._cache:
             mass, damping, stiffness, force = self.equations.harmonic_entries(key)
-            q = self._rotating_frame(mass, damping, stiffness, force, key * RPM)
+            q = self._rotating_frame(mass, damping, stiffness, force, key)
             self.methods[key] = "rotating-frame" if q is not None else "hill"
             if q is None:
                 q = self.solver.solve(mass, damping, stiffness, force, key * RPM, self.n_harmonics)[1]
             self._cache[key] = np.where(self.outputs >= 0, q[self.outputs], 0.0)
         return self._cache[key]
 
-    def _rotating_frame(self, mass, damping, stiffness, force, speed: float) -> np.ndarray | None:
-        """Q_1 from the rotating frame's static solve, or None where the turned equations or force vary."""
-        n = force.shape[1]
-        # K first: anisotropic bearings show there
-        if self.variation([stiffness, damping, mass], limit=ROTATING_FRAME_TOLERANCE) > ROTATING_FRAME_TOLERANCE:
-            return None
-        # Rᵀ(θ) f(θ) at 8 angles: constant exactly where it is, a trigonometric polynomial of degree 3
+    def _check_once(self, model, position: np.ndarray) -> None:
+        """What the rotating frame's check needs of the speeds' shared parts (module docstring): the force's
+        check, M's, and the parts of D and K split as RotorAtSpeed.harmonic_entries combines them."""
+        equations = self.equations
+        self.force_turns = self._force_constant(equations.force_per_speed2)   # f = Ω² f₂: Ω does not change it
+        self.mass_turns = self.variation([equations.mass]) <= ROTATING_FRAME_TOLERANCE
+        rows, cols = model.harmonic_pattern
+        at_bearings = position[model.bearing_dofs]
+        at_bearings = at_bearings[at_bearings >= 0]
+        on = np.isin(rows, at_bearings) & np.isin(cols, at_bearings)
+        # with_bearings_at writes the bearings' blocks of the constant D and K only: elsewhere they keep these
+        damping_c, rest = model.constant_entries()
+
+        def constant(values):
+            out = np.zeros((5, len(rows)))
+            out[CONST] = np.where(on, 0.0, values)
+            return out
+
+        self.bearing_entries = np.flatnonzero(on)
+        self.damping_parts = CombinationVariation(self.variation, [equations.damping_per_speed, equations.mass,
+                                                                   constant(damping_c), constant(rest)],
+                                                  self.bearing_entries)
+        self.stiffness_parts = CombinationVariation(self.variation, [equations.stiffness_per_speed2, constant(rest)],
+                                                    self.bearing_entries)
+
+    def _force_constant(self, force) -> bool:
+        """Whether Rᵀ(θ) f(θ) is constant: from 8 angles, where it is a trigonometric polynomial of degree 3."""
         x, y = self.pairs[:, 0], self.pairs[:, 1]
         turned = FORCE_BASIS @ force
         c, s = np.cos(FORCE_ANGLES)[:, None], np.sin(FORCE_ANGLES)[:, None]
         turned[:, x], turned[:, y] = c * turned[:, x] + s * turned[:, y], -s * turned[:, x] + c * turned[:, y]
-        if np.abs(turned - turned[0]).max() > ROTATING_FRAME_TOLERANCE * max(np.abs(turned).max(), 1e-300):
+        return np.abs(turned - turned[0]).max() <= ROTATING_FRAME_TOLERANCE * max(np.abs(turned).max(), 1e-300)
+
+    def _turns_constant(self, damping, stiffness, speed_rpm: float) -> bool:
+        """Whether the rotating frame makes this speed's equations constant (module docstring): D's and K's
+        bounds from their parts, PatternVariation on the matrix itself only where the bounds leave it open."""
+        if not (self.force_turns and self.mass_turns):
+            return False
+        speed = speed_rpm * RPM
+        model = self.equations.model(speed_rpm)      # harmonic_entries's, kept
+        zeta, eta = model.rayleigh
+        damping_c, rest = model.constant_entries()
+        at = self.bearing_entries
+        open_ = []
+        # K first: anisotropic bearings show there
+        for matrix, parts, weights, values in (
+                (stiffness, self.stiffness_parts, (speed**2, 1.0), rest[at]),
+                (damping, self.damping_parts, (speed, zeta, 1.0, eta), damping_c[at] + eta * rest[at])):
+            low, high = parts(np.array(weights), values)
+            if low > ROTATING_FRAME_TOLERANCE:
+                return False
+            if high > ROTATING_FRAME_TOLERANCE:
+                open_.append(matrix)
+        return not open_ or self.variation(open_, limit=ROTATING_FRAME_TOLERANCE) <= ROTATING_FRAME_TOLERANCE
+
+    def _rotating_frame(self, mass, damping, stiffness, force, speed_rpm: float) -> np.ndarray | None:
+        """Q_1 from the rotating frame's static solve, or None where the turned equations or force vary."""
+        if not self._turns_constant(damping, stiffness, speed_rpm):
             return None
+        n = force.shape[1]
+        speed = speed_rpm * RPM
+        x, y = self.pairs[:, 0], self.pairs[:, 1]
+        turned = FORCE_BASIS[:1] @ force              # at θ = 0, where R = I
         order, indices, indptr = self.turned_layout
         stiffness_turned = scipy.sparse.csc_matrix((self.turned.matrices(mass, damping, stiffness, speed)[2][order],
                                                     indices, indptr), shape=(n, n))

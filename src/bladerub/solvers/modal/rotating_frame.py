@@ -162,15 +162,74 @@ class PatternVariation:
         worst = 0.0
         # one speed's matrix at a time: small arrays, each against its own largest coefficient
         for block in values:
-            c = (self.to_pairs @ np.ascontiguousarray(block.T)).T
-            size = np.abs(np.stack([c[0], 0.5 * (c[1] - 1j * c[2]), 0.5 * (c[1] + 1j * c[2]),
-                                    0.5 * (c[3] - 1j * c[4]), 0.5 * (c[3] + 1j * c[4])]))
+            size = np.abs(self.coefficients(block))
             scale = float(size.max(initial=0.0))
             if scale > 0:
                 worst = max(worst, float(size[self.varying].max(initial=0.0)) / scale)
             if worst > limit:
                 break
         return worst
+
+    def coefficients(self, block: np.ndarray) -> np.ndarray:
+        """The (exponent, place) coefficients of one (5, entries) array in pair coordinates (complex, linear in
+        the array): the exponents 0, 1, -1, 2, -2 of ``varying``'s rows."""
+        c = (self.to_pairs @ np.ascontiguousarray(block.T)).T
+        return np.stack([c[0], 0.5 * (c[1] - 1j * c[2]), 0.5 * (c[1] + 1j * c[2]),
+                         0.5 * (c[3] - 1j * c[4]), 0.5 * (c[3] + 1j * c[4])])
+
+
+class CombinationVariation:
+    """Bounds of PatternVariation's figure for matrices X = Σ_i a_i P_i + B that combine the same parts P_i
+    ((5, entries) each) with changing coefficients a_i, and a part B of the constant harmonic given anew each
+    time on a few ``entries`` (a study's speeds: the bearings' blocks), without turning X into pair coordinates.
+
+    The turn is linear, so X's coefficients are Σ_i a_i C_i + C_B. Each part's C_i is found once; at each call
+    only the places that B reaches and those of each part's largest coefficient (``places``: a few) are
+    combined, exactly; elsewhere |Σ_i a_i C_i| ≤ Σ_i |a_i| max|C_i|, a part's largest coefficient off those
+    places bounding what the sum varies and its size. Round-off is allowed for on both sides, so that the
+    figure PatternVariation would find from X itself lies between the two bounds.
+    """
+
+    # the round-off allowed, relative to the parts' sizes: many times a sum's of a few dozen terms
+    ROUND_OFF = 1e-13
+
+    def __init__(self, variation: PatternVariation, parts, entries: np.ndarray):
+        full = [variation.coefficients(p) for p in parts]
+        touched = np.flatnonzero(np.asarray(abs(variation.to_pairs[:, entries]).sum(axis=1)).ravel())
+        largest = [np.unravel_index(np.argmax(np.abs(c)), c.shape)[1] for c in full]
+        self.places = np.union1d(touched, largest).astype(int)
+        elsewhere = np.ones(variation.varying.shape[1], bool)
+        elsewhere[self.places] = False
+        self.on_places = np.array([c[:, self.places] for c in full])                    # part, exponent, place
+        self.shape = self.on_places.shape[1:]
+        self.on_places = self.on_places.reshape(len(full), -1)
+        self.varying = variation.varying[:, self.places]
+        size = [np.abs(c) for c in full]
+        self.part_size = np.array([s.max(initial=0.0) for s in size])
+        self.size_elsewhere = np.array([s[:, elsewhere].max(initial=0.0) for s in size])
+        self.varying_elsewhere = np.array([s[variation.varying & elsewhere].max(initial=0.0) for s in size])
+        # B's turn onto the places, its constant harmonic (exponent 0) only
+        self.entry_map = variation.to_pairs[self.places][:, entries].toarray()
+
+    def __call__(self, weights: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+        """The lower and upper bound of the figure of Σ_i weights_i P_i + B, B's constant harmonic ``values``
+        on the entries."""
+        weights = np.asarray(weights, float)
+        c = (weights @ self.on_places).reshape(self.shape)
+        b = self.entry_map @ values
+        c[0] += b
+        size = np.abs(c)
+        magnitude = np.abs(weights)
+        slack = self.ROUND_OFF * (magnitude @ self.part_size + np.abs(b).max(initial=0.0))
+        varying = float(size[self.varying].max(initial=0.0))
+        scale = float(size.max(initial=0.0))
+        scale_high = max(scale, magnitude @ self.size_elsewhere) + slack
+        if scale_high == 0.0:
+            return 0.0, 0.0                   # X = 0: PatternVariation's figure 0
+        low = max(varying - slack, 0.0) / scale_high
+        scale_low = scale - slack
+        high = (max(varying, magnitude @ self.varying_elsewhere) + slack) / scale_low if scale_low > 0 else np.inf
+        return low, high
 
 
 def _in_pair_coordinates(n: int, rows: np.ndarray, cols: np.ndarray, pairs: np.ndarray):
