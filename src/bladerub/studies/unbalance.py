@@ -11,6 +11,14 @@ equations and the force constant (isotropic bearings; checked to ROTATING_FRAME_
 assumed), the steady state is constant there, one sparse static solve K̃ p = f̃ and q(θ) = R(θ) p, pure
 1×; elsewhere the Hill system truncated at n_harmonics, per harmonic off the hubs plus a Schur
 complement on them (solvers.periodic.forced_response.HubHill, the dense solve's result to 1e-8).
+The check is prepared once per study, from how the equations change with the speed (RotorAtSpeed): the
+force is Ω² f₂ (its relative check the same at every Ω) and M does not change, so each is checked once;
+D = ΩD₁ + ζM + D_c + ηK_c and K = Ω²K₂ + K_c combine the same parts at every speed, the constant D_c and
+K_c changing only on the bearings' blocks (with the bearings' coefficients, ζ and η too), so
+solvers.modal.rotating_frame.CombinationVariation bounds each one's figure from its parts' coefficients
+turned once and the bearings' blocks of that speed, exactly on the few places those reach. Where the
+bounds straddle the tolerance (none on the presets), the matrix itself is checked, so that every speed
+takes the path its own check gives: bearings isotropic at some speeds only are taken as they are at each.
 
 Each peak of an amplitude curve is a critical speed N_c, located to 0.01 % by a bounded search
 between its neighbours, with its half-power points N_1 < N_c < N_2 where the amplitude is
