@@ -118,6 +118,45 @@ def test_rotating_frame_variation_is_zero_for_isotropic_bearings_and_not_for_ani
         assert (variation < 1e-14) if constant else (variation > 1e-5)
 
 
+@pytest.mark.parametrize("kyy_over_kxx", [1.0, 1.0 + 1e-9, 1.0 + 1e-6, 0.6])
+def test_combination_variation_brackets_the_figure_of_the_combined_matrix(kyy_over_kxx):
+    """CombinationVariation's bounds from the parts (the bladeless rig's K = Ω² K₂ + K_c split as the unbalance
+    study splits it, the bearings' blocks with kyy scaled) hold the figure PatternVariation finds on the matrix
+    summed, within 1e-12 of each other, isotropic or not."""
+    from bladerub.model.assembly import node_dofs
+    from bladerub.model.at_speed import RotorAtSpeed
+    from bladerub.model.kinematics import CONST, Y
+    from bladerub.solvers.modal.rotating_frame import CombinationVariation, PatternVariation
+
+    rig = load_system("test-rig")
+    model = build_model(dataclasses.replace(rig, stages=()))
+    rows, cols = model.harmonic_pattern
+    variation = PatternVariation(rows, cols, model.n_dof, lateral_pairs(model))
+    position = np.full(len(model.dofs_full), -1)
+    position[model.free] = np.arange(model.n_dof)
+    at_bearings = position[model.bearing_dofs]
+    entries = np.flatnonzero(np.isin(rows, at_bearings) & np.isin(cols, at_bearings))
+    # K = Ω² K₂ + K_c as the unbalance study splits it: K_c off the bearings' blocks, and those blocks
+    rest = model.constant_entries()[1]
+    off_bearings = np.zeros((5, len(rows)))
+    off_bearings[CONST] = rest
+    off_bearings[CONST, entries] = 0.0
+    parts = [RotorAtSpeed(model, 12000.0).stiffness_per_speed2, off_bearings]
+    blocks = rest[entries].copy()
+    y_of_bearings = [position[node_dofs(b.node)[Y]] for b in rig.bearings]
+    diagonal_y = np.isin(rows[entries], y_of_bearings) & (rows[entries] == cols[entries])
+    assert diagonal_y.sum() == len(rig.bearings)
+    blocks[diagonal_y] += (kyy_over_kxx - 1.0) * np.array([b.kxx for b in rig.bearings])
+    weights = np.array([(9000.0 * np.pi / 30) ** 2, 1.0])
+    summed = weights[0] * parts[0] + weights[1] * parts[1]
+    summed[CONST, entries] += blocks
+    exact = variation([summed])
+    low, high = CombinationVariation(variation, parts, entries)(weights, blocks)
+    assert low <= exact <= high
+    # apart by the round-off allowed only, three orders inside the 1e-9 the studies decide at
+    assert high - low < 1e-12
+
+
 def test_reduced_solver_error_bound_holds_against_the_closed_form_of_a_chain():
     """Ritz values from the modes of a stiffer chain (a basis that does not hold the exact modes):
     each lies within its a-posteriori bound of the closed-form frequency, and a bound above the
