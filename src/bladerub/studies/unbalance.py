@@ -149,7 +149,7 @@ class LinearUnbalanceResponse:
         zeta, eta = model.rayleigh
         damping_c, rest = model.constant_entries()
         at = self.bearing_entries
-        open_ = []
+        unsettled = []   # the matrices whose bounds straddle the tolerance
         # K first: anisotropic bearings show there
         for matrix, parts, weights, values in (
                 (stiffness, self.stiffness_parts, (speed**2, 1.0), rest[at]),
@@ -158,8 +158,8 @@ class LinearUnbalanceResponse:
             if low > ROTATING_FRAME_TOLERANCE:
                 return False
             if high > ROTATING_FRAME_TOLERANCE:
-                open_.append(matrix)
-        return not open_ or self.variation(open_, limit=ROTATING_FRAME_TOLERANCE) <= ROTATING_FRAME_TOLERANCE
+                unsettled.append(matrix)
+        return not unsettled or self.variation(unsettled, limit=ROTATING_FRAME_TOLERANCE) <= ROTATING_FRAME_TOLERANCE
 
     def _rotating_frame(self, mass, damping, stiffness, force, speed_rpm: float) -> np.ndarray | None:
         """Q_1 from the rotating frame's static solve, or None where the turned equations or force vary."""
