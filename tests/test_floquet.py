@@ -189,3 +189,41 @@ def test_rig_floquet_in_the_real_basis_has_the_complex_reduced_systems_multiplie
     assert resolved.sum() >= 20   # the 12 pairs to about 620 Hz
     nearest = np.abs(multipliers[resolved, None] - reference[None, :]).min(axis=1)
     assert np.max(nearest / np.abs(multipliers[resolved])) <= 1e-8
+
+
+def test_schur_basis_is_lapacks_full_eigendecomposition_on_a_small_mistuned_machine():
+    """state_basis takes the mean system's modes from its balanced real Schur form, eigenvectors of the kept
+    modes only (floquet.invariant_subspace_modes); LAPACK's full eigendecomposition (dgeev, every right and
+    left vector) with the same selection gives the same eigenvalues to 1e-8, and Floquet on either basis the
+    same modes below the top frequency kept to 1e-8 (the multipliers depend on the basis's span only)."""
+    from bladerub.model.generated import generated_machine
+    from bladerub.solvers.modal.eigen import OVERDAMPED_RATIO
+    from bladerub.solvers.modal.floquet import StateBasis, first_order_harmonics
+
+    speed_rpm = 4000.0
+    model = build_model(generated_machine(stages=1, blades=5, elements=4, anisotropic=True, mistuned=True), speed_rpm)
+    speed = speed_rpm * RPM
+    harmonics = model.equation_harmonics(speed)[:3]
+    cutoff_hz = 3000.0
+    basis = state_basis(*harmonics, cutoff_hz)
+
+    e, f = first_order_harmonics(*harmonics)
+    lam, left, right = scipy.linalg.eig(np.linalg.solve(e[0], f[0]), left=True, right=True)
+    keep = (np.abs(lam) <= 2 * np.pi * cutoff_hz) & (-lam.real < OVERDAMPED_RATIO * np.abs(lam))
+    assert 10 <= keep.sum() < 0.5 * lam.size   # a real selection, not every mode
+    np.testing.assert_allclose(np.sort_complex(basis.eigenvalues), np.sort_complex(lam[keep]),
+                               rtol=1e-8 / np.sqrt(2))   # sorted by real part: the same pairs line up
+    n = model.n_dof
+    lam, right = lam[keep], right[:, keep]
+    left = np.linalg.solve(e[0].T, left[:, keep])
+    right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (harmonics[0][0] @ right[:n]), axis=0)))
+    left = left / np.conj(np.sum(np.conj(left) * (e[0] @ right), axis=0))
+    reference = floquet_modes(*harmonics, speed, StateBasis(right, left, lam))
+    modes = floquet_modes(*harmonics, speed, basis)
+    top = 2 * np.pi * 0.4 * cutoff_hz
+    below, below_reference = np.abs(modes.exponent) <= top, np.abs(reference.exponent) <= top
+    assert below.sum() == below_reference.sum() >= 6
+    np.testing.assert_allclose(np.sort(np.abs(modes.exponent[below])), np.sort(np.abs(reference.exponent[below_reference])),
+                               rtol=1e-8)
+    np.testing.assert_allclose(np.sort(modes.exponent.real[below]), np.sort(reference.exponent.real[below_reference]),
+                               atol=1e-8 * top)

@@ -65,17 +65,59 @@ def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf, rigid
     rev/min came out 4e-5 off the rotating frame's (3e-7 with them).
     """
     e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
-    lam, left, right = scipy.linalg.eig(np.linalg.solve(e[0], f[0]), left=True, right=True)
+    # E₀⁻¹F₀ balanced as LAPACK's dgeev balances it (its stiffness rows are ~1e12 times its identity rows: the
+    # Schur form without it is off by 1e-2 in the lowest eigenvalues), its real Schur form, and the eigenvectors
+    # of the modes kept only (about a seventh of them on the compressor's hub problem)
+    balanced, transform = scipy.linalg.matrix_balance(np.linalg.solve(e[0], f[0]))   # A = T B T⁻¹, T = P·diag
+    triangular, vectors = scipy.linalg.schur(balanced, output="real")
+    lam = quasi_triangular_eigenvalues(triangular)
     vibrating = (-lam.real < OVERDAMPED_RATIO * np.abs(lam)) & (np.abs(lam) > rigid_limit)
     if rigid_limit > 0.0:
         vibrating |= np.abs(lam) < np.abs(lam[vibrating]).min(initial=np.inf)
     keep = (np.abs(lam) <= 2.0 * np.pi * cutoff_hz) & vibrating
-    lam, right = lam[keep], right[:, keep]
-    left = np.linalg.solve(e[0].T, left[:, keep])      # a left vector of the pencil (F₀, E₀)
+    lam, right, left = invariant_subspace_modes(triangular, vectors, keep)
+    inverse_transpose = np.divide(1.0, transform, out=np.zeros_like(transform), where=transform != 0.0)
+    right, left = transform @ right, inverse_transpose @ left
+    left = np.linalg.solve(e[0].T, left)      # a left vector of the pencil (F₀, E₀)
     n = mass_h.shape[1]
     right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (mass_h[0] @ right[:n]), axis=0)))
     left = left / np.conj(np.sum(np.conj(left) * (e[0] @ right), axis=0))
     return StateBasis(right, left, lam)
+
+
+def quasi_triangular_eigenvalues(triangular: np.ndarray) -> np.ndarray:
+    """The eigenvalues of a real Schur form, in its diagonal's order: a 1 × 1 block's value, a 2 × 2 block's
+    pair λ (Im λ > 0) then λ̄, as LAPACK computes them (dlanv2 via scipy's eigvals of the block)."""
+    n = triangular.shape[0]
+    lam = np.empty(n, dtype=complex)
+    j = 0
+    while j < n:
+        if j + 1 < n and triangular[j + 1, j] != 0.0:
+            pair = np.linalg.eigvals(triangular[j:j + 2, j:j + 2])
+            lam[j] = pair[np.argmax(pair.imag)]
+            lam[j + 1] = np.conj(lam[j])
+            j += 2
+        else:
+            lam[j] = triangular[j, j]
+            j += 1
+    return lam
+
+
+def invariant_subspace_modes(triangular: np.ndarray, vectors: np.ndarray, keep: np.ndarray):
+    """(λ, right, left eigenvectors) of A = Q T Qᵀ (``vectors`` Q, ``triangular`` T, a real Schur form) for the
+    eigenvalues ``keep`` marks (a pair both or neither). T is reordered so that the others lead (dtrsen; the
+    QR algorithm leaves the smallest eigenvalues, those a Floquet basis keeps, near the end, so that few move):
+    T = [[T₁₁, T₁₂], [0, T₂₂]] with the kept in T₂₂, whose own eigenvectors X (left) and Y (right) give the left
+    ones Q₂X and the right ones Q₁ZY + Q₂Y, T₁₁Z − ZT₂₂ = −T₁₂ (dtrsyl: the block-diagonalising shear).
+    Costs what the modes kept cost, not what all would."""
+    ordered, q, *_, m, _, _, info = scipy.linalg.lapack.dtrsen((~keep).astype(np.int32), triangular, vectors, job="N")
+    if info:
+        raise np.linalg.LinAlgError(f"dtrsen failed to reorder the Schur form (info {info})")
+    lam, left, right = scipy.linalg.eig(ordered[m:, m:], left=True, right=True)
+    shear, scale, info = scipy.linalg.lapack.dtrsyl(ordered[:m, :m], ordered[m:, m:], -ordered[:m, m:], isgn=-1)
+    if info < 0:
+        raise np.linalg.LinAlgError(f"dtrsyl failed (info {info})")
+    return lam, q[:, :m] @ ((shear / scale) @ right) + q[:, m:] @ right, q[:, m:] @ left
 
 
 def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
