@@ -75,9 +75,12 @@ def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf, rigid
     if rigid_limit > 0.0:
         vibrating |= np.abs(lam) < np.abs(lam[vibrating]).min(initial=np.inf)
     keep = (np.abs(lam) <= 2.0 * np.pi * cutoff_hz) & vibrating
-    lam, right, left = invariant_subspace_modes(triangular, vectors, keep)
-    inverse_transpose = np.divide(1.0, transform, out=np.zeros_like(transform), where=transform != 0.0)
-    right, left = transform @ right, inverse_transpose @ left
+    lam, right_balanced, left_balanced = invariant_subspace_modes(triangular, vectors, keep)
+    # T has one entry t_j in each column j, in row p_j: (T x)_{p_j} = t_j x_j, and T⁻ᵀ's entry there is 1/t_j
+    rows = np.argmax(np.abs(transform), axis=0)
+    entries = transform[rows, np.arange(rows.size)][:, None]
+    right, left = np.empty_like(right_balanced), np.empty_like(left_balanced)
+    right[rows], left[rows] = entries * right_balanced, left_balanced / entries
     left = np.linalg.solve(e[0].T, left)      # a left vector of the pencil (F₀, E₀)
     n = mass_h.shape[1]
     right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (mass_h[0] @ right[:n]), axis=0)))
@@ -117,7 +120,8 @@ def invariant_subspace_modes(triangular: np.ndarray, vectors: np.ndarray, keep: 
     shear, scale, info = scipy.linalg.lapack.dtrsyl(ordered[:m, :m], ordered[m:, m:], -ordered[:m, m:], isgn=-1)
     if info < 0:
         raise np.linalg.LinAlgError(f"dtrsyl failed (info {info})")
-    return lam, q[:, :m] @ ((shear / scale) @ right) + q[:, m:] @ right, q[:, m:] @ left
+    # the real products first: the kept invariant subspace's basis Q₁Z + Q₂, then its eigenvectors in it
+    return lam, (q[:, :m] @ (shear / scale) + q[:, m:]) @ right, q[:, m:] @ left
 
 
 def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
@@ -194,13 +198,16 @@ def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasi
     heavily damped of them may still be left out. Where only 2θ terms vary, the period is half a turn.
     """
     n = mass_h.shape[1]
-    e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
     # the reduced system in the real basis spanning the same modes: real propagators and a real
     # eigenproblem, about four times cheaper than complex ones, and similar to them exactly
     turn = conjugate_pairs_to_real(basis.eigenvalues)
     right, left = real_columns(basis.right @ turn), real_columns(basis.left @ turn)
-    e_r = np.matmul(left.T, np.matmul(e, right))
-    f_r = np.matmul(left.T, np.matmul(f, right))
+    # Wᵀ E_h V and Wᵀ F_h V block by block (first_order_harmonics: E = diag(I, M), F = [[0, I], [-K, -D]]),
+    # without the 2n × 2n matrices' zero and identity blocks
+    e_r = np.matmul(left[n:].T, np.matmul(mass_h, right[n:]))
+    e_r[0] += left[:n].T @ right[:n]
+    f_r = -np.matmul(left[n:].T, np.matmul(stiffness_h, right[:n]) + np.matmul(damping_h, right[n:]))
+    f_r[0] += left[:n].T @ right[n:]
     order = period_order(mass_h, damping_h, stiffness_h)
     period = 2.0 * np.pi / (order * speed)
     if np.any(e_r[1:]):
