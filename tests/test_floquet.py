@@ -198,7 +198,7 @@ def test_schur_basis_is_lapacks_full_eigendecomposition_on_a_small_mistuned_mach
     same modes below the top frequency kept to 1e-8 (the multipliers depend on the basis's span only)."""
     from bladerub.model.generated import generated_machine
     from bladerub.solvers.modal.eigen import OVERDAMPED_RATIO
-    from bladerub.solvers.modal.floquet import StateBasis, first_order_harmonics
+    from bladerub.solvers.modal.floquet import StateBasis
 
     speed_rpm = 4000.0
     model = build_model(generated_machine(stages=1, blades=5, elements=4, anisotropic=True, mistuned=True), speed_rpm)
@@ -207,17 +207,19 @@ def test_schur_basis_is_lapacks_full_eigendecomposition_on_a_small_mistuned_mach
     cutoff_hz = 3000.0
     basis = state_basis(*harmonics, cutoff_hz)
 
-    e, f = first_order_harmonics(*harmonics)
-    lam, left, right = scipy.linalg.eig(np.linalg.solve(e[0], f[0]), left=True, right=True)
+    n = model.n_dof
+    e, f = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 2 * n))
+    e[:n, :n], f[:n, n:] = np.eye(n), np.eye(n)
+    e[n:, n:], f[n:, :n], f[n:, n:] = harmonics[0][0], -harmonics[2][0], -harmonics[1][0]
+    lam, left, right = scipy.linalg.eig(np.linalg.solve(e, f), left=True, right=True)
     keep = (np.abs(lam) <= 2 * np.pi * cutoff_hz) & (-lam.real < OVERDAMPED_RATIO * np.abs(lam))
     assert 10 <= keep.sum() < 0.5 * lam.size   # a real selection, not every mode
     np.testing.assert_allclose(np.sort_complex(basis.eigenvalues), np.sort_complex(lam[keep]),
                                rtol=1e-8 / np.sqrt(2))   # sorted by real part: the same pairs line up
-    n = model.n_dof
     lam, right = lam[keep], right[:, keep]
-    left = np.linalg.solve(e[0].T, left[:, keep])
+    left = np.linalg.solve(e.T, left[:, keep])
     right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (harmonics[0][0] @ right[:n]), axis=0)))
-    left = left / np.conj(np.sum(np.conj(left) * (e[0] @ right), axis=0))
+    left = left / np.conj(np.sum(np.conj(left) * (e @ right), axis=0))
     reference = floquet_modes(*harmonics, speed, StateBasis(right, left, lam))
     modes = floquet_modes(*harmonics, speed, basis)
     top = 2 * np.pi * 0.4 * cutoff_hz

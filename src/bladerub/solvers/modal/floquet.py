@@ -30,19 +30,6 @@ def period_order(*harmonics: np.ndarray) -> int:
     return 2 if all(not np.any(h[1:3]) for h in harmonics) else 1
 
 
-def first_order_harmonics(mass_h, damping_h, stiffness_h) -> tuple[np.ndarray, np.ndarray]:
-    """E_h, F_h of E(θ) ẋ = F(θ) x, x = (q, q̇): E = diag(I, M), F = [[0, I], [-K, -D]]."""
-    n = mass_h.shape[1]
-    e = np.zeros((5, 2 * n, 2 * n))
-    f = np.zeros((5, 2 * n, 2 * n))
-    e[0, :n, :n] = np.eye(n)
-    f[0, :n, n:] = np.eye(n)
-    e[:, n:, n:] = mass_h
-    f[:, n:, :n] = -stiffness_h
-    f[:, n:, n:] = -damping_h
-    return e, f
-
-
 @dataclass(frozen=True)
 class StateBasis:
     """Right and left eigenvectors (2n × r) of the θ-mean first-order system, Wᴴ E₀ V = I, and its eigenvalues."""
@@ -64,11 +51,16 @@ def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf, rigid
     mass couples a free twist to the whirl, and without them the free-twist rig's lateral modes at 3000
     rev/min came out 4e-5 off the rotating frame's (3e-7 with them).
     """
-    e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
+    # the first-order form x = (q, q̇), E ẋ = F x, E = diag(I, M), F = [[0, I], [-K, -D]], of the mean system
+    n = mass_h.shape[1]
+    mass = scipy.linalg.lu_factor(mass_h[0])
+    state = np.zeros((2 * n, 2 * n))
+    state[:n, n:] = np.eye(n)
+    state[n:] = -scipy.linalg.lu_solve(mass, np.hstack([stiffness_h[0], damping_h[0]]))
     # E₀⁻¹F₀ balanced as LAPACK's dgeev balances it (its stiffness rows are ~1e12 times its identity rows: the
     # Schur form without it is off by 1e-2 in the lowest eigenvalues), its real Schur form, and the eigenvectors
     # of the modes kept only (about a seventh of them on the compressor's hub problem)
-    balanced, transform = scipy.linalg.matrix_balance(np.linalg.solve(e[0], f[0]))   # A = T B T⁻¹, T = P·diag
+    balanced, transform = scipy.linalg.matrix_balance(state)   # A = T B T⁻¹, T = P·diag
     triangular, vectors = scipy.linalg.schur(balanced, output="real")
     lam = quasi_triangular_eigenvalues(triangular)
     vibrating = (-lam.real < OVERDAMPED_RATIO * np.abs(lam)) & (np.abs(lam) > rigid_limit)
@@ -81,10 +73,9 @@ def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf, rigid
     entries = transform[rows, np.arange(rows.size)][:, None]
     right, left = np.empty_like(right_balanced), np.empty_like(left_balanced)
     right[rows], left[rows] = entries * right_balanced, left_balanced / entries
-    left = np.linalg.solve(e[0].T, left)      # a left vector of the pencil (F₀, E₀)
-    n = mass_h.shape[1]
+    left[n:] = scipy.linalg.lu_solve(mass, left[n:], trans=1)      # a left vector of the pencil (F₀, E₀): E₀⁻ᵀ w
     right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (mass_h[0] @ right[:n]), axis=0)))
-    left = left / np.conj(np.sum(np.conj(left) * (e[0] @ right), axis=0))
+    left = left / np.conj(np.sum(np.conj(left[:n]) * right[:n] + np.conj(left[n:]) * (mass_h[0] @ right[n:]), axis=0))
     return StateBasis(right, left, lam)
 
 
@@ -202,7 +193,7 @@ def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasi
     # eigenproblem, about four times cheaper than complex ones, and similar to them exactly
     turn = conjugate_pairs_to_real(basis.eigenvalues)
     right, left = real_columns(basis.right @ turn), real_columns(basis.left @ turn)
-    # Wᵀ E_h V and Wᵀ F_h V block by block (first_order_harmonics: E = diag(I, M), F = [[0, I], [-K, -D]]),
+    # Wᵀ E_h V and Wᵀ F_h V block by block (E = diag(I, M), F = [[0, I], [-K, -D]]),
     # without the 2n × 2n matrices' zero and identity blocks
     e_r = np.matmul(left[n:].T, np.matmul(mass_h, right[n:]))
     e_r[0] += left[:n].T @ right[:n]
