@@ -107,12 +107,17 @@ def invariant_subspace_modes(triangular: np.ndarray, vectors: np.ndarray, keep: 
     ordered, q, *_, m, _, _, info = scipy.linalg.lapack.dtrsen((~keep).astype(np.int32), triangular, vectors, job="N")
     if info:
         raise np.linalg.LinAlgError(f"dtrsen failed to reorder the Schur form (info {info})")
+    if m == keep.size:   # none kept
+        return np.empty(0, complex), np.empty((m, 0), complex), np.empty((m, 0), complex)
     lam, left, right = scipy.linalg.eig(ordered[m:, m:], left=True, right=True)
-    shear, scale, info = scipy.linalg.lapack.dtrsyl(ordered[:m, :m], ordered[m:, m:], -ordered[:m, m:], isgn=-1)
-    if info < 0:
-        raise np.linalg.LinAlgError(f"dtrsyl failed (info {info})")
-    # the real products first: the kept invariant subspace's basis Q₁Z + Q₂, then its eigenvectors in it
-    return lam, (q[:, :m] @ (shear / scale) + q[:, m:]) @ right, q[:, m:] @ left
+    subspace = q[:, m:]   # the kept invariant subspace's basis Q₁Z + Q₂ (Q₂ where every mode is kept)
+    if m:
+        shear, scale, info = scipy.linalg.lapack.dtrsyl(ordered[:m, :m], ordered[m:, m:], -ordered[:m, m:], isgn=-1)
+        if info < 0:
+            raise np.linalg.LinAlgError(f"dtrsyl failed (info {info})")
+        subspace = q[:, :m] @ (shear / scale) + subspace
+    # the real products first, then the eigenvectors in the subspace
+    return lam, subspace @ right, q[:, m:] @ left
 
 
 def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
