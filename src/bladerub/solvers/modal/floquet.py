@@ -30,19 +30,6 @@ def period_order(*harmonics: np.ndarray) -> int:
     return 2 if all(not np.any(h[1:3]) for h in harmonics) else 1
 
 
-def first_order_harmonics(mass_h, damping_h, stiffness_h) -> tuple[np.ndarray, np.ndarray]:
-    """E_h, F_h of E(θ) ẋ = F(θ) x, x = (q, q̇): E = diag(I, M), F = [[0, I], [-K, -D]]."""
-    n = mass_h.shape[1]
-    e = np.zeros((5, 2 * n, 2 * n))
-    f = np.zeros((5, 2 * n, 2 * n))
-    e[0, :n, :n] = np.eye(n)
-    f[0, :n, n:] = np.eye(n)
-    e[:, n:, n:] = mass_h
-    f[:, n:, :n] = -stiffness_h
-    f[:, n:, n:] = -damping_h
-    return e, f
-
-
 @dataclass(frozen=True)
 class StateBasis:
     """Right and left eigenvectors (2n × r) of the θ-mean first-order system, Wᴴ E₀ V = I, and its eigenvalues."""
@@ -64,18 +51,73 @@ def state_basis(mass_h, damping_h, stiffness_h, cutoff_hz: float = np.inf, rigid
     mass couples a free twist to the whirl, and without them the free-twist rig's lateral modes at 3000
     rev/min came out 4e-5 off the rotating frame's (3e-7 with them).
     """
-    e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
-    lam, left, right = scipy.linalg.eig(np.linalg.solve(e[0], f[0]), left=True, right=True)
+    # the first-order form x = (q, q̇), E ẋ = F x, E = diag(I, M), F = [[0, I], [-K, -D]], of the mean system
+    n = mass_h.shape[1]
+    mass = scipy.linalg.lu_factor(mass_h[0])
+    state = np.zeros((2 * n, 2 * n))
+    state[:n, n:] = np.eye(n)
+    state[n:] = -scipy.linalg.lu_solve(mass, np.hstack([stiffness_h[0], damping_h[0]]))
+    # E₀⁻¹F₀ balanced as LAPACK's dgeev balances it (its stiffness rows are ~1e12 times its identity rows: the
+    # Schur form without it is off by 1e-2 in the lowest eigenvalues), its real Schur form, and the eigenvectors
+    # of the modes kept only (about a seventh of them on the compressor's hub problem)
+    balanced, transform = scipy.linalg.matrix_balance(state)   # A = T B T⁻¹, T = P·diag
+    triangular, vectors = scipy.linalg.schur(balanced, output="real")
+    lam = quasi_triangular_eigenvalues(triangular)
     vibrating = (-lam.real < OVERDAMPED_RATIO * np.abs(lam)) & (np.abs(lam) > rigid_limit)
     if rigid_limit > 0.0:
         vibrating |= np.abs(lam) < np.abs(lam[vibrating]).min(initial=np.inf)
     keep = (np.abs(lam) <= 2.0 * np.pi * cutoff_hz) & vibrating
-    lam, right = lam[keep], right[:, keep]
-    left = np.linalg.solve(e[0].T, left[:, keep])      # a left vector of the pencil (F₀, E₀)
-    n = mass_h.shape[1]
+    lam, right_balanced, left_balanced = invariant_subspace_modes(triangular, vectors, keep)
+    # T has one entry t_j in each column j, in row p_j: (T x)_{p_j} = t_j x_j, and T⁻ᵀ's entry there is 1/t_j
+    rows = np.argmax(np.abs(transform), axis=0)
+    entries = transform[rows, np.arange(rows.size)][:, None]
+    right, left = np.empty_like(right_balanced), np.empty_like(left_balanced)
+    right[rows], left[rows] = entries * right_balanced, left_balanced / entries
+    left[n:] = scipy.linalg.lu_solve(mass, left[n:], trans=1)      # a left vector of the pencil (F₀, E₀): E₀⁻ᵀ w
     right = right / np.sqrt(np.real(np.sum(np.conj(right[:n]) * (mass_h[0] @ right[:n]), axis=0)))
-    left = left / np.conj(np.sum(np.conj(left) * (e[0] @ right), axis=0))
+    left = left / np.conj(np.sum(np.conj(left[:n]) * right[:n] + np.conj(left[n:]) * (mass_h[0] @ right[n:]), axis=0))
     return StateBasis(right, left, lam)
+
+
+def quasi_triangular_eigenvalues(triangular: np.ndarray) -> np.ndarray:
+    """The eigenvalues of a real Schur form, in its diagonal's order: a 1 × 1 block's value, a 2 × 2 block's
+    pair λ (Im λ > 0) then λ̄, as LAPACK computes them (dlanv2 via scipy's eigvals of the block)."""
+    n = triangular.shape[0]
+    lam = np.empty(n, dtype=complex)
+    j = 0
+    while j < n:
+        if j + 1 < n and triangular[j + 1, j] != 0.0:
+            pair = np.linalg.eigvals(triangular[j:j + 2, j:j + 2])
+            lam[j] = pair[np.argmax(pair.imag)]
+            lam[j + 1] = np.conj(lam[j])
+            j += 2
+        else:
+            lam[j] = triangular[j, j]
+            j += 1
+    return lam
+
+
+def invariant_subspace_modes(triangular: np.ndarray, vectors: np.ndarray, keep: np.ndarray):
+    """(λ, right, left eigenvectors) of A = Q T Qᵀ (``vectors`` Q, ``triangular`` T, a real Schur form) for the
+    eigenvalues ``keep`` marks (a pair both or neither). T is reordered so that the others lead (dtrsen; the
+    QR algorithm leaves the smallest eigenvalues, those a Floquet basis keeps, near the end, so that few move):
+    T = [[T₁₁, T₁₂], [0, T₂₂]] with the kept in T₂₂, whose own eigenvectors X (left) and Y (right) give the left
+    ones Q₂X and the right ones Q₁ZY + Q₂Y, T₁₁Z − ZT₂₂ = −T₁₂ (dtrsyl: the block-diagonalising shear).
+    Costs what the modes kept cost, not what all would."""
+    ordered, q, *_, m, _, _, info = scipy.linalg.lapack.dtrsen((~keep).astype(np.int32), triangular, vectors, job="N")
+    if info:
+        raise np.linalg.LinAlgError(f"dtrsen failed to reorder the Schur form (info {info})")
+    if m == keep.size:   # none kept
+        return np.empty(0, complex), np.empty((m, 0), complex), np.empty((m, 0), complex)
+    lam, left, right = scipy.linalg.eig(ordered[m:, m:], left=True, right=True)
+    subspace = q[:, m:]   # the kept invariant subspace's basis Q₁Z + Q₂ (Q₂ where every mode is kept)
+    if m:
+        shear, scale, info = scipy.linalg.lapack.dtrsyl(ordered[:m, :m], ordered[m:, m:], -ordered[:m, m:], isgn=-1)
+        if info < 0:
+            raise np.linalg.LinAlgError(f"dtrsyl failed (info {info})")
+        subspace = q[:, :m] @ (shear / scale) + subspace
+    # the real products first, then the eigenvectors in the subspace
+    return lam, subspace @ right, q[:, m:] @ left
 
 
 def monodromy(state_at, size: int, period: float, steps: int = STEPS_PER_PERIOD,
@@ -152,13 +194,16 @@ def floquet_modes(mass_h, damping_h, stiffness_h, speed: float, basis: StateBasi
     heavily damped of them may still be left out. Where only 2θ terms vary, the period is half a turn.
     """
     n = mass_h.shape[1]
-    e, f = first_order_harmonics(mass_h, damping_h, stiffness_h)
     # the reduced system in the real basis spanning the same modes: real propagators and a real
     # eigenproblem, about four times cheaper than complex ones, and similar to them exactly
     turn = conjugate_pairs_to_real(basis.eigenvalues)
     right, left = real_columns(basis.right @ turn), real_columns(basis.left @ turn)
-    e_r = np.matmul(left.T, np.matmul(e, right))
-    f_r = np.matmul(left.T, np.matmul(f, right))
+    # Wᵀ E_h V and Wᵀ F_h V block by block (E = diag(I, M), F = [[0, I], [-K, -D]]),
+    # without the 2n × 2n matrices' zero and identity blocks
+    e_r = np.matmul(left[n:].T, np.matmul(mass_h, right[n:]))
+    e_r[0] += left[:n].T @ right[:n]
+    f_r = -np.matmul(left[n:].T, np.matmul(stiffness_h, right[:n]) + np.matmul(damping_h, right[n:]))
+    f_r[0] += left[:n].T @ right[n:]
     order = period_order(mass_h, damping_h, stiffness_h)
     period = 2.0 * np.pi / (order * speed)
     if np.any(e_r[1:]):
