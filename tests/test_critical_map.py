@@ -26,7 +26,7 @@ from bladerub.cli import main
 from bladerub.model.system import System
 from bladerub.studies.critical_map import critical_map, map_crossings
 
-LENGTH, DIAMETER, ELEMENTS = 1.0, 0.02, 40
+LENGTH, DIAMETER, ELEMENTS = 1.0, 0.02, 30
 E, RHO = 2.0e11, 7800.0
 EI = E * np.pi * DIAMETER**4 / 64
 RHO_A = RHO * np.pi * DIAMETER**2 / 4
@@ -87,3 +87,36 @@ def test_critical_speeds_match_the_beam_on_end_springs_to_0p3_percent(slender_ma
     for k, row in zip(slender_map.stiffness.values, slender_map.critical_speed_rpm.values):
         exact_rpm = exact_frequencies(k, 3) * 60 / (2 * np.pi)
         np.testing.assert_allclose(row, exact_rpm, rtol=3e-3, err_msg=f"k = {k:g} N/m")
+
+
+def test_a_speed_tabled_bearing_crosses_the_first_mode_where_the_frequency_equation_does():
+    # kxx = kyy rising from 1e3 N/m at rest to 1e6 N/m at 3000 rev/min: the crossing N solves
+    # N = ω1(k_b(N)) 60/2π on the exact frequency equation; the map reads its line linearly in log k between
+    # five stiffnesses over half a decade around it
+    table = {"speeds_rpm": [0.0, 3000.0], "kxx": [1e3, 1e6], "kyy": [1e3, 1e6]}
+    ds = critical_map(System.from_dict(slender_shaft(table=table)), np.geomspace(4e5, 1.2e6, 5), count=1)
+    crossings = map_crossings(ds)
+    assert [(c["bearing"], c["direction"], c["mode"]) for c in crossings] == [(1, "kxx", 1), (2, "kxx", 1)]
+    assert list(ds.crossing_speed_rpm.values) == [c["speed_rpm"] for c in crossings]
+
+    def bearing_k(n):
+        return np.interp(n, table["speeds_rpm"], table["kxx"])
+
+    exact = brentq(lambda n: exact_frequencies(bearing_k(n), 1)[0] * 60 / (2 * np.pi) - n, 100.0, 3000.0)
+    assert crossings[0]["speed_rpm"] == pytest.approx(exact, rel=3e-3)
+    assert crossings[0]["stiffness"] == pytest.approx(bearing_k(crossings[0]["speed_rpm"]), rel=1e-9)
+
+
+def test_critical_map_command_writes_the_figure_and_prints_the_numbers(tmp_path, capsys):
+    path = tmp_path / "slender.toml"
+    path.write_text(System.from_dict(slender_shaft()).to_toml(), encoding="utf-8")
+    out = tmp_path / "map.png"
+    assert main(["critical-map", str(path), "--k-min", "1e4", "--k-max", "1e6", "--points", "2", "--count", "1",
+                 "--out", str(out), "--json"]) == 0
+    numbers = json.loads(capsys.readouterr().out)
+    assert out.stat().st_size > 0 and out.with_suffix(".nc").exists()
+    assert numbers["stiffness_n_per_m"] == [1e4, 1e6]
+    exact_rpm = [exact_frequencies(k, 1)[0] * 60 / (2 * np.pi) for k in (1e4, 1e6)]
+    np.testing.assert_allclose(numbers["critical_speed_rpm"]["1"], exact_rpm, rtol=3e-3)
+    # the bearings' constant 1e5 N/m lies between: one crossing of mode 1, bearing 1 (bearing 2 the same)
+    assert [(c["bearing"], c["mode"]) for c in numbers["crossings"]] == [(1, 1), (2, 1)]

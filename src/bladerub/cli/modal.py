@@ -1,4 +1,4 @@
-"""The modal commands: ``modes``, ``campbell`` and ``mode-shapes``."""
+"""The modal commands: ``modes``, ``campbell``, ``critical-map`` and ``mode-shapes``."""
 
 from __future__ import annotations
 
@@ -164,4 +164,53 @@ def cmd_mode_shapes(args) -> int:
         raise ConfigError("--modes", ",".join(map(str, args.modes)), f"mode numbers from 1 to {ds.sizes['mode']}")
     _save(plot_mode_shapes(ds, modes), out, dpi=110)
     print(f"mode shapes written to {out}")
+    return 0
+
+
+def cmd_critical_map(args) -> int:
+    from ..model.system import load_system
+    from ..studies.critical_map import critical_map, map_crossings, stiffness_range
+
+    system = load_system(args.system)
+    stiffness = stiffness_range(args.k_min, args.k_max, args.points)
+    count = _mode_count(args.count)
+    out = _figure_path(args.out) if args.out is not None else None
+    ds = critical_map(system, stiffness, count=count, method=args.method, progress=_show_progress(args))
+    crossings = map_crossings(ds)
+    if out is not None:
+        from ..post.critical_map_plots import plot_critical_map
+
+        _save(plot_critical_map(ds), out, dpi=130)
+        try:
+            ds.to_netcdf(out.with_suffix(".nc"), engine="h5netcdf")
+        except OSError as exc:
+            raise ConfigError("--out", str(out.with_suffix(".nc")), f"a writable file ({exc.strerror})") from None
+    if args.json:
+        def finite(values):
+            return [float(v) if np.isfinite(v) else None for v in values]
+
+        print(json.dumps({
+            "system": system.name, "method": args.method, "what": ds.attrs["what"],
+            "stiffness_n_per_m": finite(ds.stiffness.values),
+            "critical_speed_rpm": {str(int(m)): finite(ds.critical_speed_rpm.sel(mode=m).values) for m in ds.mode.values},
+            "bearings": [{"bearing": int(b), "node": int(ds.bearing_node.sel(bearing=b)),
+                          "speed_rpm": finite(ds.bearing_speed.values),
+                          **{f"{d}_n_per_m": finite(ds.bearing_stiffness.sel(bearing=b, direction=d).values)
+                             for d in ds.direction.values}} for b in ds.bearing.values],
+            "crossings": [{"bearing": c["bearing"], "direction": c["direction"], "mode": c["mode"],
+                           "speed_rpm": c["speed_rpm"], "stiffness_n_per_m": c["stiffness"]} for c in crossings]},
+            indent=2))
+        return 0
+    print(f"{system.name}: undamped critical speeds (rev/min) against every bearing's kxx = kyy "
+          f"(cross terms and damping off; synchronous forward whirl, gyroscopic terms kept)")
+    print(f"{'k (N/m)':>10}  " + "  ".join(f"{'mode ' + str(int(m)):>10}" for m in ds.mode.values))
+    for k, row in zip(ds.stiffness.values, ds.critical_speed_rpm.values):
+        print(f"{k:10.3g}  " + "  ".join(f"{v:10.1f}" if np.isfinite(v) else f"{'-':>10}" for v in row))
+    print(f"crossings with the bearings' own stiffness ({len(crossings)}):" if crossings else
+          "no bearing's stiffness meets a mode's line inside the stiffness range")
+    for c in crossings:
+        print(f"  mode {c['mode']} at {c['speed_rpm']:.1f} rev/min on bearing {c['bearing']}'s {c['direction']} "
+              f"({c['stiffness']:.4g} N/m)")
+    if out is not None:
+        print(f"map written to {out} (data: {out.with_suffix('.nc')})")
     return 0

@@ -7,13 +7,13 @@ import argparse
 from .. import __version__
 from .dynamics import cmd_bifurcation, cmd_unbalance_response
 from .files import cmd_check, cmd_features, cmd_schema, cmd_show
-from .modal import cmd_campbell, cmd_mode_shapes, cmd_modes
+from .modal import cmd_campbell, cmd_critical_map, cmd_mode_shapes, cmd_modes
 from .steady import cmd_continue, cmd_steady
 from .time_runs import cmd_compile, cmd_runup, cmd_simulate, cmd_sweep
 
 # studies.modes.solve.METHODS, written out: the parser loads no SciPy (tests/test_cyclic.py keeps them equal)
 MODAL_METHODS = ("auto", "rotating-frame", "cyclic", "floquet", "frozen")
-DESCRIPTION = """Command line: ``bladerub modes|campbell|mode-shapes|show|check|schema|simulate|features|sweep|bifurcation|runup|
+DESCRIPTION = """Command line: ``bladerub modes|campbell|critical-map|mode-shapes|show|check|schema|simulate|features|sweep|bifurcation|runup|
 unbalance-response|steady|continue|compile``."""
 
 
@@ -90,6 +90,18 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", required=True, help="figure file (.png); the data go beside it as .nc")
     c.add_argument("--yes", action="store_true", help="run even when it would take more than an hour")
     c.set_defaults(func=cmd_campbell)
+
+    cm = sub.add_parser("critical-map", help="undamped critical speeds against bearing stiffness, the bearings' curves, crossings")
+    cm.add_argument("system", help="a preset name (e.g. test-rig) or a system TOML file")
+    cm.add_argument("--k-min", type=float, default=1e5, help="lowest bearing stiffness kxx = kyy (N/m, default 1e5)")
+    cm.add_argument("--k-max", type=float, default=1e10, help="highest bearing stiffness (N/m, default 1e10)")
+    cm.add_argument("--points", type=int, default=25, help="stiffnesses, evenly spaced in log (default 25)")
+    cm.add_argument("--count", type=int, default=4, help="how many critical speeds (lowest first, default 4)")
+    cm.add_argument("--method", choices=MODAL_METHODS, default="auto", help="as for modes (default auto: exact)")
+    cm.add_argument("--out", default=None, help="figure file (.png); the data go beside it as .nc")
+    cm.add_argument("--json", action="store_true", help="the map's numbers as JSON")
+    cm.add_argument("--quiet", action="store_true", help="no progress bar (shown on a terminal only)")
+    cm.set_defaults(func=cmd_critical_map)
 
     s = sub.add_parser("mode-shapes", help="mode-shape figure (shaft line and blade bending)")
     s.add_argument("system")

@@ -89,26 +89,32 @@ def bearing_curves(system: System, top_rpm: float, samples: int = 201) -> xr.Dat
                 "bearing_speed": ("bearing_speed", speeds, {"units": "rev/min"})})
 
 
+def line_at(log_k: np.ndarray, line: np.ndarray, log_at: np.ndarray) -> np.ndarray:
+    """A mode's critical speed line (``line`` at ``log_k``) at ``log_at``, linear in log k between the two samples
+    around each point; NaN outside the range or where either sample is NaN (no crossing found there)."""
+    j = np.clip(np.searchsorted(log_k, log_at), 1, len(log_k) - 1)
+    t = (log_at - log_k[j - 1]) / (log_k[j] - log_k[j - 1])
+    value = line[j - 1] + t * (line[j] - line[j - 1])
+    return np.where((log_at >= log_k[0]) & (log_at <= log_k[-1]), value, np.nan)
+
+
 def map_crossings(ds: xr.Dataset) -> list[dict]:
-    """Where each bearing's curve (kxx, kyy) meets each mode's critical speed line, the map read in log k:
-    h(N) = crit_i(k_b(N)) - N changes sign between two of the curve's speeds (linear in between)."""
+    """Where each bearing's curve (kxx, and kyy where it differs) meets each mode's critical speed line, the line
+    read linearly in log k: h(N) = crit_i(k_b(N)) - N changes sign between two of the curve's speeds (linear in
+    between)."""
     log_k = np.log(ds.stiffness.values)
+    speeds = ds.bearing_speed.values
     out = []
     for b in ds.bearing.values:
+        curves = ds.bearing_stiffness.sel(bearing=b)
         for direction in ds.direction.values:
-            curve = ds.bearing_stiffness.sel(bearing=b, direction=direction).values
-            speeds = ds.bearing_speed.values
-            inside = (curve >= ds.stiffness.values[0]) & (curve <= ds.stiffness.values[-1])
+            curve = curves.sel(direction=direction).values
+            if direction != "kxx" and np.array_equal(curve, curves.sel(direction="kxx").values):
+                continue     # an isotropic bearing: its kyy crossings are its kxx ones
             for m in ds.mode.values:
-                line = ds.critical_speed_rpm.sel(mode=m).values
-                ok = np.isfinite(line)
-                if ok.sum() < 2:
-                    continue
-                h = np.where(inside, np.interp(np.log(np.clip(curve, 1e-300, None)), log_k[ok], line[ok]), np.nan) - speeds
-                for j in np.flatnonzero((h[:-1] * h[1:] <= 0) & np.isfinite(h[:-1]) & np.isfinite(h[1:])):
-                    if h[j] == h[j + 1] == 0 or (j > 0 and h[j] == 0):
-                        continue     # a root on a sample counted once
-                    t = h[j] / (h[j] - h[j + 1]) if h[j] != h[j + 1] else 0.0
+                h = line_at(log_k, ds.critical_speed_rpm.sel(mode=m).values, np.log(np.clip(curve, 1e-300, None))) - speeds
+                for j in np.flatnonzero((h[:-1] * h[1:] <= 0) & (h[1:] != 0)):   # a root on a sample counted once
+                    t = h[j] / (h[j] - h[j + 1])
                     out.append({"bearing": int(b), "direction": str(direction), "mode": int(m),
                                 "speed_rpm": float(speeds[j] + t * (speeds[j + 1] - speeds[j])),
                                 "stiffness": float(curve[j] + t * (curve[j + 1] - curve[j]))})
@@ -142,6 +148,8 @@ def critical_map(system: System | str, stiffness: np.ndarray, count: int = 4, me
                "what": "every bearing's kxx = kyy = stiffness, cross terms and damping off; gyroscopic terms kept"})
     ds = ds.merge(bearing_curves(system, top))
     crossings = map_crossings(ds)
-    return ds.assign({f"crossing_{key}": ("crossing", np.array([c[key] for c in crossings], dtype=dtype))
+    units = {"speed_rpm": {"units": "rev/min"}, "stiffness": {"units": "N/m"}}
+    return ds.assign({f"crossing_{key}": ("crossing", np.array([c[key] for c in crossings], dtype=dtype),
+                                          units.get(key, {}))
                       for key, dtype in (("bearing", int), ("direction", str), ("mode", int), ("speed_rpm", float),
                                          ("stiffness", float))})
