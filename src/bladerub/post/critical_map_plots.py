@@ -21,12 +21,13 @@ def plot_critical_map(ds: xr.Dataset):
         ax.loglog(k, ds.critical_speed_rpm.sel(mode=m).values, "-", lw=1.6, label=f"mode {int(m)}")
     speeds = ds.bearing_speed.values
     low, high = k[0], k[-1]
-    for b in ds.bearing.values:
+    for n, b in enumerate(ds.bearing.values):
+        colour = f"C{(ds.sizes['mode'] + n) % 10}"
         for direction, style in zip(ds.direction.values, ("--", ":")):
             curve = ds.bearing_stiffness.sel(bearing=b, direction=direction).values
             shown = (curve >= low) & (curve <= high) & (speeds > 0)
             if shown.any():
-                ax.loglog(curve[shown], speeds[shown], style, color="0.3", lw=1.0,
+                ax.loglog(curve[shown], speeds[shown], style, color=colour, lw=1.2,
                           label=f"bearing {int(b)} (node {int(ds.bearing_node.sel(bearing=b))}) {direction}")
     if ds.sizes["crossing"]:
         ax.loglog(ds.crossing_stiffness.values, ds.crossing_speed_rpm.values, "o", mfc="none", mec="k", ms=8,
