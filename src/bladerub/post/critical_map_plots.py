@@ -18,7 +18,7 @@ def plot_critical_map(ds: xr.Dataset):
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     k = ds.stiffness.values
     for m in ds.mode.values:
-        ax.loglog(k, ds.critical_speed_rpm.sel(mode=m).values, "-", lw=1.6, label=f"mode {int(m)}")
+        ax.loglog(k, ds.critical_speed_rpm.sel(mode=m).values, ".-", lw=1.6, ms=5, label=f"mode {int(m)}")
     speeds = ds.bearing_speed.values
     low, high = k[0], k[-1]
     for n, b in enumerate(ds.bearing.values):
