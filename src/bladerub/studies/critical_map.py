@@ -35,10 +35,14 @@ def undamped_on_springs(system: System, k: float) -> System:
 
 
 def forward_frequencies_hz(system: System, speed_rpm: float, count: int, method: str) -> np.ndarray:
-    """The ``count`` lowest forward-whirl frequencies (Hz, fixed frame) of lateral modes at this speed, ascending."""
-    modes = modes_at(system, speed_rpm, count=4 * count + 8, method=method)
-    forward = (modes.whirl == "forward") & np.array(["lateral" in str(f) for f in modes.family])
-    found = np.sort(modes.frequency_hz[forward])[:count]
+    """The ``count`` lowest forward-whirl frequencies (Hz, fixed frame) of lateral modes at this speed, ascending:
+    4 count + 8 modes solved first, more where blade modes crowd the lateral ones out of them (then all)."""
+    for solved in (4 * count + 8, 16 * count + 32, None):
+        modes = modes_at(system, speed_rpm, count=solved, method=method)
+        forward = (modes.whirl == "forward") & np.array(["lateral" in str(f) for f in modes.family])
+        found = np.sort(modes.frequency_hz[forward])[:count]
+        if len(found) == count or solved is None or len(modes) < solved:
+            break
     return np.concatenate([found, np.full(count - len(found), np.nan)])
 
 
