@@ -24,6 +24,7 @@ from .modes import modes_at
 
 TOLERANCE = 1e-7          # relative change of a critical speed between secant steps where it is taken as found
 MAX_STEPS = 30
+MAX_COUNT = 50            # critical speeds a map follows: each costs a secant iteration at every stiffness
 START_RPM = 1.0           # the forward and backward branches are told apart just above rest
 
 
@@ -129,11 +130,11 @@ def critical_map(system: System | str, stiffness: np.ndarray, count: int = 4, me
                  progress: bool = False) -> xr.Dataset:
     """The undamped critical speed map: ``critical_speed_rpm`` (stiffness, mode) for every bearing's kxx = kyy
     = stiffness (N/m), the ``count`` lowest forward modes; the bearings' own curves (bearing_curves, up to 1.2
-    times the highest critical speed or the bearings' tables' top speed); the crossings in attrs (JSON-able
-    lists: netCDF keeps them as the variables crossing_*)."""
+    times the highest critical speed or the bearings' tables' top speed); the crossings (map_crossings) as the
+    variables crossing_bearing, crossing_direction, crossing_mode, crossing_speed_rpm, crossing_stiffness."""
     system = load_system(system)
-    if count < 1:
-        raise ConfigError("--count", count, "at least one mode")
+    if not 1 <= count <= MAX_COUNT:
+        raise ConfigError("--count", count, f"from 1 to {MAX_COUNT} critical speeds")
     stiffness = np.asarray(stiffness, dtype=float)
     rows = range(len(stiffness))
     if progress:
