@@ -5,7 +5,7 @@
 - ``parser``: ``build_parser``, every command with its options and its handler.
 - ``options``: the checks and helpers the commands share (``parse_range``, the ``--out`` paths,
   figure saving, the run options, the run-size and accuracy gates, simulate's features and figure).
-- ``modal``: ``modes``, ``campbell``, ``critical-map``, ``mode-shapes``.
+- ``modal``: ``modes``, ``campbell``, ``critical-map``, ``interference``, ``mode-shapes``.
 - ``time_runs``: ``simulate``, ``sweep``, ``runup``, ``compile`` (the step loop's kernels, up front).
 - ``dynamics``: ``bifurcation``, ``unbalance-response``.
 - ``steady``: ``steady``, ``continue`` (harmonic balance).

@@ -1,4 +1,4 @@
-"""The modal commands: ``modes``, ``campbell``, ``critical-map`` and ``mode-shapes``."""
+"""The modal commands: ``modes``, ``campbell``, ``critical-map``, ``interference`` and ``mode-shapes``."""
 
 from __future__ import annotations
 
@@ -11,6 +11,8 @@ from ..errors import ConfigError
 from ..model.case import MAX_SPEED_RPM
 from .options import (CAMPBELL_SPEEDS_PER_S, MAX_CAMPBELL_SPEEDS, _ask_for_yes, _figure_path, _mode_count,
                       _non_negative_speed, _save, _show_progress, parse_range)
+# more orders than this only repeat the zigzag: far above any blade frequency a diagram can show
+MAX_INTERFERENCE_ORDERS = 10_000
 
 
 def cmd_modes(args) -> int:
@@ -213,4 +215,53 @@ def cmd_critical_map(args) -> int:
               f"({c['stiffness']:.4g} N/m)")
     if out is not None:
         print(f"map written to {out} (data: {out.with_suffix('.nc')})")
+    return 0
+
+
+def cmd_interference(args) -> int:
+    from ..model.system import load_system
+    from ..studies.interference import interference
+
+    system = load_system(args.system)
+    orders = parse_range(args.orders, "--orders")
+    if orders.min() < 1 or np.any(orders != np.round(orders)):
+        raise ConfigError("--orders", args.orders, "whole engine orders >= 1")
+    if len(orders) > MAX_INTERFERENCE_ORDERS:
+        raise ConfigError("--orders", args.orders, f"at most {MAX_INTERFERENCE_ORDERS} engine orders")
+    speed = _non_negative_speed(args.speed_rpm)
+    out = _figure_path(args.out) if args.out is not None else None
+    ds = interference(system, speed, stage=args.stage, orders=orders.astype(int), tolerance=args.tolerance)
+    if out is not None:
+        from ..post.interference_plots import plot_interference
+
+        _save(plot_interference(ds), out, dpi=130)
+        try:
+            ds.to_netcdf(out.with_suffix(".nc"), engine="h5netcdf")
+        except OSError as exc:
+            raise ConfigError("--out", str(out.with_suffix(".nc")), f"a writable file ({exc.strerror})") from None
+    coincidences = [{"order": int(k), "nodal_diameter": int(n), "frequency_hz": float(f), "detuning": float(d)}
+                    for k, n, f, d in zip(ds.coincidence_order.values, ds.coincidence_nodal_diameter.values,
+                                          ds.coincidence_frequency_hz.values, ds.coincidence_detuning.values)]
+    if args.json:
+        print(json.dumps({
+            "system": system.name, "stage": ds.attrs["stage"], "n_blades": ds.attrs["n_blades"],
+            "speed_rpm": ds.attrs["speed_rpm"], "tolerance": ds.attrs["tolerance"], "method": ds.attrs["method"],
+            "note": ds.attrs["note"],
+            "frequency_hz": {str(int(n)): [float(f) for f in row if np.isfinite(f)]
+                             for n, row in zip(ds.nodal_diameter.values, ds.frequency_hz.values)},
+            "orders": {str(int(k)): int(n) for k, n in zip(ds.order.values, ds.order_nodal_diameter.values)},
+            "coincidences": coincidences}, indent=2))
+        return 0
+    print(f"{system.name}: interference diagram of stage {ds.attrs['stage']} ({ds.attrs['n_blades']} blades) at "
+          f"{speed:g} rev/min (rotating frame; {ds.attrs['method']})")
+    print(f"note: {ds.attrs['note']}")
+    for n, row in zip(ds.nodal_diameter.values, ds.frequency_hz.values):
+        print(f"  ND {int(n):>2}: " + ", ".join(f"{f:.2f}" for f in row if np.isfinite(f)) + " Hz")
+    print(f"coincidences (blade frequency within {100 * ds.attrs['tolerance']:g} % of k·Ω at the ND order k excites): "
+          f"{len(coincidences) or 'none'}")
+    for c in coincidences:
+        print(f"  order {c['order']:>3} -> ND {c['nodal_diameter']:>2}: {c['frequency_hz']:.2f} Hz "
+              f"({100 * c['detuning']:+.2f} %)")
+    if out is not None:
+        print(f"diagram written to {out} (data: {out.with_suffix('.nc')})")
     return 0

@@ -7,13 +7,13 @@ import argparse
 from .. import __version__
 from .dynamics import cmd_bifurcation, cmd_unbalance_response
 from .files import cmd_check, cmd_features, cmd_schema, cmd_show
-from .modal import cmd_campbell, cmd_critical_map, cmd_mode_shapes, cmd_modes
+from .modal import cmd_campbell, cmd_critical_map, cmd_interference, cmd_mode_shapes, cmd_modes
 from .steady import cmd_continue, cmd_steady
 from .time_runs import cmd_compile, cmd_runup, cmd_simulate, cmd_sweep
 
 # studies.modes.solve.METHODS, written out: the parser loads no SciPy (tests/test_cyclic.py keeps them equal)
 MODAL_METHODS = ("auto", "rotating-frame", "cyclic", "floquet", "frozen")
-DESCRIPTION = """Command line: ``bladerub modes|campbell|critical-map|mode-shapes|show|check|schema|simulate|features|sweep|bifurcation|runup|
+DESCRIPTION = """Command line: ``bladerub modes|campbell|critical-map|interference|mode-shapes|show|check|schema|simulate|features|sweep|bifurcation|runup|
 unbalance-response|steady|continue|compile``."""
 
 
@@ -102,6 +102,18 @@ def build_parser() -> argparse.ArgumentParser:
     cm.add_argument("--json", action="store_true", help="the map's numbers as JSON")
     cm.add_argument("--quiet", action="store_true", help="no progress bar (shown on a terminal only)")
     cm.set_defaults(func=cmd_critical_map)
+
+    it = sub.add_parser("interference", help="interference (SAFE) diagram of a tuned stage: blade frequencies "
+                                             "against nodal diameter, engine orders folded, coincidences")
+    it.add_argument("system", help="a preset name (e.g. test-rig) or a system TOML file")
+    it.add_argument("--speed-rpm", type=float, required=True, help="the operating speed (rev/min, > 0)")
+    it.add_argument("--stage", type=int, default=1, help="the stage (from 1, default 1)")
+    it.add_argument("--orders", default="1:60:1", help="engine orders, START:STOP:STEP or a list (default 1:60:1)")
+    it.add_argument("--tolerance", type=float, default=0.05,
+                    help="a coincidence: a blade frequency within this share of k·Ω (default 0.05)")
+    it.add_argument("--out", default=None, help="figure file (.png); the data go beside it as .nc")
+    it.add_argument("--json", action="store_true", help="the diagram's numbers as JSON")
+    it.set_defaults(func=cmd_interference)
 
     s = sub.add_parser("mode-shapes", help="mode-shape figure (shaft line and blade bending)")
     s.add_argument("system")
