@@ -47,6 +47,7 @@ BASE = {
     "campbell": ["campbell", "test-rig", "--speeds-rpm", "0:1000:500", "--count", "6", "--out", "{tmp}/c.png"],
     "critical-map": ["critical-map", "test-rig", "--k-min", "1e6", "--k-max", "1e8", "--points", "2", "--count", "1",
                      "--out", "{tmp}/cm.png"],
+    "interference": ["interference", "test-rig", "--speed-rpm", "3000", "--orders", "1:10:1", "--out", "{tmp}/i.png"],
     "mode-shapes": ["mode-shapes", "test-rig", "--modes", "1,2", "--out", "{tmp}/m.png"],
     "simulate": ["simulate", "case1", "--duration", "0.1", "--transient", "0", "--out", "{tmp}/s", "--quiet"],
     "sweep": ["sweep", "case1", "--speeds-rpm", "900", "--duration", "0.1", "--transient", "0", "--workers", "0",

@@ -15,6 +15,15 @@ from .options import (CAMPBELL_SPEEDS_PER_S, MAX_CAMPBELL_SPEEDS, _ask_for_yes, 
 MAX_INTERFERENCE_ORDERS = 10_000
 
 
+def _save_with_data(fig, ds, out) -> None:
+    """The figure at ``out``, its Dataset beside it as .nc."""
+    _save(fig, out, dpi=130)
+    try:
+        ds.to_netcdf(out.with_suffix(".nc"), engine="h5netcdf")
+    except OSError as exc:
+        raise ConfigError("--out", str(out.with_suffix(".nc")), f"a writable file ({exc.strerror})") from None
+
+
 def cmd_modes(args) -> int:
     from ..model.assembly import build_model
     from ..model.system import load_system
@@ -125,11 +134,7 @@ def cmd_campbell(args) -> int:
     passing = blade_passing_orders(system)
     highlighted = highlighted_orders(passing, orders)
     fig = plot_campbell(ds, orders=orders, crossings=crossings, max_hz=max_hz, highlighted=highlighted)
-    _save(fig, out, dpi=130)
-    try:
-        ds.to_netcdf(out.with_suffix(".nc"), engine="h5netcdf")
-    except OSError as exc:
-        raise ConfigError("--out", str(out.with_suffix(".nc")), f"a writable file ({exc.strerror})") from None
+    _save_with_data(fig, ds, out)
     methods = ", ".join(sorted(set(ds.method.values)))
     print(f"{system.name}: Campbell diagram, {len(speeds)} speeds, {ds.sizes['mode']} tracked modes "
           f"({'the lowest ' + str(count) if count else f'all below {max_hz:g} Hz'}; {methods}), "
@@ -182,11 +187,7 @@ def cmd_critical_map(args) -> int:
     if out is not None:
         from ..post.critical_map_plots import plot_critical_map
 
-        _save(plot_critical_map(ds), out, dpi=130)
-        try:
-            ds.to_netcdf(out.with_suffix(".nc"), engine="h5netcdf")
-        except OSError as exc:
-            raise ConfigError("--out", str(out.with_suffix(".nc")), f"a writable file ({exc.strerror})") from None
+        _save_with_data(plot_critical_map(ds), ds, out)
     if args.json:
         def finite(values):
             return [float(v) if np.isfinite(v) else None for v in values]
@@ -234,11 +235,7 @@ def cmd_interference(args) -> int:
     if out is not None:
         from ..post.interference_plots import plot_interference
 
-        _save(plot_interference(ds), out, dpi=130)
-        try:
-            ds.to_netcdf(out.with_suffix(".nc"), engine="h5netcdf")
-        except OSError as exc:
-            raise ConfigError("--out", str(out.with_suffix(".nc")), f"a writable file ({exc.strerror})") from None
+        _save_with_data(plot_interference(ds), ds, out)
     coincidences = [{"order": int(k), "nodal_diameter": int(n), "frequency_hz": float(f), "detuning": float(d)}
                     for k, n, f, d in zip(ds.coincidence_order.values, ds.coincidence_nodal_diameter.values,
                                           ds.coincidence_frequency_hz.values, ds.coincidence_detuning.values)]
