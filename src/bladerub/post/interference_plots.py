@@ -43,9 +43,8 @@ def plot_interference(ds: xr.Dataset):
     ax.set_ylabel("frequency, rotating frame (Hz)")
     ax.set_title(f"{ds.attrs['system']}: stage {ds.attrs['stage']} ({ds.attrs['n_blades']} blades), "
                  f"interference diagram at {ds.attrs['speed_rpm']:g} rev/min", fontsize=10)
-    ax.text(0.01, 0.99, ds.attrs["note"], transform=ax.transAxes, va="top", fontsize=8,
-            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
+    fig.text(0.5, 0.01, ds.attrs["note"], ha="center", va="bottom", fontsize=8)   # below the axes: never hidden
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
