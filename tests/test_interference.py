@@ -19,6 +19,7 @@ import pytest
 from bladerub.cli import main
 from bladerub.errors import ConfigError
 from bladerub.model.assembly import build_model
+from bladerub.model.generated import generated_machine
 from bladerub.model.system import load_system
 from bladerub.studies.interference import engine_order_nodal_diameter, interference
 
@@ -95,3 +96,9 @@ def test_bad_input_is_a_config_error():
         interference("test-rig", 3000.0, stage=2)
     with pytest.raises(ConfigError):
         interference("test-rig", 3000.0, tolerance=float("nan"))
+    mistuned = load_system("test-rig").replace(**{"blades.count": 6, "blades.overrides": [{"blade": 3, "length": 0.12}]})
+    with pytest.raises(ConfigError, match="tuned stage"):
+        interference(mistuned, 3000.0)
+    two = generated_machine(stages=2, blades=(8, 10), elements=8, anisotropic=False, mistuned=True)
+    with pytest.raises(ConfigError, match="tuned stage"):     # stage 1 tuned, stage 2 not
+        interference(two, 3000.0, stage=2)

@@ -15,6 +15,7 @@ only ND 0 and 1 couple to the shaft's torsion, axial motion, lateral motion and 
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from .modes import modes_at
 
 # frequencies of one nodal diameter this close (relative) are one (the ±n travelling waves, the copies)
 SAME_FREQUENCY = 1e-9
+TUNED_STAGE = "a tuned stage (identical, evenly spaced blades): nodal diameters need cyclic symmetry"
 FLAT_NOTE = ("rigid disk: the ND >= 2 lines are flat, the clamped rotating blade's frequencies; "
              "only ND 0 and 1 couple to the shaft")
 
@@ -37,6 +39,14 @@ def engine_order_nodal_diameter(order: int, n_blades: int) -> int:
         raise ValueError(f"a stage needs at least one blade, not {n_blades}")
     rest = int(order) % int(n_blades)
     return min(rest, n_blades - rest)
+
+
+def tuned(blades) -> bool:
+    """Whether these blades are identical and evenly spaced (cyclic symmetry: exact nodal diameters)."""
+    first = replace(blades[0], angle_deg=0.0)
+    step = np.diff(np.unwrap(np.deg2rad([b.angle_deg for b in blades] + [blades[0].angle_deg + 360.0])))
+    return (all(replace(b, angle_deg=0.0) == first for b in blades)
+            and np.allclose(step, 2 * np.pi / len(blades), rtol=0.0, atol=1e-9))
 
 
 def interference(system: System | str | Path, speed_rpm: float, stage: int = 1, orders=range(1, 61),
@@ -56,6 +66,8 @@ def interference(system: System | str | Path, speed_rpm: float, stage: int = 1, 
     n_blades = blades.count
     if n_blades < 3:
         raise ConfigError("--stage", stage, "a stage of 3 or more blades (nodal diameters need a cyclic stage)")
+    if not tuned(blades.blades):     # else the cyclic method's NDs of this stage are dominant waves, not exact
+        raise ConfigError("--stage", stage, TUNED_STAGE)
     modes = modes_at(system, speed_rpm, method="cyclic")
     ours = (modes.nodal_diameter >= 0) & (modes.mode_stage == stage)
     per_nd = []
