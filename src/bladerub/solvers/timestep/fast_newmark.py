@@ -354,7 +354,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     speed follows ``profile`` (see ramp_state). The
     solver holds the effective matrix at the frozen speed and acceleration ``frozen`` = (Ω*, Ω̇*);
     where the speed varies, ``correction`` gives −(A(t) − A*) x and the step iterates the
-    acceleration to the exact A(t) together with the contact force. DIVERGED as soon as q or v
+    acceleration to the exact A(t) together with the contact force; at a constant speed it is None, and
+    numba compiles a loop of its own without that iteration (27 s less CPU on a first run). DIVERGED as soon as q or v
     is not finite or some |q_i| exceeds ``limit``. The right-hand side's leaves' rows come already through A_LL⁻¹
     from ``leaf_residual`` (:mod:`bladerub.solvers.timestep.leaf_residual`), its core's through base⁻¹ from ``core_residual``
     where that is fused (:mod:`bladerub.solvers.timestep.core_residual`), else from ``residual``. ``stats`` (int64, N_STATS entries) counts the work done;
@@ -374,7 +375,6 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
     basis, coeff, corr, q_pred, v_pred, x_base, x_g, e, g, g_new, diagnostics, every_dof, every_run = scratch
     c_q = beta * dt * dt
     c_v = gamma * dt
-    varying = correction[1].size + correction[8][1].size > 0
     contact_dofs = contact[0]
     fused_core = core_residual[0].size > 0
     record_from = recording[0] + recording[1] - (recording[4].size - 1) // 2
@@ -405,7 +405,8 @@ def advance(q, v, a, clock, step, n_steps, params, profile, frozen, residual, le
                     if n_blades > 0 else False)
         if n_blades > 0:
             _count_touching(diagnostics, stats)
-        if varying:
+        # a branch on the argument's type, pruned before typing: a constant-speed loop never compiles _iterate_varying
+        if correction is not None:
             converged, in_contact = _iterate_varying(theta, omega, q, v, a, q_pred, v_pred, x_base, x_g, e, g, g_new,
                                                      diagnostics, geometry, n_blades, basis, corr, correction, solver,
                                                      work, c_q, c_v, tol, max_iter, touching, stats, newton,
@@ -496,7 +497,10 @@ class CompiledNewmark:
         self.core_rows, self.residual = core_terms(terms, hubs, leaves), None
         # where the speed varies, the speed-dependent terms are what the frozen matrix gets wrong
         varying = [(p, d, k, None) for p, d, k, _ in terms if p > 0] if self.profile[1] != 0.0 else []
-        self.correction = SparseHarmonicResidual.from_terms(varying or [(0, None, None, np.zeros((5, mass_h.shape[1])))])
+        # (None where there are none, or all of them vanish: advance's constant-speed loop)
+        self.correction = SparseHarmonicResidual.from_terms(varying) if varying else None
+        if self.correction is not None and self.correction.harmonic.size + self.correction.force[1].size == 0:
+            self.correction = None
         self.geometry, self.n_blades = geometry, n_blades
         self.params = np.array([dt, gamma, beta, tol, max_iter, limit, contraction], dtype=float)
         self.dt, self.gamma, self.beta = dt, gamma, beta
@@ -539,6 +543,7 @@ class CompiledNewmark:
         record = (recording.first_step, recording.every, first_row, pending, recording.taps, recording.maxima,
                   recording.minima, recording.positive, np.zeros(unfiltered))
         return advance(q, v, a, clock, step, n_steps, self.params, self.profile, self.frozen, self.residual.arrays(),
-                       self.leaf_residual.arrays(), self.core_residual.arrays(), self.correction.arrays(),
+                       self.leaf_residual.arrays(), self.core_residual.arrays(),
+                       None if self.correction is None else self.correction.arrays(),
                        self.solver.arrays(), self.work, self.geometry, self.n_blades, self.contact.arrays(),
                        self.contact_work, self.newton, record, recording.sparse_rows(), out, self.stats, self.scratch)
