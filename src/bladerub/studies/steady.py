@@ -6,7 +6,8 @@ is periodic in θ and :mod:`bladerub.solvers.periodic.harmonic_balance` applies.
 and depend on, only a few combinations of the DOFs (see :func:`rub_coordinates`), on which the
 linear part is condensed (through the hubs' Schur complement, :mod:`bladerub.solvers.periodic.hub_balance`,
 on the θ-harmonics assembled once by :class:`~bladerub.model.at_speed.RotorAtSpeed`). The forces and
-their exact Jacobian come from the compiled law at the time samples (:func:`bladerub.contact.law.rub_samples`).
+their exact Jacobian come from the compiled law at the time samples (:func:`bladerub.contact.law.rub_samples`),
+run on the compact vector of the DOFs it reads and writes (:func:`kernel_dofs`, :func:`compact_geometry`).
 
 Stability: the Floquet multipliers of the one-period map of the same compiled Newmark
 integrator that ``simulate`` runs, started on the harmonic-balance solution.
@@ -15,13 +16,13 @@ integrator that ``simulate`` runs, started on the harmonic-balance solution.
 from __future__ import annotations
 
 import warnings
-from dataclasses import replace
+from dataclasses import fields, replace
 from functools import cached_property
 
 import numpy as np
 import xarray as xr
 
-from ..contact.law import AXIAL_BENDING, rub_samples
+from ..contact.law import AXIAL_BENDING, RubGeometry, rub_samples, rubbing_blades
 from ..errors import ConfigError
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.at_speed import RotorAtSpeed
@@ -81,6 +82,35 @@ def rub_coordinates(rotor: RubbingRotor) -> np.ndarray:
     return np.array(rows)
 
 
+def kernel_dofs(geometry: RubGeometry, touched: np.ndarray) -> np.ndarray:
+    """The DOFs that the rub kernels read or write, sorted: ``touched`` (the rub coordinates'), each blade's disk X,
+    Y, θZ and casing X, Y on a stage with a casing, each rubbing blade's bending blocks whole (a u_j whose φ_j(L) is
+    0 is none of C's), so that they stay contiguous in the compact vector."""
+    casing = geometry.blade_dofs[:, 3] >= 0
+    n_fields = np.where(geometry.blade_real[:, AXIAL_BENDING] != 0.0, 3, 2)   # u, V (and W)
+    blocks = [geometry.blade_start[b] + np.arange(geometry.blade_modes[b] * n_fields[b])
+              for b in np.flatnonzero(casing & (geometry.rubbing != 0))]
+    disks = geometry.blade_dofs[casing].ravel()
+    return np.unique(np.concatenate([touched, disks[disks >= 0], *blocks])).astype(np.int64)
+
+
+def compact_geometry(geometry: RubGeometry, dofs: np.ndarray, n_dof: int, blades: np.ndarray) -> RubGeometry:
+    """``geometry``'s rows of ``blades`` on the compact vector q[dofs] (:func:`kernel_dofs`), its DOF indices
+    renumbered into it: the unchanged kernels give the full vector's force and Jacobian there, and these blades'
+    diagnostics (in the order of ``blades``). A blade on a stage without a casing is skipped before a DOF is read:
+    its DOFs all -1. One that cannot rub has its penetration taken, no force: its bending block is none of the
+    rub coordinates', so C⁺z is zero there and φ(L)·u = 0, as with no bending coordinates (blade_modes 0) read."""
+    index = np.full(n_dof, -1, dtype=np.int64)
+    index[dofs] = np.arange(dofs.size)
+    rows = {f.name: getattr(geometry, f.name)[blades] for f in fields(geometry) if f.name != "lining_depth"}
+    casing = rows["blade_dofs"][:, 3] >= 0
+    rubbing = casing & (rows["rubbing"] != 0)
+    rows["blade_dofs"] = np.where(casing[:, None] & (rows["blade_dofs"] >= 0), index[rows["blade_dofs"]], -1)
+    rows["blade_start"] = np.where(rubbing, index[rows["blade_start"]], 0)
+    rows["blade_modes"] = np.where(rubbing, rows["blade_modes"], 0)
+    return replace(geometry, **rows)
+
+
 class SteadyProblem:
     """One case's harmonic balance at a chosen speed and δ0, with H harmonics and N time samples.
 
@@ -109,6 +139,10 @@ class SteadyProblem:
         self.touched = np.flatnonzero(np.any(self.coupling != 0.0, axis=0))
         self.position = np.full(self.rotor.n_dof, -1, dtype=np.int64)
         self.position[self.touched] = np.arange(self.touched.size)
+        # the rub kernels run on the DOFs they read and write only (16 of the compressor's 567): q = C⁺z there
+        self.kernel_dofs = kernel_dofs(self.rotor.geometry, self.touched)
+        self.kernel_inverse = self.pseudo_inverse[self.kernel_dofs]
+        self.kernel_position = self.position[self.kernel_dofs]
         self.dense = dense
         if dense:
             self.hub = periodic_hub(self.rotor.mass_h, self.rotor.damping_h, self.rotor.stiffness_h)
@@ -164,29 +198,39 @@ class SteadyProblem:
         return self._condensed[1]
 
     def _build(self, speed_rpm: float, delta0_um: float) -> HarmonicBalance:
-        speed = speed_rpm * RPM
-        rotor = self.rotor
-        h = self.n_harmonics
+        speed, rotor = speed_rpm * RPM, self.rotor
         geometry = replace(rotor.geometry, eccentricity=rotor.eccentricity_at(delta0_um))
-        hb = HarmonicBalance(self.condensed(speed_rpm), self._force(geometry.arrays(), speed), h, self.n_samples)
-        hb.speed, hb.geometry = speed, geometry
+        # Newton's force needs the rubbing blades only (the others' penetrations cost a sine and cosine each, twice);
+        # contact_samples (the record, a branch point's peaks) every blade's diagnostics: hb.kernel_geometry
+        compact = [compact_geometry(geometry, self.kernel_dofs, rotor.n_dof, blades).arrays()
+                   for blades in (rubbing_blades(geometry.arrays()), np.arange(len(rotor.blade_slices)))]
+        hb = HarmonicBalance(self.condensed(speed_rpm), self._force(compact[0], speed), self.n_harmonics,
+                             self.n_samples)
+        hb.speed, hb.geometry, hb.kernel_geometry = speed, geometry, compact[1]
         return hb
 
+    def _kernel_samples(self, theta: np.ndarray, speed: float, z: np.ndarray, geometry: tuple, jacobian: bool):
+        """rub_samples on the compact vector at the samples z (N, n_z): force (N, n_kernel), Jacobian on the touched
+        DOFs ((N, 0, 0) unless ``jacobian``: none of it written) and diagnostics (N, 3, the geometry's blades)."""
+        n_jac = self.touched.size if jacobian else 0
+        position = self.kernel_position if jacobian else np.full(self.kernel_dofs.size, -1, dtype=np.int64)
+        force = np.empty((theta.size, self.kernel_dofs.size))
+        jac = np.empty((theta.size, n_jac, n_jac))
+        diagnostics = np.empty((theta.size, 3, geometry[1].size))
+        rub_samples(theta, speed, z @ self.kernel_inverse.T, geometry, position, force, jac, diagnostics)
+        return force, jac, diagnostics
+
     def _force(self, geometry: tuple, speed: float):
-        pinv, touched, position, n_b = self.pseudo_inverse, self.touched, self.position, len(self.rotor.blade_slices)
-        pinv_touched = pinv[touched]
+        pinv_kernel, pinv_touched = self.kernel_inverse, self.pseudo_inverse[self.touched]
 
         def force(theta, z, jacobian=True):
-            q = z @ pinv.T
-            g = np.zeros_like(q)
-            jac = np.zeros((theta.size, touched.size, touched.size))
-            rub_samples(theta, speed, q, geometry, position, g, jac, np.zeros((theta.size, 3, n_b)))
+            g, jac, _ = self._kernel_samples(theta, speed, z, geometry, jacobian)
             if not jacobian:
-                return g @ pinv, None
-            dphi = np.zeros((theta.size, pinv.shape[1], pinv.shape[1]))
+                return g @ pinv_kernel, None
+            dphi = np.zeros((theta.size, z.shape[1], z.shape[1]))
             touching = np.flatnonzero(np.any(jac != 0.0, axis=(1, 2)))
             dphi[touching] = pinv_touched.T @ jac[touching] @ pinv_touched
-            return g @ pinv, dphi
+            return g @ pinv_kernel, dphi
         return force
 
     def solve(self, speed_rpm=None, delta0_um=None, start=None, on_step=None):
@@ -200,11 +244,7 @@ class SteadyProblem:
         balance's own samples, its kept basis), shape (N, 3, n_blades)."""
         z_t = hb.samples(z) if theta is None else basis_at(theta, self.n_harmonics) @ z.reshape(-1, hb.nz)
         theta = hb.theta if theta is None else theta
-        diagnostics = np.zeros((theta.size, 3, len(self.rotor.blade_slices)))
-        rub_samples(theta, hb.speed, z_t @ self.pseudo_inverse.T, hb.geometry.arrays(), self.position,
-                    np.zeros((theta.size, self.rotor.n_dof)), np.zeros((theta.size, self.touched.size, self.touched.size)),
-                    diagnostics)
-        return diagnostics
+        return self._kernel_samples(theta, hb.speed, z_t, hb.kernel_geometry, jacobian=False)[2]
 
     def channel_coefficients(self, hb: HarmonicBalance, q_coef: np.ndarray):
         """(names, labels, coefficients (2H+1, channels)) of simulate's recorded channels, from the
