@@ -1,5 +1,7 @@
 """The rubbing rotor's steady state by harmonic balance: the rub Jacobian, and agreement with simulate."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -85,6 +87,30 @@ def test_case2_steady_state_agrees_with_simulate():
         assert a == pytest.approx(b, rel=0.01), (name, order)
     assert steady["blades"][0]["peak_normal_force_n"] == pytest.approx(timed["blades"][0]["peak_normal_force_n"],
                                                                        rel=0.01)
+
+
+def test_a_steady_record_of_many_revolutions_equals_its_synthesis_at_every_time():
+    """The record repeats its first revolution's rows (record_rows): against the channels and the rub
+    diagnostics synthesised afresh at each of its times, with the four blades rubbing (case 4)."""
+    case = BUILTIN_CASES["case4"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")    # few harmonics: the top-energy warning is not what this checks
+        ds = steady_state(case, n_harmonics=8, run=RunOptions(duration=0.4))
+    problem = SteadyProblem(case, n_harmonics=8)
+    z, _, hb = problem.solve()
+    times = ds["time"].values
+    assert ds.sizes["revolution"] >= 6
+    _, labels, rows, _ = problem.signals_at(hb, z, hb.full_response(z), times)
+    for name in ("rotor_x", "casing_x_acc", "blade1_bending"):
+        column = rows[:, labels.index(name)]
+        recorded = ds["rotor_x"].values if name == "rotor_x" else (
+            ds["casing_x_acc"].values if name == "casing_x_acc" else ds["blade_bending"].values[0])
+        assert np.abs(column).max() > 0.0
+        assert np.abs(recorded - column).max() <= 1e-9 * np.abs(column).max(), name
+    n_blades = ds.sizes["blade"]
+    force = rows[:, len(labels) + n_blades:len(labels) + 2 * n_blades].T
+    assert force.max() > 0.0
+    assert np.abs(ds["normal_force"].values - force).max() <= 1e-9 * force.max()
 
 
 def test_floquet_multipliers_of_the_rubless_rotor_match_its_modes_under_newmark():

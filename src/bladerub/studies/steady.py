@@ -319,7 +319,7 @@ def _steady_state(case: Case, n_harmonics: int, n_samples: int | None, run: RunO
     n_out = int(round(n_rev / f_r / run.dt / run.output_every))
     times = run.dt * (n_transient + run.output_every * np.arange(1, n_out + 1))
     q_coef = hb.full_response(z)
-    names, labels, rows, coef = problem.signals_at(hb, z, q_coef, times)
+    names, labels, rows, coef = record_rows(problem, hb, z, q_coef, times, run.samples_per_revolution)
     top = check_harmonics(coef, n_harmonics, names)
     reach, dof = largest_coordinate(q_coef, n_harmonics)
     if reach > run.divergence_limit:
@@ -336,6 +336,17 @@ def _steady_state(case: Case, n_harmonics: int, n_samples: int | None, run: RunO
     if bar is not None:
         bar.update(1)
     return ds
+
+
+def record_rows(problem: SteadyProblem, hb: HarmonicBalance, z: np.ndarray, q_coef: np.ndarray, times: np.ndarray,
+                per_revolution: int | None):
+    """``problem.signals_at`` these times. A record of whole revolutions from θ = 0 (``per_revolution``
+    samples each) repeats its first revolution's rows, so those are synthesised once and repeated: the record
+    costs one revolution whatever its length (on the compressor's 1 s, 175 revolutions, 2.2 of 4.9 s before)."""
+    if not per_revolution or times.size <= per_revolution or times.size % per_revolution:
+        return problem.signals_at(hb, z, q_coef, times)
+    names, labels, rows, coef = problem.signals_at(hb, z, q_coef, times[:per_revolution])
+    return names, labels, np.tile(rows, (times.size // per_revolution, 1)), coef
 
 
 def beyond_model_message(reach: float, name: str, limit: float) -> str:
