@@ -1,6 +1,6 @@
 """Harmonic balance against time integration: accuracy, the time to one steady state, continuation speed.
 
-    python benchmarks/bench_steady.py [--cases case2,case4] [--harmonics 30,40,60] [--json]
+    python benchmarks/bench_steady.py [--cases case2,case4,compressor] [--harmonics 30,40,60] [--converged] [--json]
     python benchmarks/bench_steady.py --continuation [--harmonics 16]
     python benchmarks/bench_steady.py --compressor [--compressor-harmonics 40] [--compressor-blades "1;1,2,3,25"]
     python benchmarks/bench_steady.py --whole-compressor [--compressor-harmonics 40]
@@ -11,8 +11,11 @@ The accuracy table compares `steady` (H harmonics) with `simulate` on its defaul
 record: rotor X at 1×, 4×, 8×, 16×, casing X acceleration at 4×…24×, blade 1's 22×, each blade's
 peak normal force; each ratio is steady / simulate. The time to the same accuracy: the shortest
 transient after which `simulate` is within 1 % of its own long run on
-the same quantities (two revolutions recorded), against the time `steady` takes (one process, one core, both measured in
-this run; both are warmed up first so that no compilation is counted), and their ratio. The
+the same quantities (two revolutions recorded), against the time `steady` takes to the same record of two
+revolutions (one process, one core, CPU seconds, both measured in this run; both are warmed up first so that no
+compilation is counted), and their ratio. ``compressor`` among the cases: the compressor preset at 10,500 rev/min,
+δ0 = 50 µm, blade 1 rubbing. ``--converged``: the quantities of both also against `simulate` at a quarter of the
+default time step, where the default run's own time-step error shows. The
 continuation of case 2 over 950–1050 rev/min at H = 16 (no stability) follows, in points per
 second; ``--continuation`` times only that.
 
@@ -85,32 +88,54 @@ def fastest_simulate_within(case, reference: dict, tolerance: float = 0.01,
     return float("nan"), float("nan")
 
 
-def accuracy(cases, harmonics) -> list[dict]:
+COMPRESSOR_CASE = Case("compressor", "compressor", 10500.0, 50.0, (1,))   # ``--cases compressor``
+
+
+def named_case(name: str) -> Case:
+    return COMPRESSOR_CASE if name == "compressor" else BUILTIN_CASES[name]
+
+
+def worst(r: dict) -> tuple[str, float]:
+    return max(r.items(), key=lambda kv: abs(kv[1] - 1))
+
+
+def accuracy(cases, harmonics, converged: bool = False) -> list[dict]:
+    """Per case and H: steady against the shortest simulate within 1 % of simulate's default run, both recording
+    the same two revolutions, CPU seconds. ``converged``: each also against simulate at a quarter of the default
+    time step (the default run's own time-step error shows there)."""
     rows = []
+    clock = time.process_time
     for name in cases:
-        case = BUILTIN_CASES[name]
+        case = named_case(name)
+        rev = 60.0 / case.speed_rpm
+        record = RunOptions(duration=2 * rev)
         simulate(case, RunOptions(duration=0.1, transient=0.0))   # compile and warm up
         with warnings.catch_warnings(record=True):
             warnings.simplefilter("always")
             for h in harmonics:     # as simulate: warmed up on the same problem, so no first-call cost is counted
-                steady_state(case, n_harmonics=h)
-        start = time.perf_counter()
+                steady_state(case, n_harmonics=h, run=record)
+        start = clock()
         reference = measured(fault_features(simulate(case)))
-        t_sim = time.perf_counter() - start
-        transient, t_fast = fastest_simulate_within(case, reference)
+        t_sim = clock() - start
+        transient, t_fast = fastest_simulate_within(case, reference, clock=clock)
+        fine = (measured(fault_features(simulate(case, RunOptions(dt=RunOptions().dt / 4)))) if converged else None)
         for h in harmonics:
-            start = time.perf_counter()
+            start = clock()
             with warnings.catch_warnings(record=True):
                 warnings.simplefilter("always")
-                ds = steady_state(case, n_harmonics=h)
-            t_hb = time.perf_counter() - start
-            r = ratios(measured(fault_features(ds)), reference)
-            rows.append({"case": name, "harmonics": h, "time_samples": ds.attrs["time_samples"],
-                         "newton_iterations": ds.attrs["newton_iterations"],
-                         "top_energy_fraction": ds.attrs["top_energy_fraction"], "steady_s": t_hb,
-                         "simulate_default_s": t_sim, "simulate_1pct_transient_s": transient,
-                         "simulate_1pct_s": t_fast, "speedup_vs_1pct_simulate": t_fast / t_hb,
-                         "worst_ratio": max(r.items(), key=lambda kv: abs(kv[1] - 1)), "ratios": r})
+                ds = steady_state(case, n_harmonics=h, run=record)
+            t_hb = clock() - start
+            found = measured(fault_features(ds))
+            r = ratios(found, reference)
+            row = {"case": name, "harmonics": h, "time_samples": ds.attrs["time_samples"],
+                   "newton_iterations": ds.attrs["newton_iterations"],
+                   "top_energy_fraction": ds.attrs["top_energy_fraction"], "steady_cpu_s": t_hb,
+                   "simulate_default_cpu_s": t_sim, "simulate_1pct_transient_s": transient,
+                   "simulate_1pct_cpu_s": t_fast, "speedup_vs_1pct_simulate": t_fast / t_hb,
+                   "worst_ratio": worst(r), "ratios": r}
+            if fine is not None:
+                row["ratios_to_quarter_step"] = {"steady": ratios(found, fine), "simulate default": ratios(reference, fine)}
+            rows.append(row)
     return rows
 
 
@@ -303,6 +328,8 @@ def main() -> None:
     p.add_argument("--branch-points", type=int, default=100)
     p.add_argument("--branch-runs", type=int, default=100, help="simulate runs timed (evenly over the points)")
     p.add_argument("--branch-step", type=float, default=0.01, help="the branch's arclength step (scaled)")
+    p.add_argument("--converged", action="store_true",
+                   help="the accuracy table also against simulate at a quarter of the default time step")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     harmonics = [int(h) for h in args.harmonics.split(",")]
@@ -345,7 +372,7 @@ def main() -> None:
         if args.compressor:
             print_compressor(result["compressor"])
         return
-    rows = accuracy(args.cases.split(","), harmonics)
+    rows = accuracy(args.cases.split(","), harmonics, args.converged)
     speed = continuation_speed(16)
     compressor = compressor_steady(args.compressor_harmonics, blade_sets)
     if args.json:
@@ -353,11 +380,16 @@ def main() -> None:
         return
     for r in rows:
         print(f"\n{r['case']}  H = {r['harmonics']} ({r['time_samples']} samples, {r['newton_iterations']} Newton "
-              f"steps, top-3 energy {r['top_energy_fraction']:.2g}): steady {r['steady_s']:.2f} s; simulate "
-              f"default {r['simulate_default_s']:.2f} s, within 1 % after a {r['simulate_1pct_transient_s']} s "
-              f"transient in {r['simulate_1pct_s']:.2f} s; speed-up {r['speedup_vs_1pct_simulate']:.3f}")
+              f"steps, top-3 energy {r['top_energy_fraction']:.2g}): steady {r['steady_cpu_s']:.2f} s; simulate "
+              f"default {r['simulate_default_cpu_s']:.2f} s, within 1 % after a {r['simulate_1pct_transient_s']} s "
+              f"transient in {r['simulate_1pct_cpu_s']:.2f} s; speed-up {r['speedup_vs_1pct_simulate']:.3f} "
+              f"(CPU s, both recording two revolutions)")
+        converged = r.get("ratios_to_quarter_step")
+        if converged:
+            print(f"    {'':22s} {'to default':>10s} {'steady/dt/4':>11s} {'default/dt/4':>12s}")
         for k, v in r["ratios"].items():
-            print(f"    {k:22s} {v:.5f}")
+            tail = (f" {converged['steady'][k]:11.5f} {converged['simulate default'][k]:12.5f}" if converged else "")
+            print(f"    {k:22s} {v:10.5f}{tail}")
     print_continuation(speed)
     print_compressor(compressor)
 
