@@ -1,4 +1,4 @@
-"""The harmonic balance's rub kernels on the compact vector (steady.kernel_dofs, steady.compact_geometry) against the
+"""The harmonic balance's rub kernels on the compact vector (contact.compact_state) against the
 same kernels on the whole rotor state, the path they replace: the force, the Jacobian and the diagnostics at random
 states and angles, on the test rig's case 4 (4 blades rubbing), the compressor with blades 1, 2, 3 and 25 rubbing
 (two stages, most blades not rubbing) and case 4 on a pretwisted rig (whose W blocks the kernels read)."""
@@ -10,7 +10,8 @@ import pytest
 
 from bladerub.contact.law import ANGLE, NORMAL, rub_samples, rubbing_blades
 from bladerub.model.case import BUILTIN_CASES, Case
-from bladerub.studies.steady import SteadyProblem, compact_geometry, kernel_dofs
+from bladerub.contact.compact_state import compact_geometry, kernel_dofs
+from bladerub.studies.steady import SteadyProblem
 from test_pretwisted_rotor import twisted_rig  # tests/ is on sys.path under pytest
 
 CASES = {"case4": lambda: BUILTIN_CASES["case4"],

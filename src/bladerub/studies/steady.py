@@ -7,7 +7,7 @@ and depend on, only a few combinations of the DOFs (see :func:`rub_coordinates`)
 linear part is condensed (through the hubs' Schur complement, :mod:`bladerub.solvers.periodic.hub_balance`,
 on the θ-harmonics assembled once by :class:`~bladerub.model.at_speed.RotorAtSpeed`). The forces and
 their exact Jacobian come from the compiled law at the time samples (:func:`bladerub.contact.law.rub_samples`),
-run on the compact vector of the DOFs it reads and writes (:func:`kernel_dofs`, :func:`compact_geometry`).
+run on the compact vector of the DOFs it reads and writes (:mod:`bladerub.contact.compact_state`).
 
 Stability: the Floquet multipliers of the one-period map of the same compiled Newmark
 integrator that ``simulate`` runs, started on the harmonic-balance solution.
@@ -16,13 +16,14 @@ integrator that ``simulate`` runs, started on the harmonic-balance solution.
 from __future__ import annotations
 
 import warnings
-from dataclasses import fields, replace
+from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
 import xarray as xr
 
-from ..contact.law import AXIAL_BENDING, RubGeometry, rub_samples, rubbing_blades
+from ..contact.compact_state import compact_geometry, kernel_dofs
+from ..contact.law import AXIAL_BENDING, rub_samples, rubbing_blades
 from ..errors import ConfigError
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.at_speed import RotorAtSpeed
@@ -80,35 +81,6 @@ def rub_coordinates(rotor: RubbingRotor) -> np.ndarray:
             r[start + m + j] = 1.0
             rows.append(r)
     return np.array(rows)
-
-
-def kernel_dofs(geometry: RubGeometry, touched: np.ndarray) -> np.ndarray:
-    """The DOFs that the rub kernels read or write, sorted: ``touched`` (the rub coordinates'), each blade's disk X,
-    Y, θZ and casing X, Y on a stage with a casing, each rubbing blade's bending blocks whole (a u_j whose φ_j(L) is
-    0 is none of C's), so that they stay contiguous in the compact vector."""
-    casing = geometry.blade_dofs[:, 3] >= 0
-    n_fields = np.where(geometry.blade_real[:, AXIAL_BENDING] != 0.0, 3, 2)   # u, V (and W)
-    blocks = [geometry.blade_start[b] + np.arange(geometry.blade_modes[b] * n_fields[b])
-              for b in np.flatnonzero(casing & (geometry.rubbing != 0))]
-    disks = geometry.blade_dofs[casing].ravel()
-    return np.unique(np.concatenate([touched, disks[disks >= 0], *blocks])).astype(np.int64)
-
-
-def compact_geometry(geometry: RubGeometry, dofs: np.ndarray, n_dof: int, blades: np.ndarray) -> RubGeometry:
-    """``geometry``'s rows of ``blades`` on the compact vector q[dofs] (:func:`kernel_dofs`), its DOF indices
-    renumbered into it: the unchanged kernels give the full vector's force and Jacobian there, and these blades'
-    diagnostics (in the order of ``blades``). A blade on a stage without a casing is skipped before a DOF is read:
-    its DOFs all -1. One that cannot rub has its penetration taken, no force: its bending block is none of the
-    rub coordinates', so C⁺z is zero there and φ(L)·u = 0, as with no bending coordinates (blade_modes 0) read."""
-    index = np.full(n_dof, -1, dtype=np.int64)
-    index[dofs] = np.arange(dofs.size)
-    rows = {f.name: getattr(geometry, f.name)[blades] for f in fields(geometry) if f.name != "lining_depth"}
-    casing = rows["blade_dofs"][:, 3] >= 0
-    rubbing = casing & (rows["rubbing"] != 0)
-    rows["blade_dofs"] = np.where(casing[:, None] & (rows["blade_dofs"] >= 0), index[rows["blade_dofs"]], -1)
-    rows["blade_start"] = np.where(rubbing, index[rows["blade_start"]], 0)
-    rows["blade_modes"] = np.where(rubbing, rows["blade_modes"], 0)
-    return replace(geometry, **rows)
 
 
 class SteadyProblem:
