@@ -90,3 +90,22 @@ def test_the_harmonic_balances_force_and_contact_samples_equal_the_whole_states(
     z_t = hb.samples(coef)
     expected = full_samples(problem, hb.geometry.arrays(), hb.theta, z_t @ problem.pseudo_inverse.T)[2]
     np.testing.assert_array_equal(problem.contact_samples(hb, coef), expected)
+
+
+def test_a_steady_problem_is_freed_without_the_cyclic_collector():
+    """The problem keeps its HarmonicBalance, whose force closure must not hold the problem: a cycle kept each
+    condensation (50 MB at H = 40 on case 4) alive until the collector ran, and the process grew by as much a call."""
+    import gc
+    import weakref
+
+    gc.collect()
+    gc.disable()
+    try:
+        problem = SteadyProblem(BUILTIN_CASES["case4"], n_harmonics=4)
+        hb = problem.at()
+        hb.force(hb.theta[:8], np.zeros((8, hb.nz)))
+        alive = weakref.ref(problem)
+        del problem, hb
+        assert alive() is None
+    finally:
+        gc.enable()

@@ -12,7 +12,7 @@ from dataclasses import fields, replace
 
 import numpy as np
 
-from .law import AXIAL_BENDING, RubGeometry
+from .law import AXIAL_BENDING, RubGeometry, rub_samples
 
 
 def kernel_dofs(geometry: RubGeometry, touched: np.ndarray) -> np.ndarray:
@@ -42,3 +42,18 @@ def compact_geometry(geometry: RubGeometry, dofs: np.ndarray, n_dof: int, blades
     rows["blade_start"] = np.where(rubbing, index[rows["blade_start"]], 0)
     rows["blade_modes"] = np.where(rubbing, rows["blade_modes"], 0)
     return replace(geometry, **rows)
+
+
+def compact_rub_samples(theta: np.ndarray, speed: float, q: np.ndarray, geometry: tuple,
+                        position: np.ndarray | None):
+    """:func:`~.law.rub_samples` on compact states q (N, n_kernel), ``geometry`` a :func:`compact_geometry`'s arrays:
+    the force (N, n_kernel), the Jacobian on the DOFs that ``position`` maps to rows (None: none, (N, 0, 0)) and
+    the diagnostics (N, 3, the geometry's blades)."""
+    n_jac = 0 if position is None else int(position.max()) + 1
+    if position is None:
+        position = np.full(q.shape[1], -1, dtype=np.int64)
+    force = np.empty(q.shape)
+    jacobian = np.empty((theta.size, n_jac, n_jac))
+    diagnostics = np.empty((theta.size, 3, geometry[1].size))
+    rub_samples(theta, speed, q, geometry, position, force, jacobian, diagnostics)
+    return force, jacobian, diagnostics

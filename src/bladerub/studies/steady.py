@@ -22,7 +22,7 @@ from functools import cached_property
 import numpy as np
 import xarray as xr
 
-from ..contact.compact_state import compact_geometry, kernel_dofs
+from ..contact.compact_state import compact_geometry, compact_rub_samples, kernel_dofs
 from ..contact.law import AXIAL_BENDING, rub_samples, rubbing_blades
 from ..errors import ConfigError
 from ..contact.rubbing_rotor import RubbingRotor
@@ -181,22 +181,13 @@ class SteadyProblem:
         hb.speed, hb.geometry, hb.kernel_geometry = speed, geometry, compact[1]
         return hb
 
-    def _kernel_samples(self, theta: np.ndarray, speed: float, z: np.ndarray, geometry: tuple, jacobian: bool):
-        """rub_samples on the compact vector at the samples z (N, n_z): force (N, n_kernel), Jacobian on the touched
-        DOFs ((N, 0, 0) unless ``jacobian``: none of it written) and diagnostics (N, 3, the geometry's blades)."""
-        n_jac = self.touched.size if jacobian else 0
-        position = self.kernel_position if jacobian else np.full(self.kernel_dofs.size, -1, dtype=np.int64)
-        force = np.empty((theta.size, self.kernel_dofs.size))
-        jac = np.empty((theta.size, n_jac, n_jac))
-        diagnostics = np.empty((theta.size, 3, geometry[1].size))
-        rub_samples(theta, speed, z @ self.kernel_inverse.T, geometry, position, force, jac, diagnostics)
-        return force, jac, diagnostics
-
     def _force(self, geometry: tuple, speed: float):
-        pinv_kernel, pinv_touched = self.kernel_inverse, self.pseudo_inverse[self.touched]
+        # the closure holds arrays, not self: the problem keeps its HarmonicBalance, whose force this is, and a cycle
+        # through it would keep each condensation (50 MB at H = 40 on case 4) until the cyclic collector ran
+        pinv_kernel, pinv_touched, position = self.kernel_inverse, self.pseudo_inverse[self.touched], self.kernel_position
 
         def force(theta, z, jacobian=True):
-            g, jac, _ = self._kernel_samples(theta, speed, z, geometry, jacobian)
+            g, jac, _ = compact_rub_samples(theta, speed, z @ pinv_kernel.T, geometry, position if jacobian else None)
             if not jacobian:
                 return g @ pinv_kernel, None
             dphi = np.zeros((theta.size, z.shape[1], z.shape[1]))
@@ -216,7 +207,7 @@ class SteadyProblem:
         balance's own samples, its kept basis), shape (N, 3, n_blades)."""
         z_t = hb.samples(z) if theta is None else basis_at(theta, self.n_harmonics) @ z.reshape(-1, hb.nz)
         theta = hb.theta if theta is None else theta
-        return self._kernel_samples(theta, hb.speed, z_t, hb.kernel_geometry, jacobian=False)[2]
+        return compact_rub_samples(theta, hb.speed, z_t @ self.kernel_inverse.T, hb.kernel_geometry, None)[2]
 
     def channel_coefficients(self, hb: HarmonicBalance, q_coef: np.ndarray):
         """(names, labels, coefficients (2H+1, channels)) of simulate's recorded channels, from the
