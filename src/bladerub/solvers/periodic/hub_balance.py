@@ -78,17 +78,19 @@ def conjugate_operator_to_real(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _block_diagonal_to_real(blocks: np.ndarray) -> np.ndarray:
-    """T⁻¹ X T of X block-diagonal in the harmonic, blocks X_k (2H+1, a, b), k = −H..H, X_{−k} = conj X_k:
-    (2H+1, a, 2H+1, b), each harmonic's cosine and sine coupled by [[Re X_k, Im X_k], [−Im X_k, Re X_k]]."""
-    n_coef, a, b = blocks.shape
+def _add_block_diagonal_in_real(out: np.ndarray, blocks: np.ndarray) -> None:
+    """out += T⁻¹ X T of X block-diagonal in the harmonic, blocks X_k (2H+1, a, b), k = −H..H, X_{−k} = conj X_k,
+    out (2H+1, a, 2H+1, b): each harmonic's cosine and sine coupled by [[Re X_k, Im X_k], [−Im X_k, Re X_k]].
+    Added in place, on its few blocks, rather than formed whole: at H = 40 on case 4 the whole array is 50 MB of
+    zeros, whose first touch cost up to 0.18 s a condensation on this machine (transparent huge pages compacted)."""
+    n_coef = blocks.shape[0]
     h = (n_coef - 1) // 2
-    out = np.zeros((n_coef, a, n_coef, b))
-    out[0, :, 0, :] = blocks[h].real
+    out[0, :, 0, :] += blocks[h].real
     cos, sin, up = np.arange(1, n_coef, 2), np.arange(2, n_coef, 2), blocks[h + 1:]
-    out[cos, :, cos, :] = out[sin, :, sin, :] = up.real
-    out[cos, :, sin, :], out[sin, :, cos, :] = up.imag, -up.imag
-    return out
+    out[cos, :, cos, :] += up.real
+    out[sin, :, sin, :] += up.real
+    out[cos, :, sin, :] += up.imag
+    out[sin, :, cos, :] -= up.imag
 
 
 def _banded_product(left: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -122,17 +124,17 @@ def condense_on_hubs(hill: HubHill, mass, damping, stiffness, force, coupling: n
     right[diagonal, :, diagonal, :] += coupling[:, hub].T
     left = conjugate_operator_to_real(left)
     right = conjugate_operator_to_real(right).reshape(n_coef * n_h, -1)
-    receptance = _block_diagonal_to_real(on_extra).reshape(n_coef * nz, -1)
     reduced_forcing = exponential_to_real(reduced.rhs.reshape(n_coef, n_h)).real.ravel()
     z_linear = exponential_to_real(on_force).real.ravel()
     if n_h:
         schur = conjugate_operator_to_real(reduced.schur.reshape(n_coef, n_h, n_coef, n_h))
         lu = scipy.linalg.lu_factor(schur.reshape(n_coef * n_h, -1),
                                     check_finite=False)
-        solved = scipy.linalg.lu_solve(lu, np.column_stack([right, reduced_forcing]), check_finite=False)
-        product = _banded_product(left, solved)
-        receptance += product[:, :-1]
-        z_linear += product[:, -1]
+        receptance = _banded_product(left, scipy.linalg.lu_solve(lu, right, check_finite=False))
+        z_linear += _banded_product(left, scipy.linalg.lu_solve(lu, reduced_forcing[:, None], check_finite=False))[:, 0]
+    else:
+        receptance = np.zeros((n_coef * nz, n_coef * nz))
+    _add_block_diagonal_in_real(receptance.reshape(n_coef, nz, n_coef, nz), on_extra)
 
     def response(phi: np.ndarray) -> np.ndarray:
         q_hub = (scipy.linalg.lu_solve(lu, reduced_forcing + right @ phi.ravel(), check_finite=False) if n_h
