@@ -1,6 +1,6 @@
 """Harmonic balance against time integration: accuracy, the time to one steady state, continuation speed.
 
-    python benchmarks/bench_steady.py [--cases case2,case4,compressor] [--harmonics 30,40,60] [--converged] [--json]
+    python benchmarks/bench_steady.py [--cases case2,case4,compressor] [--harmonics 30,40,60] [--converged] [--repeat 3] [--json]
     python benchmarks/bench_steady.py --continuation [--harmonics 16]
     python benchmarks/bench_steady.py --compressor [--compressor-harmonics 40] [--compressor-blades "1;1,2,3,25"]
     python benchmarks/bench_steady.py --whole-compressor [--compressor-harmonics 40]
@@ -12,8 +12,8 @@ record: rotor X at 1×, 4×, 8×, 16×, casing X acceleration at 4×…24×, bla
 peak normal force; each ratio is steady / simulate. The time to the same accuracy: the shortest
 transient after which `simulate` is within 1 % of its own long run on
 the same quantities (two revolutions recorded), against the time `steady` takes to the same record of two
-revolutions (one process, one core, CPU seconds, both measured in this run; both are warmed up first so that no
-compilation is counted), and their ratio. ``compressor`` among the cases: the compressor preset at 10,500 rev/min,
+revolutions (one process, one core, CPU seconds, both measured in this run, each the least of ``--repeat`` runs;
+both are warmed up first so that no compilation is counted), and their ratio. ``compressor`` among the cases: the compressor preset at 10,500 rev/min,
 δ0 = 50 µm, blade 1 rubbing. ``--converged``: the quantities of both also against `simulate` at a quarter of the
 default time step, where the default run's own time-step error shows. The
 continuation of case 2 over 950–1050 rev/min at H = 16 (no stability) follows, in points per
@@ -99,10 +99,24 @@ def worst(r: dict) -> tuple[str, float]:
     return max(r.items(), key=lambda kv: abs(kv[1] - 1))
 
 
-def accuracy(cases, harmonics, converged: bool = False) -> list[dict]:
+def features_of(ds):
+    return ds, fault_features(ds)
+
+
+def least_time(repeat: int, run, clock=time.process_time):
+    """(the least of ``repeat`` timings of run(), its last result): one core's speed here drifts by 10-20 %."""
+    times = []
+    for _ in range(repeat):
+        start = clock()
+        out = run()
+        times.append(clock() - start)
+    return min(times), out
+
+
+def accuracy(cases, harmonics, converged: bool = False, repeat: int = 1) -> list[dict]:
     """Per case and H: steady against the shortest simulate within 1 % of simulate's default run, both recording
-    the same two revolutions, CPU seconds. ``converged``: each also against simulate at a quarter of the default
-    time step (the default run's own time-step error shows there)."""
+    the same two revolutions, CPU seconds, each the least of ``repeat`` timings. ``converged``: each also against
+    simulate at a quarter of the default time step (the default run's own time-step error shows there)."""
     rows = []
     clock = time.process_time
     for name in cases:
@@ -118,14 +132,17 @@ def accuracy(cases, harmonics, converged: bool = False) -> list[dict]:
         reference = measured(fault_features(simulate(case)))
         t_sim = clock() - start
         transient, t_fast = fastest_simulate_within(case, reference, clock=clock)
+        if repeat > 1 and transient == transient:
+            t_fast = min(t_fast, least_time(repeat - 1, lambda: fault_features(simulate(
+                case, RunOptions(transient=transient, duration=2 * rev))))[0])
         fine = (measured(fault_features(simulate(case, RunOptions(dt=RunOptions().dt / 4)))) if converged else None)
         for h in harmonics:
-            start = clock()
             with warnings.catch_warnings(record=True):
                 warnings.simplefilter("always")
-                ds = steady_state(case, n_harmonics=h, run=record)
-            t_hb = clock() - start
-            found = measured(fault_features(ds))
+                # the features inside the timing, as in simulate's (fastest_simulate_within)
+                t_hb, (ds, features) = least_time(repeat, lambda: features_of(steady_state(case, n_harmonics=h,
+                                                                                           run=record)))
+            found = measured(features)
             r = ratios(found, reference)
             row = {"case": name, "harmonics": h, "time_samples": ds.attrs["time_samples"],
                    "newton_iterations": ds.attrs["newton_iterations"],
@@ -330,6 +347,8 @@ def main() -> None:
     p.add_argument("--branch-step", type=float, default=0.01, help="the branch's arclength step (scaled)")
     p.add_argument("--converged", action="store_true",
                    help="the accuracy table also against simulate at a quarter of the default time step")
+    p.add_argument("--repeat", type=int, default=3,
+                   help="the accuracy table's times: the least of this many runs of each (steady, the simulate found)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     harmonics = [int(h) for h in args.harmonics.split(",")]
@@ -372,7 +391,7 @@ def main() -> None:
         if args.compressor:
             print_compressor(result["compressor"])
         return
-    rows = accuracy(args.cases.split(","), harmonics, args.converged)
+    rows = accuracy(args.cases.split(","), harmonics, args.converged, args.repeat)
     speed = continuation_speed(16)
     compressor = compressor_steady(args.compressor_harmonics, blade_sets)
     if args.json:
