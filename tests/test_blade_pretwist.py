@@ -293,12 +293,15 @@ def test_blade_modes_of_an_untwisted_blade_are_the_rotor_models_blade():
     from bladerub.studies.blade_modes import blade_modes
     flapwise = Blade(**{**BLADE.__dict__, "stagger_angle_deg": 90.0})
     speeds = np.array([0.0, 6.0]) * scale(BLADE) / (2.0 * np.pi / 60.0)
-    three = blade_modes(flapwise, speeds, 0.5, n_modes=N_MODES, count=3).frequency_hz.values
+    every = blade_modes(flapwise, speeds, 0.5, n_modes=N_MODES, count=3 * N_MODES).frequency_hz.values
+    three = every[:, :3]
     flapwise_table = Blade(**{**flapwise.__dict__, "stagger_table": StaggerTable((0.0, 1.0), (90.0, 90.0))})
     five = blade_modes(flapwise_table, speeds, 0.5, n_modes=N_MODES, count=8).frequency_hz.values
-    # the five-field blade's weak (flapwise) modes among its others, the same to round-off
-    for a, b in zip(three, five):
-        assert all(np.min(np.abs(b / f - 1.0)) < 1e-10 for f in a)
+    # the five-field blade's weak (flapwise) modes among its others, the same to round-off: an eigenvalue ω² of
+    # the pencil carries about ε ω_max² of it, so ω_j a relative ε (ω_max/ω_j)² (3e-9 for the first mode at rest,
+    # whose two models were measured 1.4e-10 apart; 1e-11 for the third)
+    for a, b, top in zip(three, five, every[:, -1]):
+        assert all(np.min(np.abs(b / f - 1.0)) < np.finfo(float).eps * (top / f) ** 2 for f in a)
 
 
 def test_the_blade_on_its_disk_node_held_still_is_the_blade_on_a_held_root():
