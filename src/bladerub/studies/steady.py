@@ -23,7 +23,7 @@ import numpy as np
 import xarray as xr
 
 from ..contact.compact_state import compact_geometry, compact_rub_samples, kernel_dofs
-from ..contact.law import AXIAL_BENDING, rub_samples, rubbing_blades
+from ..contact.law import AXIAL_BENDING, rubbing_blades
 from ..errors import ConfigError
 from ..contact.rubbing_rotor import RubbingRotor
 from ..model.at_speed import RotorAtSpeed
